@@ -1,0 +1,155 @@
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "entrap/scenario.hpp"
+#include "entrap/simulation.hpp"
+#include "entrap/trace.hpp"
+#include "entrap/version.hpp"
+#include "progress.hpp"
+
+namespace entrap::app {
+
+namespace {
+
+std::atomic<bool> interrupted{false};
+extern "C" void on_interrupt(int) { interrupted = true; }
+
+struct RunOptions {
+  std::string scenario = "paper-two-targets";
+  std::vector<std::string> sets;
+  std::int64_t seed = -1;
+  std::int64_t steps = -1;
+  std::string out;
+  int threads = 1;
+  std::string search = "grid";
+  bool no_trace = false;
+  bool quiet = false;
+};
+
+int run(const RunOptions& o) {
+  std::vector<std::string> overrides = o.sets;
+  if (o.seed >= 0) overrides.push_back("seed=" + std::to_string(o.seed));
+  if (o.steps >= 0) overrides.push_back("steps=" + std::to_string(o.steps));
+  const LoadedScenario l = load_scenario(o.scenario, overrides);
+  const Scene& scene = *l.scene;
+  const std::uint64_t seed = scene.seed;
+
+  SimulationOptions so;
+  so.threads = o.threads;
+  so.search = o.search == "all_pairs" ? NeighbourSearch::all_pairs : NeighbourSearch::grid;
+  std::unique_ptr<Simulation> sim;
+  try {
+    sim = std::make_unique<Simulation>(l.scene, seed, so);
+  } catch (const PlacementError& e) {
+    throw ScenarioError(l.source, 0, 0, e.path(), e.message());
+  }
+
+  // Everything is checked; only now is anything written, into a temporary folder.
+  const std::string out = o.out.empty() ? "runs/" + scene.name + "-seed" + std::to_string(seed) : o.out;
+  std::unique_ptr<RunFolder> folder;
+  try {
+    folder = std::make_unique<RunFolder>(out);
+  } catch (const std::exception& e) {
+    std::cerr << "entrap: " << e.what() << '\n';
+    return bad_input;
+  }
+
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    std::ofstream trace_file;
+    std::unique_ptr<TraceWriter> trace;
+    std::vector<char> buffer(1 << 20);
+    if (!o.no_trace) {
+      trace_file.rdbuf()->pubsetbuf(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+      trace_file.open(folder->file("trace.csv"), std::ios::binary);
+      trace = std::make_unique<TraceWriter>(trace_file);
+      trace->write(sim->state());
+    }
+    Progress progress("run " + scene.name, scene.steps);
+    for (std::int64_t k = 1; k <= scene.steps; ++k) {
+      sim->step();
+      if (trace) trace->write(sim->state());
+      progress.update(k);
+      if (interrupted) {
+        progress.finish();
+        std::cerr << "entrap: interrupted at step " << k << "; nothing was written\n";
+        return 130;
+      }
+    }
+    progress.finish();
+    if (trace) {
+      trace_file.close();
+      if (!trace_file) throw std::runtime_error(folder->file("trace.csv").string() + ": cannot write");
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const State& s = sim->state();
+  Json run_json;
+  run_json["entrap_version"] = version;
+  run_json["source"] = l.source;
+  run_json["seed"] = seed;
+  run_json["steps"] = scene.steps;
+  run_json["final_state_hash"] = [&] {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(state_hash(s)));
+    return std::string(buf);
+  }();
+  run_json["contacts"] = s.contacts;
+  run_json["numeric_warnings"] = s.numeric_warnings;
+  run_json["files"] = o.no_trace ? Json::array() : Json::array({"trace.csv"});
+  run_json["scenario"] = l.resolved;
+  write_json(folder->file("run.json"), run_json);
+  folder->commit();
+
+  if (!o.quiet) {
+    std::printf("entrap %s: %s, seed %llu, %lld steps, %d agents, %zu targets, controller %s\n", version,
+                scene.name.c_str(), static_cast<unsigned long long>(seed), static_cast<long long>(scene.steps),
+                s.agent_count(), s.targets.size(), l.resolved["controller"]["name"].get<std::string>().c_str());
+    // Final grouping: committed agents, and agents within 32 m, per target.
+    for (size_t k = 0; k < s.targets.size(); ++k) {
+      int committed = 0, near = 0;
+      for (int i = 0; i < s.agent_count(); ++i) {
+        committed += s.target[i] == static_cast<int>(k);
+        near += norm(s.position(i) - s.targets[k].position) < 32.0;
+      }
+      std::printf("  target %zu: %d agents committed, %d within 32 m at the last step\n", k, committed, near);
+    }
+    std::printf("  contacts held back by the integrator: %lld\n", static_cast<long long>(s.contacts));
+    std::printf("wrote %s/ (%srun.json) in %.3f s\n", folder->final_dir().string().c_str(),
+                o.no_trace ? "" : "trace.csv, ", seconds);
+  }
+  return ok;
+}
+
+}  // namespace
+
+std::function<int()> add_run(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("run", "Run a scenario (file or built-in name) and write its run folder");
+  auto o = std::make_shared<RunOptions>();
+  cmd->add_option("scenario", o->scenario, "Scenario file or built-in name (default: the paper's two-target experiment)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--steps", o->steps, "Number of steps (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)");
+  cmd->add_option("--out", o->out, "Output folder (default: runs/NAME-seedS)");
+  cmd->add_option("--threads", o->threads, "Threads for the step (0: all cores); results do not depend on it")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--search", o->search, "Neighbour search: grid, or all_pairs (the reference)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"grid", "all_pairs"}));
+  cmd->add_flag("--no-trace", o->no_trace, "Do not write trace.csv");
+  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
+  return [o] { return run(*o); };
+}
+
+}  // namespace entrap::app

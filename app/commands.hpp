@@ -1,0 +1,23 @@
+// The entrap command's subcommands, one file each.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace entrap::app {
+
+// Exit statuses of the command.
+enum Exit : int { ok = 0, internal_error = 1, bad_input = 2 };
+
+// Each subcommand registers itself and returns its action (run after parsing).
+std::function<int()> add_run(CLI::App& app);
+std::function<int()> add_validate(CLI::App& app);
+std::function<int()> add_list(CLI::App& app);
+
+// Runs `body`, turning bad-input exceptions into one line on stderr and exit 2.
+int guarded(const std::function<int()>& body);
+
+}  // namespace entrap::app

@@ -1,0 +1,55 @@
+// entrap: simulate swarms that group themselves and entrap moving targets.
+#include <cstdio>
+#include <iostream>
+
+#include "commands.hpp"
+#include "entrap/params.hpp"
+#include "entrap/state.hpp"
+#include "entrap/version.hpp"
+
+namespace entrap::app {
+
+int guarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const ScenarioError& e) {
+    std::cerr << "entrap: " << e.what() << '\n';
+    return bad_input;
+  } catch (const PlacementError& e) {
+    std::cerr << "entrap: " << e.what() << '\n';
+    return bad_input;
+  } catch (const std::exception& e) {
+    std::cerr << "entrap: " << e.what() << '\n';
+    return internal_error;
+  }
+}
+
+}  // namespace entrap::app
+
+int main(int argc, char** argv) {
+  using namespace entrap::app;
+  CLI::App app{"entrap: swarms that split into groups and entrap moving targets (AGENT method)\n"
+               "Run `entrap list` for the built-in scenarios, `entrap run` for the paper's two-target experiment."};
+  app.set_version_flag("--version", std::string("entrap ") + entrap::version);
+  app.require_subcommand(1);
+  std::function<int()> action;
+  const auto run = add_run(app);
+  const auto validate = add_validate(app);
+  const auto list = add_list(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "entrap: " << e.what() << " (see entrap --help)\n";
+    return bad_input;
+  }
+  if (app.got_subcommand("run")) return guarded(run);
+  if (app.got_subcommand("validate")) return guarded(validate);
+  if (app.got_subcommand("list")) return guarded(list);
+  return bad_input;
+}

@@ -1,0 +1,123 @@
+// The AGENT controller (Wang et al. 2022): braking curve, target approach,
+// repulsion, virtual agents for walls and obstacles, and the Seq decision.
+// Units: metres, steps; speeds in m/step, accelerations in m/step^2.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "entrap/controller.hpp"
+#include "entrap/geometry.hpp"
+
+namespace entrap {
+
+// Eq. 1: the braking curve D(r, a, p), in m/step. r in metres (distance to
+// the stopping point), a the preferred acceleration (m/step^2), p the gain
+// (1/step). 0 for r <= 0, linear r*p up to a/p, then sqrt(2ar - a^2/p^2).
+double braking_curve(double r, double a, double p);
+
+// The smallest distance r (metres) at which braking_curve(r, a, p) reaches v.
+double braking_distance(double v, double a, double p);
+
+// How the virtual-agent term of Eq. 6 is switched on.
+enum class WallForm {
+  vasarhelyi,  // whenever the velocity difference exceeds the braking curve (default)
+  literal,     // only when r_id < r_wall, as the paper writes it
+};
+
+// Parameters of one virtual-agent interaction (walls, or obstacles).
+struct VirtualAgentParams {
+  double r_wall = 8.0;    // safe distance r_wall, metres
+  double C = 1.0;         // C^d, dimensionless
+  double a = 0.8;         // a^d, m/step^2
+  double p = 0.4;         // p^d, 1/step
+  double v_shill = 4.0;   // speed of the virtual agent, m/step
+};
+
+// How N_itn, the number of agents around target n, is counted.
+enum class CountMode {
+  committed,  // other agents whose broadcast choice is n (default)
+  radius,     // other agents within count_radius of n
+};
+
+struct AgentParams {
+  // Eq. 2: target approach.
+  double v_f = 1.0;        // constant inward speed, m/step
+  double C_t = 1.0;        // C^t
+  double a_t = 0.5;        // a^t, m/step^2
+  double p_t = 0.2;        // p^t, 1/step
+  double R_entrap = 22.0;  // stopping distance from the target, metres
+  // Eq. 3: agent-agent repulsion.
+  double r_arep = 22.0;    // metres
+  double p_arep = 0.25;    // 1/step
+  // Eq. 4: agent-target repulsion (every target).
+  double r_trep = 24.0;    // metres
+  double p_trep = 0.5;     // 1/step
+  // Eq. 6: walls and obstacles.
+  WallForm wall_form = WallForm::vasarhelyi;
+  VirtualAgentParams wall;
+  VirtualAgentParams obstacle;
+  // Eq. 8: speed limit, m/step (the agent model's v_limit).
+  double v_limit = 4.0;
+  // Eqs. 9, 10: the Seq decision, a weighted sum over named factors.
+  double w_distance = 1.0;  // a: weight per metre of r_itn
+  double w_count = 20.0;    // b: weight per agent of N_itn
+  double w_priority = 0.0;  // c: weight of the priority factor (-P_n)
+  CountMode count_mode = CountMode::committed;
+  double count_radius = 32.0;  // metres, for CountMode::radius
+  double hysteresis = 0.0;     // keep the current target unless another is better by this much (0: paper)
+};
+
+// Eq. 2: approach velocity toward target at `target` for an agent at `pos`.
+Vec2 target_approach(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id);
+// Eq. 3: repulsion of agent i (at pi) from agent j (at pj); ids break the tie
+// of two agents at the same point (they are pushed apart, never NaN).
+Vec2 agent_repulsion(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j);
+// Eq. 4: repulsion of an agent at `pos` from a target at `target`.
+Vec2 target_repulsion(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id);
+// Eq. 6: the term of one virtual agent at boundary point `b` for an agent
+// with velocity `v`. Zero when inactive.
+Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const BoundaryPoint& b, Vec2 v);
+// Beyond this distance (metres) a virtual agent's term is always zero for
+// agents no faster than v_limit.
+double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit);
+
+// One factor of the Seq decision for target n, as the agent sees it.
+struct SeqFactor {
+  std::string name;
+  // Value of the factor for `target` (units: metres for distance, agents for count).
+  double (*value)(const AgentParams& P, const Observation& obs, const TargetView& target);
+};
+// The factors known to the decision, in the order of Eq. 10: distance, count, priority.
+const std::vector<SeqFactor>& seq_factors();
+
+// Eq. 9/10: Seq_n for every target, into `out` (size = targets).
+void seq_values(const AgentParams& P, const Observation& obs, std::span<double> out);
+// The Seq decision: the target with the smallest Seq (lowest id on ties),
+// kept when within the hysteresis margin. -1 when there are no targets.
+int seq_decision(const AgentParams& P, const Observation& obs);
+
+class AgentController final : public Controller {
+ public:
+  explicit AgentController(AgentParams params);
+  std::string_view name() const override { return "agent"; }
+  double sensing_range() const override { return params_.r_arep; }
+  double count_radius() const override {
+    return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0;
+  }
+  Command command(const Observation& obs, std::span<double> next_memory) const override;
+  const AgentParams& params() const { return params_; }
+  // Metres beyond which an obstacle cannot affect the command.
+  double obstacle_range() const { return obstacle_range_; }
+
+ private:
+  AgentParams params_;
+  double wall_range_;
+  double obstacle_range_;
+};
+
+// Reads AgentParams from the scenario block `controller.agent`.
+AgentParams read_agent_params(ParamReader& r, double v_limit);
+
+}  // namespace entrap

@@ -1,0 +1,93 @@
+// The controller plug-in interface. A controller is created once from its
+// scenario parameters, is immutable, and is asked for one agent's command
+// from that agent's observation (a frozen snapshot), so that every agent of
+// a step can be computed in any order and on any number of threads.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "entrap/vec2.hpp"
+
+namespace entrap {
+
+struct Scene;
+class ParamReader;
+
+// Another agent as agent i sees it.
+struct NeighbourView {
+  std::int32_t id;
+  Vec2 position;        // m
+  Vec2 velocity;        // m/step
+  std::int32_t target;  // the target it has committed to (broadcast), -1 for none
+};
+
+// A target as every agent sees it, with the step's per-target reductions.
+struct TargetView {
+  std::int32_t id;
+  Vec2 position;          // m
+  Vec2 velocity;          // m/step
+  double priority;        // larger is more important
+  std::int32_t committed; // agents whose committed target is this one (all agents)
+  std::int32_t nearby;    // agents within the controller's count_radius() of it
+};
+
+// What agent `id` observes at the start of a step.
+struct Observation {
+  std::int32_t id;
+  Vec2 position;        // m
+  Vec2 velocity;        // m/step
+  std::int32_t target;  // its own committed target from the last step, -1 at the start
+  // Other agents closer than sensing_range(), in increasing id order.
+  std::span<const NeighbourView> neighbours;
+  std::span<const TargetView> targets;
+  // The walls and obstacles (geometry is known to every agent).
+  const Scene* scene;
+  // This agent's controller memory from the last step (memory_per_agent() values).
+  std::span<const double> memory;
+};
+
+// What a controller answers for one agent.
+struct Command {
+  Vec2 velocity;        // desired velocity, m/step
+  std::int32_t target;  // committed target, -1 for none
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  // The registry name ("agent", ...).
+  virtual std::string_view name() const = 0;
+  // Other agents closer than this many metres appear in Observation::neighbours.
+  virtual double sensing_range() const = 0;
+  // Agents within this many metres of a target are counted in TargetView::nearby
+  // (0: not needed, not counted).
+  virtual double count_radius() const { return 0.0; }
+  // Number of doubles of per-agent memory kept in the state between steps.
+  virtual int memory_per_agent() const { return 0; }
+  // The command for one agent; writes its next memory to `next_memory`.
+  virtual Command command(const Observation& obs, std::span<double> next_memory) const = 0;
+};
+
+// A controller factory: reads its parameters (rejecting bad ones through the
+// reader) for the given scene's agent model.
+using ControllerFactory =
+    std::function<std::unique_ptr<Controller>(ParamReader& params, const Scene& scene)>;
+
+struct ControllerEntry {
+  std::string name;
+  std::string summary;
+  ControllerFactory create;
+};
+
+// Every registered controller, in registration order.
+const std::vector<ControllerEntry>& controller_registry();
+// The entry named `name`, or nullptr.
+const ControllerEntry* find_controller(std::string_view name);
+
+}  // namespace entrap

@@ -1,0 +1,61 @@
+// Obstacle geometry: circles and simple polygons (convex or not), with exact
+// closest-boundary-point and inside tests. Lengths in metres.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "entrap/vec2.hpp"
+
+namespace entrap {
+
+// Axis-aligned box [lo, hi].
+struct Box {
+  Vec2 lo;
+  Vec2 hi;
+  bool contains(Vec2 p) const { return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y; }
+  // Distance in metres from p to the box (0 inside).
+  double distance(Vec2 p) const;
+};
+
+struct Circle {
+  Vec2 center;
+  double radius = 0.0;  // metres, > 0
+};
+
+// A simple polygon, stored counter-clockwise once validated.
+struct Polygon {
+  std::vector<Vec2> vertices;
+};
+
+// The answer to "where is the boundary nearest to p".
+struct BoundaryPoint {
+  Vec2 point;          // closest point on the boundary, metres
+  Vec2 outward;        // unit vector from the obstacle into free space at that point
+  double distance;     // signed distance in metres: > 0 outside, < 0 inside
+};
+
+BoundaryPoint closest_boundary_point(const Circle& c, Vec2 p);
+BoundaryPoint closest_boundary_point(const Polygon& poly, Vec2 p);
+
+// True when p lies strictly inside (points on the boundary are outside).
+bool inside(const Circle& c, Vec2 p);
+bool inside(const Polygon& poly, Vec2 p);
+
+Box bounding_box(const Circle& c);
+Box bounding_box(const Polygon& poly);
+
+// Signed area in m^2: > 0 for counter-clockwise vertices.
+double signed_area(const std::vector<Vec2>& vertices);
+
+// Why a vertex list is not a usable simple polygon, or nothing when it is:
+// fewer than 3 vertices, repeated consecutive vertices, zero area, or two
+// edges that cross or touch (other than neighbours at their shared vertex).
+std::optional<std::string> polygon_defect(const std::vector<Vec2>& vertices);
+
+// Closest point to p on segment [a, b].
+Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p);
+
+}  // namespace entrap

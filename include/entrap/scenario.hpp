@@ -1,0 +1,40 @@
+// Scenario files (YAML) to an immutable Scene, with --set overrides, and the
+// scenarios built into the program.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "entrap/params.hpp"
+#include "entrap/scene.hpp"
+
+namespace entrap {
+
+struct LoadedScenario {
+  std::shared_ptr<const Scene> scene;
+  Json resolved;       // the scenario with every default filled in
+  std::string source;  // file path, or "builtin:NAME"
+};
+
+// A scenario compiled into the program.
+struct BuiltinScenario {
+  std::string name;
+  std::string_view text;  // the YAML file
+};
+const std::vector<BuiltinScenario>& builtin_scenarios();
+const BuiltinScenario* find_builtin(std::string_view name);
+// The `description` of a built-in scenario (first line of it).
+std::string builtin_description(const BuiltinScenario& b);
+
+// Parses scenario text. `file` names it in messages; `overrides` are
+// "key.path=value" strings applied before validation. Throws ScenarioError.
+LoadedScenario parse_scenario(const std::string& text, const std::string& file,
+                              const std::vector<std::string>& overrides = {});
+
+// Loads a built-in scenario by name, or a file by path. Throws ScenarioError
+// (missing file, YAML syntax, validation).
+LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides = {});
+
+}  // namespace entrap

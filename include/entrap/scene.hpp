@@ -1,0 +1,110 @@
+// The immutable scene: arena, obstacles, agent and target models, the
+// controller and its parameters. Built once from a scenario, never changed
+// by a run. Units: metres and simulation steps (speeds in m/step).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "entrap/geometry.hpp"
+
+namespace entrap {
+
+class Controller;
+
+// The arena [0, width] x [0, height] in metres, walled on all four sides.
+struct Arena {
+  double width = 250.0;
+  double height = 250.0;
+  bool contains(Vec2 p) const { return p.x >= 0.0 && p.x <= width && p.y >= 0.0 && p.y <= height; }
+  // The virtual-agent points of the four walls for an agent at p (left,
+  // right, bottom, top): the foot of the perpendicular on each wall, its
+  // inward normal, and the signed distance (negative beyond the wall).
+  std::array<BoundaryPoint, 4> wall_points(Vec2 p) const {
+    return {{{{0.0, p.y}, {1.0, 0.0}, p.x},
+             {{width, p.y}, {-1.0, 0.0}, width - p.x},
+             {{p.x, 0.0}, {0.0, 1.0}, p.y},
+             {{p.x, height}, {0.0, -1.0}, height - p.y}}};
+  }
+};
+
+struct Obstacle {
+  std::variant<Circle, Polygon> shape;
+  Box box;  // bounding box, metres
+};
+
+BoundaryPoint closest_boundary_point(const Obstacle& o, Vec2 p);
+bool inside(const Obstacle& o, Vec2 p);
+
+// How every agent moves: holonomic point with a body radius.
+struct AgentModel {
+  double radius = 0.5;   // body radius in metres, used for collision counting and placement
+  double v_limit = 4.0;  // speed limit in m/step (Eq. 8)
+  double a_max = 1.0;    // largest velocity change per step in m/step^2
+};
+
+// Where agents start: explicit positions, or `count` random points in a box
+// at least `min_spacing` metres apart and `clearance` metres from obstacles.
+struct AgentPlacement {
+  std::vector<Vec2> positions;
+  int count = 0;
+  Box region;
+  double min_spacing = 1.0;
+  double clearance = 1.0;
+};
+
+enum class TargetMotionKind { levy, stationary };
+
+// How targets wander: Levy flights (Mantegna) at a constant speed.
+struct TargetMotion {
+  TargetMotionKind kind = TargetMotionKind::levy;
+  double speed = 1.8;         // m/step
+  double beta = 1.5;          // Levy index
+  double flight_scale = 20.0; // metres per unit Mantegna step
+  double max_flight = 0.0;    // longest flight in metres (0: the arena diagonal)
+  double clearance = 5.0;     // metres kept from walls and obstacles
+};
+
+struct TargetSpec {
+  std::optional<Vec2> position;  // explicit start, or random in the region
+  double priority = 0.0;         // larger means more important
+};
+
+struct TargetPlacement {
+  std::vector<TargetSpec> targets;
+  Box region;
+};
+
+enum class NeighbourSearch { grid, all_pairs };
+
+struct Scene {
+  std::string name;
+  Arena arena;
+  std::vector<Obstacle> obstacles;
+  AgentModel agent;
+  AgentPlacement agent_placement;
+  TargetMotion target_motion;
+  TargetPlacement target_placement;
+  std::shared_ptr<const Controller> controller;
+  std::int64_t steps = 1000;  // default run length in steps
+  std::uint64_t seed = 1;     // default seed
+
+  int agent_count() const {
+    return agent_placement.positions.empty() ? agent_placement.count
+                                             : static_cast<int>(agent_placement.positions.size());
+  }
+  int target_count() const { return static_cast<int>(target_placement.targets.size()); }
+
+  // Point p is in free space: in the arena and outside every obstacle.
+  bool is_free(Vec2 p) const;
+  // Distance in metres from p to the nearest wall or obstacle boundary
+  // (negative when p is inside an obstacle or outside the arena).
+  double clearance(Vec2 p) const;
+};
+
+}  // namespace entrap

@@ -1,0 +1,71 @@
+// The changing state of a run, kept apart from the immutable Scene.
+// Agents are stored as structure of arrays for the step loop.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "entrap/random.hpp"
+#include "entrap/scene.hpp"
+
+namespace entrap {
+
+struct TargetState {
+  Vec2 position;         // m
+  Vec2 velocity;         // m/step, the displacement of the last step
+  Vec2 heading;          // unit direction of the current Levy flight
+  double remaining = 0;  // metres left of the current flight
+  Rng rng;               // this target's own motion stream
+};
+
+struct State {
+  std::int64_t step = 0;
+  // Agents, one entry per agent id.
+  std::vector<double> x, y;    // m
+  std::vector<double> vx, vy;  // m/step
+  std::vector<std::int32_t> target;  // committed target, -1 for none
+  std::vector<double> memory;  // controller memory, memory_per_agent() values per agent
+  std::vector<TargetState> targets;
+  // Times an agent's move would have left free space and was held back
+  // (a safety net of the integrator; a good controller keeps this at 0).
+  std::int64_t contacts = 0;
+  // Controller answers that were not finite and were replaced by zero.
+  std::int64_t numeric_warnings = 0;
+
+  int agent_count() const { return static_cast<int>(x.size()); }
+  Vec2 position(int i) const { return {x[i], y[i]}; }
+  Vec2 velocity(int i) const { return {vx[i], vy[i]}; }
+};
+
+// Placement that cannot be done (too many agents for the region, no free
+// spot for a target): bad input, reported at the scenario key `path`.
+class PlacementError : public std::runtime_error {
+ public:
+  PlacementError(std::string path, const std::string& message)
+      : std::runtime_error(path + ": " + message), path_(std::move(path)), message_(message) {}
+  const std::string& path() const { return path_; }
+  const std::string& message() const { return message_; }
+
+ private:
+  std::string path_;
+  std::string message_;
+};
+
+// The state at step 0 for `seed`: agents and targets placed, velocities zero.
+// Throws PlacementError when the placement cannot be done.
+State initial_state(const Scene& scene, std::uint64_t seed);
+
+// Random streams derived from a run's seed.
+enum Stream : std::uint64_t { stream_agent_placement = 1, stream_target_placement = 2, stream_target_motion = 3 };
+
+// FNV-1a 64-bit hash of every bit of the state (for determinism tests).
+std::uint64_t state_hash(const State& state);
+
+// Moves one target by one step of its motion model (Levy flight), never
+// leaving the arena or coming nearer than the motion's clearance to a wall or
+// obstacle. Depends only on the scene and the target's own stream.
+void move_target(const Scene& scene, TargetState& target);
+
+}  // namespace entrap

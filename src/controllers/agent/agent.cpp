@@ -1,0 +1,219 @@
+#include "entrap/agent.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "entrap/params.hpp"
+#include "entrap/scene.hpp"
+
+namespace entrap {
+
+namespace {
+
+constexpr double golden_angle = 2.399963229728653;
+
+// A fixed direction for a degenerate pair (same point), from ids alone.
+Vec2 tie_direction(int a, int b) {
+  const double angle = golden_angle * static_cast<double>(a * 7919 + b);
+  return {std::cos(angle), std::sin(angle)};
+}
+
+// Adds a term unless it is zero, so that skipping an inactive term and
+// adding it give the same bits (no -0 + 0 differences).
+inline void add_term(Vec2& sum, Vec2 term) {
+  if (term.x != 0.0 || term.y != 0.0) sum += term;
+}
+
+}  // namespace
+
+double braking_curve(double r, double a, double p) {
+  if (r <= 0.0) return 0.0;
+  if (r * p <= a / p) return r * p;
+  return std::sqrt(2.0 * a * r - a * a / (p * p));
+}
+
+double braking_distance(double v, double a, double p) {
+  if (v <= 0.0) return 0.0;
+  if (v <= a / p) return v / p;
+  return (v * v + a * a / (p * p)) / (2.0 * a);
+}
+
+Vec2 target_approach(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) {
+  const Vec2 d = target - pos;
+  const double r = norm(d);
+  const Vec2 dir = r > 0.0 ? d / r : tie_direction(agent_id, -1);
+  return dir * (P.v_f + P.C_t * braking_curve(r - P.R_entrap, P.a_t, P.p_t));
+}
+
+Vec2 agent_repulsion(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) {
+  const Vec2 d = pi - pj;
+  const double r = norm(d);
+  if (r >= P.r_arep) return {};
+  Vec2 dir;
+  if (r > 0.0) {
+    dir = d / r;
+  } else {
+    // Same point: the lower id goes one way, the higher the other.
+    const Vec2 t = tie_direction(std::min(i, j), std::max(i, j));
+    dir = i < j ? t : -t;
+  }
+  return dir * (P.p_arep * (P.r_arep - r));
+}
+
+Vec2 target_repulsion(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) {
+  const Vec2 d = pos - target;
+  const double r = norm(d);
+  if (r >= P.r_trep) return {};
+  const Vec2 dir = r > 0.0 ? d / r : tie_direction(agent_id, -2);
+  return dir * (P.p_trep * (P.r_trep - r));
+}
+
+Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const BoundaryPoint& b, Vec2 v) {
+  // The virtual agent moves away from the boundary at v_shill.
+  const Vec2 v_d = b.outward * V.v_shill;
+  const Vec2 diff = v_d - v;
+  const double v_id = norm(diff);
+  const Vec2 u = v_id > 0.0 ? diff / v_id : b.outward;
+  if (form == WallForm::literal) {
+    if (b.distance >= V.r_wall) return {};
+    return u * (V.C * v_id);  // D(r_id - r_wall) is 0 here
+  }
+  const double D = braking_curve(b.distance - V.r_wall, V.a, V.p);
+  if (v_id <= D) return {};
+  return u * (V.C * (v_id - D));
+}
+
+double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit) {
+  if (form == WallForm::literal) return V.r_wall;
+  // |v_i - v_d| <= v_limit + v_shill; past the distance where D reaches it, nothing acts.
+  return V.r_wall + braking_distance(v_limit + V.v_shill, V.a, V.p);
+}
+
+namespace {
+
+double factor_distance(const AgentParams&, const Observation& obs, const TargetView& t) {
+  return norm(t.position - obs.position);
+}
+
+double factor_count(const AgentParams& P, const Observation& obs, const TargetView& t) {
+  // The agent itself is not one of "the agents surrounding the target".
+  if (P.count_mode == CountMode::committed) return t.committed - (obs.target == t.id ? 1 : 0);
+  const bool self_near = norm2(t.position - obs.position) < P.count_radius * P.count_radius;
+  return t.nearby - (self_near ? 1 : 0);
+}
+
+double factor_priority(const AgentParams&, const Observation&, const TargetView& t) { return -t.priority; }
+
+double seq_one(const AgentParams& P, const Observation& obs, const TargetView& t) {
+  double s = 0.0;
+  if (P.w_distance != 0.0) s += P.w_distance * factor_distance(P, obs, t);
+  if (P.w_count != 0.0) s += P.w_count * factor_count(P, obs, t);
+  if (P.w_priority != 0.0) s += P.w_priority * factor_priority(P, obs, t);
+  return s;
+}
+
+}  // namespace
+
+const std::vector<SeqFactor>& seq_factors() {
+  static const std::vector<SeqFactor> factors = {
+      {"distance", factor_distance}, {"count", factor_count}, {"priority", factor_priority}};
+  return factors;
+}
+
+void seq_values(const AgentParams& P, const Observation& obs, std::span<double> out) {
+  for (size_t n = 0; n < obs.targets.size(); ++n) out[n] = seq_one(P, obs, obs.targets[n]);
+}
+
+int seq_decision(const AgentParams& P, const Observation& obs) {
+  int best = -1;
+  double best_seq = std::numeric_limits<double>::infinity();
+  double current_seq = std::numeric_limits<double>::infinity();
+  for (const TargetView& t : obs.targets) {
+    const double s = seq_one(P, obs, t);
+    if (t.id == obs.target) current_seq = s;
+    if (best < 0 || s < best_seq) {
+      best = t.id;
+      best_seq = s;
+    }
+  }
+  // Hysteresis: stay unless another target is better by more than the margin.
+  if (P.hysteresis > 0.0 && obs.target >= 0 && best != obs.target && best_seq > current_seq - P.hysteresis)
+    return obs.target;
+  return best;
+}
+
+AgentController::AgentController(AgentParams params)
+    : params_(params),
+      wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
+      obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
+
+Command AgentController::command(const Observation& obs, std::span<double>) const {
+  const AgentParams& P = params_;
+  const Vec2 p = obs.position;
+  Vec2 v{};
+  // Eq. 5: repulsion from neighbours (in id order) and from every target.
+  for (const NeighbourView& nb : obs.neighbours) add_term(v, agent_repulsion(P, p, nb.position, obs.id, nb.id));
+  for (const TargetView& t : obs.targets) add_term(v, target_repulsion(P, p, t.position, obs.id));
+  // Eqs. 9, 2: choose a target, approach it.
+  const int chosen = seq_decision(P, obs);
+  if (chosen >= 0) add_term(v, target_approach(P, p, obs.targets[chosen].position, obs.id));
+  // Eq. 6: one virtual agent per wall and per obstacle within range.
+  for (const BoundaryPoint& b : obs.scene->arena.wall_points(p))
+    if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
+  for (const Obstacle& o : obs.scene->obstacles) {
+    if (o.box.distance(p) >= obstacle_range_) continue;
+    const BoundaryPoint b = closest_boundary_point(o, p);
+    if (b.distance < obstacle_range_) add_term(v, virtual_agent_term(P.obstacle, P.wall_form, b, obs.velocity));
+  }
+  // Eq. 8: clip the speed, keep the direction.
+  return {clip_norm(v, P.v_limit), chosen};
+}
+
+namespace {
+
+VirtualAgentParams read_virtual(ParamReader r, const VirtualAgentParams& d) {
+  VirtualAgentParams v;
+  v.r_wall = r.number("r_wall", d.r_wall, Range::non_negative());
+  v.C = r.number("C_d", d.C, Range::non_negative());
+  v.a = r.number("a_d", d.a, Range::positive());
+  v.p = r.number("p_d", d.p, Range::positive());
+  v.v_shill = r.number("v_shill", d.v_shill, Range::non_negative());
+  r.finish();
+  return v;
+}
+
+}  // namespace
+
+AgentParams read_agent_params(ParamReader& r, double v_limit) {
+  AgentParams P;
+  P.v_limit = v_limit;
+  P.v_f = r.number("v_f", P.v_f, Range::non_negative());
+  P.C_t = r.number("C_t", P.C_t, Range::non_negative());
+  P.a_t = r.number("a_t", P.a_t, Range::positive());
+  P.p_t = r.number("p_t", P.p_t, Range::positive());
+  P.R_entrap = r.number("R_entrap", P.R_entrap, Range::non_negative());
+  P.r_arep = r.number("r_arep", P.r_arep, Range::non_negative());
+  P.p_arep = r.number("p_arep", P.p_arep, Range::non_negative());
+  P.r_trep = r.number("r_trep", P.r_trep, Range::non_negative());
+  P.p_trep = r.number("p_trep", P.p_trep, Range::non_negative());
+  P.wall_form = r.choice("wall_form", "vasarhelyi", {"vasarhelyi", "literal"}) == "literal" ? WallForm::literal
+                                                                                             : WallForm::vasarhelyi;
+  P.wall = read_virtual(r.child("wall"), P.wall);
+  P.obstacle = read_virtual(r.child("obstacle"), P.wall);
+  ParamReader d = r.child("decision");
+  ParamReader w = d.child("weights");
+  P.w_distance = w.number("distance", P.w_distance, Range::any());
+  P.w_count = w.number("count", P.w_count, Range::any());
+  P.w_priority = w.number("priority", P.w_priority, Range::any());
+  w.finish();
+  P.count_mode = d.choice("count_mode", "committed", {"committed", "radius"}) == "radius" ? CountMode::radius
+                                                                                         : CountMode::committed;
+  P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
+  P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
+  d.finish();
+  r.finish();
+  return P;
+}
+
+}  // namespace entrap

@@ -1,0 +1,150 @@
+#include "entrap/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace entrap {
+
+double Box::distance(Vec2 p) const {
+  const double dx = std::max({lo.x - p.x, 0.0, p.x - hi.x});
+  const double dy = std::max({lo.y - p.y, 0.0, p.y - hi.y});
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+BoundaryPoint closest_boundary_point(const Circle& c, Vec2 p) {
+  const Vec2 d = p - c.center;
+  const double r = norm(d);
+  // At the very centre every direction is nearest: +x, fixed for determinism.
+  const Vec2 out = r > 0.0 ? d / r : Vec2{1.0, 0.0};
+  return {c.center + out * c.radius, out, r - c.radius};
+}
+
+bool inside(const Circle& c, Vec2 p) { return norm2(p - c.center) < c.radius * c.radius; }
+
+Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p) {
+  const Vec2 ab = b - a;
+  const double len2 = norm2(ab);
+  if (len2 <= 0.0) return a;
+  const double t = std::clamp(dot(p - a, ab) / len2, 0.0, 1.0);
+  return a + ab * t;
+}
+
+bool inside(const Polygon& poly, Vec2 p) {
+  // Even-odd crossing test on a horizontal ray; a point on an edge is outside.
+  const auto& v = poly.vertices;
+  const size_t n = v.size();
+  bool in = false;
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2 a = v[j];
+    const Vec2 b = v[i];
+    if (closest_point_on_segment(a, b, p) == p) return false;
+    if ((a.y > p.y) != (b.y > p.y)) {
+      const double xc = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
+      if (p.x < xc) in = !in;
+    }
+  }
+  return in;
+}
+
+BoundaryPoint closest_boundary_point(const Polygon& poly, Vec2 p) {
+  const auto& v = poly.vertices;
+  const size_t n = v.size();
+  double best = std::numeric_limits<double>::infinity();
+  Vec2 best_point = v[0];
+  size_t best_edge = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 q = closest_point_on_segment(v[i], v[(i + 1) % n], p);
+    const double d2 = norm2(p - q);
+    if (d2 < best) {
+      best = d2;
+      best_point = q;
+      best_edge = i;
+    }
+  }
+  const double dist = std::sqrt(best);
+  const bool in = inside(poly, p);
+  // Outward direction: away from the boundary point when outside, toward it
+  // when inside; on the boundary itself, the edge's outward normal (CCW order).
+  Vec2 out;
+  if (dist > 0.0) {
+    out = (in ? best_point - p : p - best_point) / dist;
+  } else {
+    const Vec2 e = v[(best_edge + 1) % n] - v[best_edge];
+    out = unit_or(Vec2{e.y, -e.x}, Vec2{1.0, 0.0});
+  }
+  return {best_point, out, in ? -dist : dist};
+}
+
+Box bounding_box(const Circle& c) {
+  return {c.center - Vec2{c.radius, c.radius}, c.center + Vec2{c.radius, c.radius}};
+}
+
+Box bounding_box(const Polygon& poly) {
+  Box b{poly.vertices[0], poly.vertices[0]};
+  for (const Vec2 q : poly.vertices) {
+    b.lo = {std::min(b.lo.x, q.x), std::min(b.lo.y, q.y)};
+    b.hi = {std::max(b.hi.x, q.x), std::max(b.hi.y, q.y)};
+  }
+  return b;
+}
+
+double signed_area(const std::vector<Vec2>& v) {
+  double a = 0.0;
+  for (size_t i = 0, n = v.size(); i < n; ++i) a += cross(v[i], v[(i + 1) % n]);
+  return 0.5 * a;
+}
+
+namespace {
+
+// Orientation of c relative to line ab: +1 left, -1 right, 0 collinear.
+int orient(Vec2 a, Vec2 b, Vec2 c) {
+  const double o = cross(b - a, c - a);
+  return (o > 0.0) - (o < 0.0);
+}
+
+bool on_segment(Vec2 a, Vec2 b, Vec2 p) {
+  return std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= p.y &&
+         p.y <= std::max(a.y, b.y);
+}
+
+// Closed segments [a,b] and [c,d] share at least one point.
+bool segments_touch(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
+  const int o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
+  if (o1 != o2 && o3 != o4) return true;
+  return (o1 == 0 && on_segment(a, b, c)) || (o2 == 0 && on_segment(a, b, d)) ||
+         (o3 == 0 && on_segment(c, d, a)) || (o4 == 0 && on_segment(c, d, b));
+}
+
+}  // namespace
+
+std::optional<std::string> polygon_defect(const std::vector<Vec2>& v) {
+  const size_t n = v.size();
+  if (n < 3) return "a polygon needs at least 3 vertices, got " + std::to_string(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (v[i] == v[(i + 1) % n]) return "vertices " + std::to_string(i) + " and " + std::to_string((i + 1) % n) + " coincide";
+  }
+  if (std::abs(signed_area(v)) <= 1e-12) return "the polygon has zero area (degenerate)";
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 a = v[i], b = v[(i + 1) % n];
+    for (size_t j = i + 1; j < n; ++j) {
+      const Vec2 c = v[j], d = v[(j + 1) % n];
+      const bool next = j == i + 1;
+      const bool wrap = i == 0 && j == n - 1;
+      if (next || wrap) {
+        // Neighbours share one vertex; they must not fold back onto each other.
+        const Vec2 shared = next ? b : a;
+        const Vec2 p = next ? a : b;
+        const Vec2 q = next ? d : c;
+        if (orient(p, shared, q) == 0 && dot(p - shared, q - shared) > 0.0)
+          return "edges " + std::to_string(i) + " and " + std::to_string(j) + " fold back onto each other";
+        continue;
+      }
+      if (segments_touch(a, b, c, d))
+        return "edges " + std::to_string(i) + " and " + std::to_string(j) + " intersect (self-intersecting polygon)";
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace entrap

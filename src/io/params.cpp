@@ -1,0 +1,310 @@
+#include "entrap/params.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace entrap {
+
+namespace {
+
+std::string format_error(const std::string& file, int line, int column, const std::string& path,
+                         const std::string& message) {
+  std::ostringstream os;
+  os << file;
+  if (line > 0) os << ':' << line << ':' << column;
+  os << ": ";
+  if (!path.empty()) os << path << ": ";
+  os << message;
+  return os.str();
+}
+
+std::string number_text(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+std::string shown(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a map";
+  return "nothing";
+}
+
+size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string join(const std::vector<std::string>& words) {
+  std::string s;
+  for (const auto& w : words) s += (s.empty() ? "" : ", ") + w;
+  return s;
+}
+
+}  // namespace
+
+ScenarioError::ScenarioError(std::string file, int line, int column, std::string path, std::string message)
+    : std::runtime_error(format_error(file, line, column, path, message)),
+      file_(std::move(file)),
+      line_(line),
+      column_(column),
+      path_(std::move(path)),
+      message_(std::move(message)) {}
+
+bool Range::contains(double v) const {
+  if (lo_open ? !(v > lo) : !(v >= lo)) return false;
+  if (hi_open ? !(v < hi) : !(v <= hi)) return false;
+  return true;
+}
+
+std::string Range::describe() const {
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  if (has_lo && has_hi) return std::string("in ") + (lo_open ? "(" : "[") + number_text(lo) + ", " + number_text(hi) + (hi_open ? ")" : "]");
+  if (has_lo) return std::string(lo_open ? "> " : ">= ") + number_text(lo);
+  if (has_hi) return std::string(hi_open ? "< " : "<= ") + number_text(hi);
+  return "a finite number";
+}
+
+std::string closest_word(std::string_view word, const std::vector<std::string>& candidates) {
+  std::string best;
+  size_t best_d = std::max<size_t>(2, word.size() / 3) + 1;
+  for (const auto& c : candidates) {
+    const size_t d = edit_distance(word, c);
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+ParamReader::ParamReader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source,
+                         Json* out)
+    : node_(std::move(node)), path_(std::move(path)), source_(std::move(source)), out_(out) {
+  if (out_ && !out_->is_object()) *out_ = Json::object();
+  if (node_ && !node_.IsNull() && !node_.IsMap()) fail_at(node_, "", "expected a map of keys, got " + shown(node_));
+}
+
+std::string ParamReader::path_of(std::string_view key) const {
+  if (key.empty()) return path_;
+  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+void ParamReader::fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const {
+  const std::string path = path_of(key);
+  // A value given with --set has no place in the file: name the option instead.
+  for (const auto& o : source_->overridden) {
+    if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0)
+      throw ScenarioError("--set " + o, 0, 0, path, message);
+  }
+  int line = 0, column = 0;
+  if (at) {
+    const YAML::Mark m = at.Mark();
+    if (!m.is_null()) {
+      line = m.line + 1;
+      column = m.column + 1;
+    }
+  }
+  throw ScenarioError(source_->file, line, column, path, message);
+}
+
+void ParamReader::fail(std::string_view key, const std::string& message) const {
+  YAML::Node at = node_;
+  if (!key.empty() && node_ && node_.IsMap() && node_[std::string(key)]) at = node_[std::string(key)];
+  fail_at(at, key, message);
+}
+
+YAML::Node ParamReader::value(std::string_view key) {
+  known_.insert(std::string(key));
+  if (!node_ || !node_.IsMap()) return YAML::Node();
+  // A const lookup does not insert the key into the map.
+  const YAML::Node& cnode = node_;
+  return cnode[std::string(key)];
+}
+
+bool ParamReader::has(std::string_view key) {
+  const YAML::Node v = value(key);
+  return v.IsDefined() && !v.IsNull();
+}
+
+double ParamReader::as_number(const YAML::Node& n, std::string_view key, Range range) const {
+  if (!n.IsScalar()) fail_at(n, key, "expected a number " + range.describe() + ", got " + shown(n));
+  double v = 0.0;
+  try {
+    v = n.as<double>();
+  } catch (const YAML::Exception&) {
+    fail_at(n, key, "expected a number " + range.describe() + ", got " + shown(n));
+  }
+  if (!std::isfinite(v)) fail_at(n, key, "must be a finite number " + range.describe() + ", got " + n.Scalar());
+  if (!range.contains(v)) fail_at(n, key, "must be " + range.describe() + ", got " + n.Scalar());
+  return v;
+}
+
+double ParamReader::number(std::string_view key, double def, Range range) {
+  const YAML::Node n = value(key);
+  const double v = (n.IsDefined() && !n.IsNull()) ? as_number(n, key, range) : def;
+  if (out_) (*out_)[std::string(key)] = v;
+  return v;
+}
+
+double ParamReader::number(std::string_view key, Range range) {
+  const YAML::Node n = value(key);
+  if (!n.IsDefined() || n.IsNull()) fail_at(node_, key, "is required: a number " + range.describe());
+  const double v = as_number(n, key, range);
+  if (out_) (*out_)[std::string(key)] = v;
+  return v;
+}
+
+std::int64_t ParamReader::integer(std::string_view key, std::int64_t def, std::int64_t lo, std::int64_t hi) {
+  const YAML::Node n = value(key);
+  std::int64_t v = def;
+  const std::string allowed = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  if (n.IsDefined() && !n.IsNull()) {
+    if (!n.IsScalar()) fail_at(n, key, "expected " + allowed + ", got " + shown(n));
+    try {
+      v = n.as<std::int64_t>();
+    } catch (const YAML::Exception&) {
+      fail_at(n, key, "expected " + allowed + ", got " + shown(n));
+    }
+    if (v < lo || v > hi) fail_at(n, key, "must be " + allowed + ", got " + n.Scalar());
+  }
+  if (out_) (*out_)[std::string(key)] = v;
+  return v;
+}
+
+bool ParamReader::boolean(std::string_view key, bool def) {
+  const YAML::Node n = value(key);
+  bool v = def;
+  if (n.IsDefined() && !n.IsNull()) {
+    try {
+      if (!n.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
+      v = n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail_at(n, key, "expected true or false, got " + shown(n));
+    }
+  }
+  if (out_) (*out_)[std::string(key)] = v;
+  return v;
+}
+
+std::string ParamReader::text(std::string_view key, std::string def) {
+  const YAML::Node n = value(key);
+  std::string v = std::move(def);
+  if (n.IsDefined() && !n.IsNull()) {
+    if (!n.IsScalar()) fail_at(n, key, "expected a text, got " + shown(n));
+    v = n.Scalar();
+  }
+  if (out_) (*out_)[std::string(key)] = v;
+  return v;
+}
+
+std::string ParamReader::choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
+  const YAML::Node n = value(key);
+  std::string v = std::move(def);
+  if (n.IsDefined() && !n.IsNull()) {
+    if (!n.IsScalar()) fail_at(n, key, "expected one of " + join(allowed) + ", got " + shown(n));
+    v = n.Scalar();
+    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      const std::string near = closest_word(v, allowed);
+      fail_at(n, key,
+              "unknown value '" + v + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
+                  " (allowed: " + join(allowed) + ")");
+    }
+  }
+  if (out_) (*out_)[std::string(key)] = v;
+  return v;
+}
+
+Vec2 ParamReader::point(std::string_view key) {
+  const YAML::Node n = value(key);
+  if (!n.IsDefined() || n.IsNull()) fail_at(node_, key, "is required: a point [x, y] in metres");
+  if (!n.IsSequence() || n.size() != 2) fail_at(n, key, "expected a point [x, y] in metres, got " + shown(n));
+  const Vec2 p{as_number(n[0], key, Range::any()), as_number(n[1], key, Range::any())};
+  if (out_) (*out_)[std::string(key)] = {p.x, p.y};
+  return p;
+}
+
+std::vector<Vec2> ParamReader::points(std::string_view key) {
+  const YAML::Node n = value(key);
+  std::vector<Vec2> ps;
+  if (!n.IsDefined() || n.IsNull()) return ps;
+  if (!n.IsSequence()) fail_at(n, key, "expected a list of points [[x, y], ...], got " + shown(n));
+  Json arr = Json::array();
+  for (size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node q = n[i];
+    const std::string item = std::string(key) + "[" + std::to_string(i) + "]";
+    if (!q.IsSequence() || q.size() != 2) fail_at(q, item, "expected a point [x, y] in metres, got " + shown(q));
+    ps.push_back({as_number(q[0], item, Range::any()), as_number(q[1], item, Range::any())});
+    arr.push_back({ps.back().x, ps.back().y});
+  }
+  if (out_) (*out_)[std::string(key)] = arr;
+  return ps;
+}
+
+std::vector<double> ParamReader::numbers(std::string_view key, Range range) {
+  const YAML::Node n = value(key);
+  std::vector<double> vs;
+  if (!n.IsDefined() || n.IsNull()) return vs;
+  if (!n.IsSequence()) fail_at(n, key, "expected a list of numbers, got " + shown(n));
+  for (size_t i = 0; i < n.size(); ++i)
+    vs.push_back(as_number(n[i], std::string(key) + "[" + std::to_string(i) + "]", range));
+  if (out_) (*out_)[std::string(key)] = vs;
+  return vs;
+}
+
+ParamReader ParamReader::child(std::string_view key) {
+  const YAML::Node n = value(key);
+  Json* sub = out_ ? &(*out_)[std::string(key)] : nullptr;
+  if (n.IsDefined() && !n.IsNull() && !n.IsMap())
+    fail_at(n, key, "expected a map of keys, got " + shown(n));
+  return ParamReader(n.IsDefined() ? n : YAML::Node(), path_of(key), source_, sub);
+}
+
+std::vector<ParamReader> ParamReader::children(std::string_view key) {
+  const YAML::Node n = value(key);
+  std::vector<ParamReader> items;
+  if (!n.IsDefined() || n.IsNull()) return items;
+  if (!n.IsSequence()) fail_at(n, key, "expected a list, got " + shown(n));
+  Json* arr = nullptr;
+  if (out_) {
+    (*out_)[std::string(key)] = Json::array();
+    arr = &(*out_)[std::string(key)];
+    for (size_t i = 0; i < n.size(); ++i) arr->push_back(Json::object());
+  }
+  for (size_t i = 0; i < n.size(); ++i) {
+    const std::string item = path_of(key) + "[" + std::to_string(i) + "]";
+    if (!n[i].IsMap()) {
+      ParamReader self(YAML::Node(), path_, source_, nullptr);
+      self.fail_at(n[i], std::string(key) + "[" + std::to_string(i) + "]", "expected a map of keys, got " + shown(n[i]));
+    }
+    items.emplace_back(n[i], item, source_, arr ? &(*arr)[i] : nullptr);
+  }
+  return items;
+}
+
+void ParamReader::finish() {
+  if (!node_ || !node_.IsMap()) return;
+  std::vector<std::string> allowed(known_.begin(), known_.end());
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const std::string k = it->first.Scalar();
+    if (known_.count(k)) continue;
+    const std::string near = closest_word(k, allowed);
+    fail_at(it->first, k,
+            "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") +
+                " (allowed here: " + join(allowed) + ")");
+  }
+}
+
+}  // namespace entrap

@@ -1,0 +1,274 @@
+#include "entrap/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "entrap/controller.hpp"
+
+namespace entrap {
+
+namespace {
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// Applies one "a.b.c=value" override to the YAML tree; returns the key path.
+std::string apply_override(YAML::Node& root, const std::string& spec) {
+  const size_t eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError("--set " + spec, 0, 0, "", "expected key.path=value (for example agents.count=20)");
+  const std::string path = spec.substr(0, eq);
+  const std::string text = spec.substr(eq + 1);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError("--set " + path, 0, 0, path, "the value is not valid YAML: " + e.msg);
+  }
+  std::vector<std::string> keys;
+  std::stringstream ss(path);
+  for (std::string k; std::getline(ss, k, '.');) {
+    if (k.empty()) throw ScenarioError("--set " + path, 0, 0, path, "empty key in the path");
+    keys.push_back(k);
+  }
+  YAML::Node cur = root;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const std::string& k = keys[i];
+    const bool last = i + 1 == keys.size();
+    if (cur.IsSequence()) {
+      char* end = nullptr;
+      const long idx = std::strtol(k.c_str(), &end, 10);
+      if (*end != '\0' || idx < 0 || static_cast<size_t>(idx) >= cur.size())
+        throw ScenarioError("--set " + path, 0, 0, path,
+                            "'" + k + "' is not an index of the list (it has " + std::to_string(cur.size()) + " items)");
+      if (last) {
+        cur[static_cast<size_t>(idx)] = value;
+        return path;
+      }
+      YAML::Node next = cur[static_cast<size_t>(idx)];
+      cur.reset(next);
+      continue;
+    }
+    if (cur.IsScalar())
+      throw ScenarioError("--set " + path, 0, 0, path, "'" + keys[i - 1] + "' holds a value, not a map of keys");
+    if (last) {
+      cur[k] = value;
+      return path;
+    }
+    YAML::Node next = cur[k];
+    cur.reset(next);
+  }
+  return path;
+}
+
+Box read_region(ParamReader& parent, const char* key, const Arena& arena, Box def) {
+  if (!parent.has(key)) {
+    parent.child(key);  // records nothing read; fill the default below
+    return def;
+  }
+  ParamReader r = parent.child(key);
+  const Vec2 lo = r.point("min");
+  const Vec2 hi = r.point("max");
+  r.finish();
+  if (!(lo.x < hi.x && lo.y < hi.y)) r.fail("max", "must be above and to the right of min (the region is empty)");
+  if (lo.x < 0 || lo.y < 0 || hi.x > arena.width || hi.y > arena.height)
+    r.fail("", "the region must lie inside the arena [0, " + fmt(arena.width) + "] x [0, " + fmt(arena.height) + "]");
+  return {lo, hi};
+}
+
+void record_region(Json& out, Box b) {
+  out = {{"min", {b.lo.x, b.lo.y}}, {"max", {b.hi.x, b.hi.y}}};
+}
+
+Obstacle read_obstacle(ParamReader& r, const Arena& arena) {
+  const bool circle = r.has("circle");
+  const bool polygon = r.has("polygon");
+  if (circle == polygon) r.fail("", "an obstacle is exactly one of 'circle: {center: [x, y], radius: r}' or 'polygon: [[x, y], ...]'");
+  Obstacle o;
+  if (circle) {
+    ParamReader c = r.child("circle");
+    Circle shape{c.point("center"), c.number("radius", Range::positive())};
+    c.finish();
+    o.shape = shape;
+    o.box = bounding_box(shape);
+  } else {
+    std::vector<Vec2> v = r.points("polygon");
+    if (const auto defect = polygon_defect(v)) r.fail("polygon", *defect);
+    if (signed_area(v) < 0.0) std::reverse(v.begin(), v.end());
+    Polygon shape{v};
+    o.box = bounding_box(shape);
+    o.shape = std::move(shape);
+  }
+  r.finish();
+  if (o.box.lo.x < 0 || o.box.lo.y < 0 || o.box.hi.x > arena.width || o.box.hi.y > arena.height)
+    r.fail(circle ? "circle" : "polygon", "the obstacle reaches outside the arena [0, " + fmt(arena.width) + "] x [0, " +
+                                              fmt(arena.height) + "]");
+  return o;
+}
+
+void read_agents(ParamReader r, Scene& s) {
+  AgentModel& m = s.agent;
+  m.radius = r.number("radius", m.radius, Range::positive());
+  m.v_limit = r.number("v_limit", m.v_limit, Range::positive());
+  m.a_max = r.number("a_max", m.a_max, Range::positive());
+  AgentPlacement& pl = s.agent_placement;
+  const bool explicit_positions = r.has("positions");
+  if (explicit_positions && r.has("count"))
+    r.fail("count", "give either count (random placement) or positions, not both");
+  if (explicit_positions) {
+    pl.positions = r.points("positions");
+    if (pl.positions.empty()) r.fail("positions", "must list at least one agent position");
+    r.allow("count");
+  } else {
+    pl.count = static_cast<int>(r.integer("count", 12, 1, 100000000));
+  }
+  pl.region = read_region(r, "region", s.arena, {{0, 0}, {s.arena.width, s.arena.height}});
+  pl.min_spacing = r.number("min_spacing", std::max(2.0, 4.0 * m.radius), Range::non_negative());
+  pl.clearance = r.number("clearance", 2.0, Range::non_negative());
+  r.finish();
+}
+
+void read_targets(ParamReader r, Scene& s, Json& out) {
+  TargetMotion& m = s.target_motion;
+  TargetPlacement& pl = s.target_placement;
+  const std::string motion = r.choice("motion", "levy", {"levy", "stationary"});
+  m.kind = motion == "levy" ? TargetMotionKind::levy : TargetMotionKind::stationary;
+  m.speed = r.number("speed", m.speed, Range::non_negative());
+  m.beta = r.number("beta", m.beta, {0.0, 2.0, true, true});
+  m.flight_scale = r.number("flight_scale", m.flight_scale, Range::positive());
+  m.max_flight = r.number("max_flight", m.max_flight, Range::non_negative());
+  m.clearance = r.number("clearance", m.clearance, Range::non_negative());
+  if (m.kind == TargetMotionKind::levy && m.clearance < 0.5 * m.speed)
+    r.fail("clearance", "must be at least half of targets.speed (" + fmt(0.5 * m.speed) +
+                            " m) so that no step can cross a thin obstacle, got " + fmt(m.clearance));
+  if (m.max_flight > 0.0 && m.max_flight < m.speed)
+    r.fail("max_flight", "must be 0 (the arena diagonal) or at least targets.speed (" + fmt(m.speed) + " m), got " + fmt(m.max_flight));
+  std::vector<Vec2> positions;
+  const bool explicit_positions = r.has("positions");
+  int count = 0;
+  if (explicit_positions && r.has("count")) r.fail("count", "give either count (random placement) or positions, not both");
+  if (explicit_positions) {
+    positions = r.points("positions");
+    if (positions.empty()) r.fail("positions", "must list at least one target position");
+    count = static_cast<int>(positions.size());
+    r.allow("count");
+  } else {
+    count = static_cast<int>(r.integer("count", 1, 1, 10000));
+  }
+  std::vector<double> priorities = r.numbers("priorities", Range::any());
+  if (!priorities.empty() && static_cast<int>(priorities.size()) != count)
+    r.fail("priorities", "must have one value per target (" + std::to_string(count) + "), got " + std::to_string(priorities.size()));
+  if (priorities.empty()) {
+    priorities.assign(count, 0.0);
+    out["priorities"] = priorities;
+  }
+  pl.region = read_region(r, "region", s.arena, {{0, 0}, {s.arena.width, s.arena.height}});
+  record_region(out["region"], pl.region);
+  r.finish();
+  for (int k = 0; k < count; ++k) {
+    TargetSpec t;
+    if (explicit_positions) t.position = positions[k];
+    t.priority = priorities[k];
+    pl.targets.push_back(t);
+  }
+}
+
+void read_controller(ParamReader r, Scene& s) {
+  std::vector<std::string> names;
+  for (const auto& e : controller_registry()) names.push_back(e.name);
+  const std::string chosen = r.choice("name", "agent", names);
+  // Every controller block present is validated; the chosen one is also
+  // resolved with all its defaults.
+  for (const auto& e : controller_registry()) {
+    if (e.name != chosen && !r.has(e.name)) continue;
+    ParamReader block = r.child(e.name);
+    auto c = e.create(block, s);
+    if (e.name == chosen) s.controller = std::move(c);
+  }
+  r.finish();
+}
+
+}  // namespace
+
+LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(file, e.mark.line + 1, e.mark.column + 1, "", "YAML syntax error: " + e.msg);
+  }
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  auto source = std::make_shared<SourceInfo>();
+  source->file = file;
+  for (const auto& o : overrides) source->overridden.insert(apply_override(root, o));
+
+  LoadedScenario out;
+  auto scene = std::make_shared<Scene>();
+  Scene& s = *scene;
+  ParamReader top(root, "", source, &out.resolved);
+  s.name = top.text("name", std::filesystem::path(file).stem().string());
+  top.text("description", "");
+  s.steps = top.integer("steps", 1000, 1, 1000000000);
+  s.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+  {
+    ParamReader a = top.child("arena");
+    s.arena.width = a.number("width", 250.0, Range::positive());
+    s.arena.height = a.number("height", 250.0, Range::positive());
+    a.finish();
+  }
+  for (ParamReader& o : top.children("obstacles")) s.obstacles.push_back(read_obstacle(o, s.arena));
+  if (!top.has("obstacles")) out.resolved["obstacles"] = Json::array();
+  read_agents(top.child("agents"), s);
+  record_region(out.resolved["agents"]["region"], s.agent_placement.region);
+  read_targets(top.child("targets"), s, out.resolved["targets"]);
+  read_controller(top.child("controller"), s);
+  top.finish();
+  out.scene = scene;
+  out.source = file;
+  return out;
+}
+
+LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides) {
+  if (const BuiltinScenario* b = find_builtin(name_or_path)) {
+    LoadedScenario l = parse_scenario(std::string(b->text), "builtin:" + b->name, overrides);
+    return l;
+  }
+  std::ifstream in(name_or_path, std::ios::binary);
+  if (!in) {
+    std::vector<std::string> names;
+    for (const auto& b : builtin_scenarios()) names.push_back(b.name);
+    const std::string near = closest_word(name_or_path, names);
+    throw ScenarioError(name_or_path, 0, 0, "",
+                        "no such file or built-in scenario" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") +
+                            " (see `entrap list`)");
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_scenario(ss.str(), name_or_path, overrides);
+}
+
+const BuiltinScenario* find_builtin(std::string_view name) {
+  for (const auto& b : builtin_scenarios())
+    if (b.name == name) return &b;
+  return nullptr;
+}
+
+std::string builtin_description(const BuiltinScenario& b) {
+  try {
+    const YAML::Node n = YAML::Load(std::string(b.text));
+    if (n["description"]) {
+      std::string d = n["description"].Scalar();
+      return d.substr(0, d.find('\n'));
+    }
+  } catch (const YAML::Exception&) {
+  }
+  return "";
+}
+
+}  // namespace entrap

@@ -1,0 +1,211 @@
+#include "entrap/state.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numbers>
+#include <unordered_map>
+
+#include "entrap/controller.hpp"
+
+namespace entrap {
+
+namespace {
+
+// Coverage at which random sequential placement of disks jams (about 0.547).
+constexpr double jamming_coverage = 0.547;
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// A hash grid of already placed agents, for the spacing test.
+class SpacingGrid {
+ public:
+  explicit SpacingGrid(double cell) : cell_(cell) {}
+  bool far_from_all(Vec2 p, double spacing) const {
+    const auto [cx, cy] = cell_of(p);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy) {
+        const auto it = cells_.find(key(cx + dx, cy + dy));
+        if (it == cells_.end()) continue;
+        for (const Vec2 q : it->second)
+          if (norm2(q - p) < spacing * spacing) return false;
+      }
+    return true;
+  }
+  void add(Vec2 p) {
+    const auto [cx, cy] = cell_of(p);
+    cells_[key(cx, cy)].push_back(p);
+  }
+
+ private:
+  std::pair<std::int64_t, std::int64_t> cell_of(Vec2 p) const {
+    return {static_cast<std::int64_t>(std::floor(p.x / cell_)), static_cast<std::int64_t>(std::floor(p.y / cell_))};
+  }
+  static std::uint64_t key(std::int64_t x, std::int64_t y) {
+    return (static_cast<std::uint64_t>(x) << 32) ^ static_cast<std::uint64_t>(y & 0xffffffff);
+  }
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<Vec2>> cells_;
+};
+
+void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
+  const AgentPlacement& pl = scene.agent_placement;
+  const int n = scene.agent_count();
+  std::vector<Vec2> pos;
+  pos.reserve(n);
+  if (!pl.positions.empty()) {
+    // Explicit positions are checked, never moved.
+    const double spacing = 2.0 * scene.agent.radius;
+    SpacingGrid grid(std::max(spacing, 1e-3));
+    for (int i = 0; i < n; ++i) {
+      const Vec2 p = pl.positions[i];
+      const std::string key = "agents.positions[" + std::to_string(i) + "]";
+      if (!scene.arena.contains(p)) throw PlacementError(key, "point (" + fmt(p.x) + ", " + fmt(p.y) + ") is outside the arena");
+      if (!scene.is_free(p)) throw PlacementError(key, "point (" + fmt(p.x) + ", " + fmt(p.y) + ") is inside an obstacle");
+      if (!grid.far_from_all(p, spacing))
+        throw PlacementError(key, "agent overlaps an earlier agent (bodies of radius " + fmt(scene.agent.radius) + " m)");
+      grid.add(p);
+      pos.push_back(p);
+    }
+  } else {
+    const Box r = pl.region;
+    const double area = (r.hi.x - r.lo.x) * (r.hi.y - r.lo.y);
+    const double disk = std::numbers::pi * 0.25 * pl.min_spacing * pl.min_spacing;
+    const double holds = std::floor(jamming_coverage * area / std::max(disk, 1e-300));
+    if (pl.min_spacing > 0.0 && n > holds)
+      throw PlacementError("agents.count", std::to_string(n) + " agents do not fit in the placement region: at min_spacing " +
+                                               fmt(pl.min_spacing) + " m it holds about " + fmt(holds) +
+                                               " (allowed: fewer agents, a larger region or a smaller min_spacing)");
+    Rng rng(stream_seed(seed, stream_agent_placement));
+    SpacingGrid grid(std::max(pl.min_spacing, 1e-3));
+    const std::int64_t max_tries = 1000 + 200 * static_cast<std::int64_t>(n);
+    std::int64_t tries = 0;
+    while (static_cast<int>(pos.size()) < n) {
+      if (++tries > max_tries)
+        throw PlacementError("agents.count", "could place only " + std::to_string(pos.size()) + " of " + std::to_string(n) +
+                                                 " agents in the placement region with min_spacing " + fmt(pl.min_spacing) +
+                                                 " m and clearance " + fmt(pl.clearance) +
+                                                 " m (allowed: fewer agents, a larger or freer region)");
+      const Vec2 p{rng.uniform(r.lo.x, r.hi.x), rng.uniform(r.lo.y, r.hi.y)};
+      if (scene.clearance(p) < pl.clearance) continue;
+      if (pl.min_spacing > 0.0 && !grid.far_from_all(p, pl.min_spacing)) continue;
+      grid.add(p);
+      pos.push_back(p);
+    }
+  }
+  s.x.resize(n);
+  s.y.resize(n);
+  for (int i = 0; i < n; ++i) {
+    s.x[i] = pos[i].x;
+    s.y[i] = pos[i].y;
+  }
+  s.vx.assign(n, 0.0);
+  s.vy.assign(n, 0.0);
+  s.target.assign(n, -1);
+}
+
+bool target_may_stand(const Scene& scene, Vec2 p) {
+  return scene.arena.contains(p) && scene.clearance(p) >= scene.target_motion.clearance;
+}
+
+void place_targets(const Scene& scene, std::uint64_t seed, State& s) {
+  const auto& specs = scene.target_placement.targets;
+  Rng rng(stream_seed(seed, stream_target_placement));
+  const Box r = scene.target_placement.region;
+  for (size_t k = 0; k < specs.size(); ++k) {
+    TargetState t;
+    t.rng = Rng(stream_seed(seed, stream_target_motion, k));
+    if (specs[k].position) {
+      t.position = *specs[k].position;
+      if (!target_may_stand(scene, t.position))
+        throw PlacementError("targets.positions[" + std::to_string(k) + "]",
+                             "target must be in the arena and at least " + fmt(scene.target_motion.clearance) +
+                                 " m (targets.clearance) from every wall and obstacle");
+    } else {
+      bool placed = false;
+      for (int tries = 0; tries < 100000 && !placed; ++tries) {
+        const Vec2 p{rng.uniform(r.lo.x, r.hi.x), rng.uniform(r.lo.y, r.hi.y)};
+        if (target_may_stand(scene, p)) {
+          t.position = p;
+          placed = true;
+        }
+      }
+      if (!placed)
+        throw PlacementError("targets.region", "no point of the region is " + fmt(scene.target_motion.clearance) +
+                                                   " m (targets.clearance) from walls and obstacles");
+    }
+    s.targets.push_back(t);
+  }
+}
+
+}  // namespace
+
+State initial_state(const Scene& scene, std::uint64_t seed) {
+  State s;
+  place_agents(scene, seed, s);
+  place_targets(scene, seed, s);
+  const int mem = scene.controller ? scene.controller->memory_per_agent() : 0;
+  s.memory.assign(static_cast<size_t>(mem) * s.x.size(), 0.0);
+  return s;
+}
+
+void move_target(const Scene& scene, TargetState& t) {
+  const TargetMotion& m = scene.target_motion;
+  if (m.kind == TargetMotionKind::stationary || m.speed <= 0.0) {
+    t.velocity = {};
+    return;
+  }
+  const double sigma = mantegna_sigma(m.beta);
+  const double longest = m.max_flight > 0.0 ? m.max_flight : std::hypot(scene.arena.width, scene.arena.height);
+  // A blocked flight ends; a new heading and length are drawn (up to 32 times).
+  for (int attempt = 0; attempt < 32; ++attempt) {
+    if (t.remaining <= 1e-9) {
+      const double angle = 2.0 * std::numbers::pi * t.rng.uniform();
+      t.heading = {std::cos(angle), std::sin(angle)};
+      t.remaining = std::clamp(m.flight_scale * std::abs(mantegna_step(t.rng, m.beta, sigma)), m.speed, longest);
+    }
+    const double len = std::min(m.speed, t.remaining);
+    const Vec2 next = t.position + t.heading * len;
+    if (target_may_stand(scene, next)) {
+      t.velocity = next - t.position;
+      t.position = next;
+      t.remaining -= len;
+      return;
+    }
+    t.remaining = 0.0;
+  }
+  t.velocity = {};
+}
+
+std::uint64_t state_hash(const State& s) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  auto mix = [&h](std::uint64_t v) {
+    for (int b = 0; b < 8; ++b) {
+      h ^= (v >> (8 * b)) & 0xff;
+      h *= 0x100000001b3ull;
+    }
+  };
+  auto mixd = [&](double d) { mix(std::bit_cast<std::uint64_t>(d)); };
+  mix(static_cast<std::uint64_t>(s.step));
+  for (int i = 0; i < s.agent_count(); ++i) {
+    mixd(s.x[i]);
+    mixd(s.y[i]);
+    mixd(s.vx[i]);
+    mixd(s.vy[i]);
+    mix(static_cast<std::uint64_t>(static_cast<std::int64_t>(s.target[i])));
+  }
+  for (const double m : s.memory) mixd(m);
+  for (const auto& t : s.targets) {
+    mixd(t.position.x);
+    mixd(t.position.y);
+    mixd(t.velocity.x);
+    mixd(t.velocity.y);
+  }
+  return h;
+}
+
+}  // namespace entrap
