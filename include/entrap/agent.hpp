@@ -29,7 +29,7 @@ enum class WallForm {
 // Parameters of one virtual-agent interaction (walls, or obstacles).
 struct VirtualAgentParams {
   double r_wall = 8.0;    // safe distance r_wall, metres
-  double C = 1.0;         // C^d, dimensionless
+  double C = 3.0;         // C^d, dimensionless
   double a = 0.8;         // a^d, m/step^2
   double p = 0.4;         // p^d, 1/step
   double v_shill = 4.0;   // speed of the virtual agent, m/step
@@ -37,8 +37,8 @@ struct VirtualAgentParams {
 
 // How N_itn, the number of agents around target n, is counted.
 enum class CountMode {
-  committed,  // other agents whose broadcast choice is n (default)
-  radius,     // other agents within count_radius of n
+  committed,  // other agents whose broadcast choice is n
+  radius,     // other agents within count_radius of n (default)
 };
 
 struct AgentParams {
@@ -47,12 +47,15 @@ struct AgentParams {
   double C_t = 1.0;        // C^t
   double a_t = 0.5;        // a^t, m/step^2
   double p_t = 0.2;        // p^t, 1/step
-  double R_entrap = 22.0;  // stopping distance from the target, metres
+  double R_entrap = 16.0;  // stopping distance from the target, metres
+  // Clip the approach term at v_limit before the sum (not in the paper: far
+  // from a target D grows like sqrt(2 a r) and would drown the wall terms).
+  bool clip_approach = true;
   // Eq. 3: agent-agent repulsion.
   double r_arep = 22.0;    // metres
-  double p_arep = 0.25;    // 1/step
+  double p_arep = 0.5;     // 1/step
   // Eq. 4: agent-target repulsion (every target).
-  double r_trep = 24.0;    // metres
+  double r_trep = 20.0;    // metres
   double p_trep = 0.5;     // 1/step
   // Eq. 6: walls and obstacles.
   WallForm wall_form = WallForm::vasarhelyi;
@@ -64,7 +67,7 @@ struct AgentParams {
   double w_distance = 1.0;  // a: weight per metre of r_itn
   double w_count = 20.0;    // b: weight per agent of N_itn
   double w_priority = 0.0;  // c: weight of the priority factor (-P_n)
-  CountMode count_mode = CountMode::committed;
+  CountMode count_mode = CountMode::radius;
   double count_radius = 32.0;  // metres, for CountMode::radius
   double hysteresis = 0.0;     // keep the current target unless another is better by this much (0: paper)
 };

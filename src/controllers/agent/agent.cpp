@@ -157,7 +157,10 @@ Command AgentController::command(const Observation& obs, std::span<double>) cons
   for (const TargetView& t : obs.targets) add_term(v, target_repulsion(P, p, t.position, obs.id));
   // Eqs. 9, 2: choose a target, approach it.
   const int chosen = seq_decision(P, obs);
-  if (chosen >= 0) add_term(v, target_approach(P, p, obs.targets[chosen].position, obs.id));
+  if (chosen >= 0) {
+    const Vec2 approach = target_approach(P, p, obs.targets[chosen].position, obs.id);
+    add_term(v, P.clip_approach ? clip_norm(approach, P.v_limit) : approach);
+  }
   // Eq. 6: one virtual agent per wall and per obstacle within range.
   for (const BoundaryPoint& b : obs.scene->arena.wall_points(p))
     if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
@@ -193,11 +196,12 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   P.a_t = r.number("a_t", P.a_t, Range::positive());
   P.p_t = r.number("p_t", P.p_t, Range::positive());
   P.R_entrap = r.number("R_entrap", P.R_entrap, Range::non_negative());
+  P.clip_approach = r.boolean("clip_approach", P.clip_approach);
   P.r_arep = r.number("r_arep", P.r_arep, Range::non_negative());
   P.p_arep = r.number("p_arep", P.p_arep, Range::non_negative());
   P.r_trep = r.number("r_trep", P.r_trep, Range::non_negative());
   P.p_trep = r.number("p_trep", P.p_trep, Range::non_negative());
-  P.wall_form = r.choice("wall_form", "vasarhelyi", {"vasarhelyi", "literal"}) == "literal" ? WallForm::literal
+  P.wall_form = r.choice("wall_form", P.wall_form == WallForm::literal ? "literal" : "vasarhelyi", {"vasarhelyi", "literal"}) == "literal" ? WallForm::literal
                                                                                              : WallForm::vasarhelyi;
   P.wall = read_virtual(r.child("wall"), P.wall);
   P.obstacle = read_virtual(r.child("obstacle"), P.wall);
@@ -207,8 +211,9 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   P.w_count = w.number("count", P.w_count, Range::any());
   P.w_priority = w.number("priority", P.w_priority, Range::any());
   w.finish();
-  P.count_mode = d.choice("count_mode", "committed", {"committed", "radius"}) == "radius" ? CountMode::radius
-                                                                                         : CountMode::committed;
+  P.count_mode = d.choice("count_mode", P.count_mode == CountMode::radius ? "radius" : "committed", {"committed", "radius"}) == "radius"
+                     ? CountMode::radius
+                     : CountMode::committed;
   P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
   P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
   d.finish();
