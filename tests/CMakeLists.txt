@@ -1,1 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+set(ENTRAP_TESTS_LIST
+  test_geometry
+  test_random
+  test_agent
+  test_params
+  test_scenario
+  test_state
+  test_simulation
+  test_trace
+  test_cli)
+foreach(t ${ENTRAP_TESTS_LIST})
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE entrap_core GTest::gtest_main)
+  target_compile_definitions(${t} PRIVATE
+    ENTRAP_BIN="$<TARGET_FILE:entrap>"
+    ENTRAP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+add_dependencies(test_cli entrap)

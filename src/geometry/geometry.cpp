@@ -124,25 +124,21 @@ std::optional<std::string> polygon_defect(const std::vector<Vec2>& v) {
   for (size_t i = 0; i < n; ++i) {
     if (v[i] == v[(i + 1) % n]) return "vertices " + std::to_string(i) + " and " + std::to_string((i + 1) % n) + " coincide";
   }
-  if (std::abs(signed_area(v)) <= 1e-12) return "the polygon has zero area (degenerate)";
+  // Crossings of edges that share no vertex first, then a zero area, then
+  // neighbouring edges that fold back onto each other.
   for (size_t i = 0; i < n; ++i) {
     const Vec2 a = v[i], b = v[(i + 1) % n];
-    for (size_t j = i + 1; j < n; ++j) {
-      const Vec2 c = v[j], d = v[(j + 1) % n];
-      const bool next = j == i + 1;
-      const bool wrap = i == 0 && j == n - 1;
-      if (next || wrap) {
-        // Neighbours share one vertex; they must not fold back onto each other.
-        const Vec2 shared = next ? b : a;
-        const Vec2 p = next ? a : b;
-        const Vec2 q = next ? d : c;
-        if (orient(p, shared, q) == 0 && dot(p - shared, q - shared) > 0.0)
-          return "edges " + std::to_string(i) + " and " + std::to_string(j) + " fold back onto each other";
-        continue;
-      }
-      if (segments_touch(a, b, c, d))
+    for (size_t j = i + 2; j < n; ++j) {
+      if (i == 0 && j == n - 1) continue;
+      if (segments_touch(a, b, v[j], v[(j + 1) % n]))
         return "edges " + std::to_string(i) + " and " + std::to_string(j) + " intersect (self-intersecting polygon)";
     }
+  }
+  if (std::abs(signed_area(v)) <= 1e-12) return "the polygon has zero area (degenerate)";
+  for (size_t k = 0; k < n; ++k) {
+    const Vec2 p = v[(k + n - 1) % n], at = v[k], q = v[(k + 1) % n];
+    if (orient(p, at, q) == 0 && dot(p - at, q - at) > 0.0)
+      return "the two edges at vertex " + std::to_string(k) + " fold back onto each other";
   }
   return std::nullopt;
 }

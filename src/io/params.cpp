@@ -107,7 +107,7 @@ void ParamReader::fail_at(const YAML::Node& at, std::string_view key, const std:
   // A value given with --set has no place in the file: name the option instead.
   for (const auto& o : source_->overridden) {
     if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0)
-      throw ScenarioError("--set " + o, 0, 0, path, message);
+      throw ScenarioError("--set", 0, 0, path, message);
   }
   int line = 0, column = 0;
   if (at) {

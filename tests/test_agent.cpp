@@ -1,0 +1,205 @@
+#include "entrap/agent.hpp"
+
+#include <cmath>
+#include <gtest/gtest.h>
+
+#include "entrap/scene.hpp"
+
+using namespace entrap;
+
+TEST(BrakingCurve, EveryBranchAndTheJoint) {
+  const double a = 0.5, p = 0.2;  // joint at r = a / p^2 = 12.5, where D = a / p = 2.5
+  EXPECT_EQ(braking_curve(-3.0, a, p), 0.0);
+  EXPECT_EQ(braking_curve(0.0, a, p), 0.0);
+  EXPECT_DOUBLE_EQ(braking_curve(5.0, a, p), 1.0);  // linear: r p
+  EXPECT_DOUBLE_EQ(braking_curve(12.5, a, p), 2.5);  // joint, linear side
+  EXPECT_NEAR(braking_curve(12.5 + 1e-9, a, p), 2.5, 1e-6);  // joint, square-root side: continuous
+  EXPECT_DOUBLE_EQ(braking_curve(20.0, a, p), std::sqrt(2 * a * 20.0 - a * a / (p * p)));
+  // Monotone, and braking_distance is its inverse.
+  double last = 0;
+  for (double r = 0; r < 100; r += 0.25) {
+    const double d = braking_curve(r, a, p);
+    EXPECT_GE(d, last);
+    last = d;
+  }
+  for (const double v : {0.5, 2.5, 4.0, 9.0}) EXPECT_NEAR(braking_curve(braking_distance(v, a, p), a, p), v, 1e-12);
+}
+
+namespace {
+AgentParams params() { return AgentParams{}; }  // v_f 1, C_t 1, a_t 0.5, p_t 0.2, R_entrap 16
+}  // namespace
+
+TEST(TargetApproach, OutsideInsideAndAtTheTarget) {
+  const AgentParams P = params();
+  // Outside R_entrap: v_f plus the braking curve of the distance to the ring.
+  Vec2 v = target_approach(P, {0, 0}, {30, 0}, 0);
+  EXPECT_DOUBLE_EQ(v.x, 1.0 + braking_curve(14.0, 0.5, 0.2));
+  EXPECT_DOUBLE_EQ(v.y, 0.0);
+  // Inside R_entrap only v_f pulls.
+  v = target_approach(P, {0, 0}, {0, -10}, 0);
+  EXPECT_DOUBLE_EQ(v.x, 0.0);
+  EXPECT_DOUBLE_EQ(v.y, -1.0);
+  // On the target: a fixed direction, never NaN.
+  v = target_approach(P, {3, 3}, {3, 3}, 5);
+  EXPECT_NEAR(norm(v), 1.0, 1e-12);
+}
+
+TEST(Repulsion, AgentAgentBranchesAndSamePoint) {
+  const AgentParams P = params();  // r_arep 22, p_arep 0.5
+  Vec2 v = agent_repulsion(P, {0, 0}, {10, 0}, 0, 1);
+  EXPECT_DOUBLE_EQ(v.x, -0.5 * 12);
+  EXPECT_DOUBLE_EQ(v.y, 0.0);
+  EXPECT_EQ(agent_repulsion(P, {0, 0}, {22, 0}, 0, 1), (Vec2{0, 0}));  // at the range: off
+  EXPECT_EQ(agent_repulsion(P, {0, 0}, {30, 0}, 0, 1), (Vec2{0, 0}));
+  // Two agents at the same point are pushed apart along one fixed axis.
+  const Vec2 a = agent_repulsion(P, {5, 5}, {5, 5}, 2, 7);
+  const Vec2 b = agent_repulsion(P, {5, 5}, {5, 5}, 7, 2);
+  EXPECT_NEAR(norm(a), 0.5 * 22, 1e-12);
+  EXPECT_DOUBLE_EQ(a.x, -b.x);
+  EXPECT_DOUBLE_EQ(a.y, -b.y);
+}
+
+TEST(Repulsion, AgentTarget) {
+  const AgentParams P = params();  // r_trep 20, p_trep 0.5
+  Vec2 v = target_repulsion(P, {0, 5}, {0, 0}, 0);
+  EXPECT_DOUBLE_EQ(v.y, 0.5 * 15);
+  EXPECT_DOUBLE_EQ(v.x, 0.0);
+  EXPECT_EQ(target_repulsion(P, {0, 20}, {0, 0}, 0), (Vec2{0, 0}));
+  v = target_repulsion(P, {1, 1}, {1, 1}, 3);
+  EXPECT_NEAR(norm(v), 0.5 * 20, 1e-12);
+}
+
+TEST(VirtualAgent, VasarhelyiForm) {
+  const VirtualAgentParams V{8.0, 3.0, 0.8, 0.4, 4.0};
+  // A wall 20 m ahead (outward normal -x), agent running at it at 4 m/step.
+  const BoundaryPoint b{{20, 0}, {-1, 0}, 20.0};
+  const Vec2 t = virtual_agent_term(V, WallForm::vasarhelyi, b, {4, 0});
+  const double D = braking_curve(12.0, 0.8, 0.4);
+  EXPECT_DOUBLE_EQ(t.x, -3.0 * (8.0 - D));
+  EXPECT_DOUBLE_EQ(t.y, 0.0);
+  // Standing still 40 m away: the velocity difference (4) is under the curve: off.
+  EXPECT_EQ(virtual_agent_term(V, WallForm::vasarhelyi, {{40, 0}, {-1, 0}, 40.0}, {0, 0}), (Vec2{0, 0}));
+  // Inside r_wall D is 0: the whole velocity difference is cancelled, C (v_d - v_i).
+  const Vec2 near = virtual_agent_term(V, WallForm::vasarhelyi, {{2, 0}, {-1, 0}, 2.0}, {1, 1});
+  EXPECT_DOUBLE_EQ(near.x, 3.0 * (-4.0 - 1.0));
+  EXPECT_DOUBLE_EQ(near.y, 3.0 * (0.0 - 1.0));
+}
+
+TEST(VirtualAgent, LiteralForm) {
+  const VirtualAgentParams V{8.0, 3.0, 0.8, 0.4, 4.0};
+  // Beyond r_wall the literal form does nothing, however fast the agent is.
+  EXPECT_EQ(virtual_agent_term(V, WallForm::literal, {{20, 0}, {-1, 0}, 20.0}, {4, 0}), (Vec2{0, 0}));
+  const Vec2 t = virtual_agent_term(V, WallForm::literal, {{5, 0}, {-1, 0}, 5.0}, {4, 0});
+  EXPECT_DOUBLE_EQ(t.x, -24.0);
+  EXPECT_DOUBLE_EQ(t.y, 0.0);
+}
+
+TEST(VirtualAgent, RangeIsExactCutoff) {
+  const VirtualAgentParams V{8.0, 3.0, 0.8, 0.4, 4.0};
+  const double v_limit = 4.0;
+  const double range = virtual_agent_range(V, WallForm::vasarhelyi, v_limit);
+  EXPECT_DOUBLE_EQ(range, 8.0 + braking_distance(8.0, 0.8, 0.4));
+  // The worst case (full speed straight at the wall) is off at the range and on just inside.
+  EXPECT_EQ(virtual_agent_term(V, WallForm::vasarhelyi, {{0, 0}, {-1, 0}, range}, {v_limit, 0}), (Vec2{0, 0}));
+  EXPECT_NE(virtual_agent_term(V, WallForm::vasarhelyi, {{0, 0}, {-1, 0}, range - 0.01}, {v_limit, 0}), (Vec2{0, 0}));
+  EXPECT_DOUBLE_EQ(virtual_agent_range(V, WallForm::literal, v_limit), 8.0);
+}
+
+namespace {
+struct SeqCase {
+  Scene scene;
+  std::vector<TargetView> targets;
+  Observation obs(Vec2 pos, int current) const {
+    return Observation{0, pos, {0, 0}, current, {}, targets, &scene, {}};
+  }
+};
+}  // namespace
+
+TEST(SeqDecision, DistanceFactor) {
+  AgentParams P;
+  P.w_distance = 1.0;
+  P.w_count = 0.0;
+  SeqCase c;
+  c.targets = {{0, {30, 0}, {}, 0, 0, 0}, {1, {0, 40}, {}, 0, 0, 0}};
+  std::vector<double> s(2);
+  seq_values(P, c.obs({0, 0}, -1), s);
+  EXPECT_DOUBLE_EQ(s[0], 30);
+  EXPECT_DOUBLE_EQ(s[1], 40);
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, -1)), 0);
+}
+
+TEST(SeqDecision, CountFactorCommittedMode) {
+  AgentParams P;  // a = 1, b = 20
+  P.count_mode = CountMode::committed;
+  SeqCase c;
+  // 5 agents committed to target 0 (this agent among them), 2 to target 1.
+  c.targets = {{0, {30, 0}, {}, 0, 5, 0}, {1, {0, 60}, {}, 0, 2, 0}};
+  std::vector<double> s(2);
+  seq_values(P, c.obs({0, 0}, 0), s);
+  EXPECT_DOUBLE_EQ(s[0], 30 + 20 * 4);  // itself not counted
+  EXPECT_DOUBLE_EQ(s[1], 60 + 20 * 2);
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, 0)), 1);
+  // Committed elsewhere, the agent sees all 5 around target 0.
+  seq_values(P, c.obs({0, 0}, 1), s);
+  EXPECT_DOUBLE_EQ(s[0], 30 + 20 * 5);
+  EXPECT_DOUBLE_EQ(s[1], 60 + 20 * 1);
+}
+
+TEST(SeqDecision, CountFactorRadiusMode) {
+  AgentParams P;  // radius mode, count_radius 32
+  ASSERT_EQ(P.count_mode, CountMode::radius);
+  SeqCase c;
+  // 3 agents within 32 m of target 0 (this agent, at 30 m, among them), 1 near target 1.
+  c.targets = {{0, {30, 0}, {}, 0, 0, 3}, {1, {0, 50}, {}, 0, 0, 1}};
+  std::vector<double> s(2);
+  seq_values(P, c.obs({0, 0}, -1), s);
+  EXPECT_DOUBLE_EQ(s[0], 30 + 20 * 2);
+  EXPECT_DOUBLE_EQ(s[1], 50 + 20 * 1);
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, -1)), 0);  // a tie at 70: the lower id wins
+  c.targets[1].nearby = 0;
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, -1)), 1);  // 50 < 70
+}
+
+TEST(SeqDecision, PriorityFactorAndHysteresis) {
+  AgentParams P;
+  P.w_count = 0.0;
+  P.w_priority = 10.0;  // larger priority lowers Seq
+  SeqCase c;
+  c.targets = {{0, {30, 0}, {}, 0.0, 0, 0}, {1, {0, 50}, {}, 3.0, 0, 0}};
+  std::vector<double> s(2);
+  seq_values(P, c.obs({0, 0}, -1), s);
+  EXPECT_DOUBLE_EQ(s[0], 30);
+  EXPECT_DOUBLE_EQ(s[1], 50 - 30);
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, -1)), 1);
+  // Committed to 0: 20 < 30 - 5 switches; with a margin of 15 it stays.
+  P.hysteresis = 5.0;
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, 0)), 1);
+  P.hysteresis = 15.0;
+  EXPECT_EQ(seq_decision(P, c.obs({0, 0}, 0)), 0);
+  EXPECT_EQ(seq_factors().size(), 3u);
+  EXPECT_EQ(seq_factors()[2].name, "priority");
+}
+
+TEST(AgentCommand, FarTargetFullSpeedTowardIt) {
+  Scene scene;
+  scene.arena = {1000, 1000};
+  AgentController ctl{AgentParams{}};
+  const std::vector<TargetView> targets = {{0, {800, 500}, {}, 0, 0, 0}};
+  const Observation obs{0, {500, 500}, {0, 0}, -1, {}, targets, &scene, {}};
+  const Command c = ctl.command(obs, {});
+  EXPECT_EQ(c.target, 0);
+  EXPECT_NEAR(c.velocity.x, 4.0, 1e-12);  // clipped at v_limit (Eq. 8)
+  EXPECT_NEAR(c.velocity.y, 0.0, 1e-12);
+}
+
+TEST(AgentCommand, WallPushesBack) {
+  Scene scene;
+  scene.arena = {100, 100};
+  AgentController ctl{AgentParams{}};
+  // No targets; an agent 1 m from the left wall moving toward it.
+  const Observation obs{0, {1, 50}, {-2, 0}, -1, {}, {}, &scene, {}};
+  const Command c = ctl.command(obs, {});
+  EXPECT_EQ(c.target, -1);
+  EXPECT_GT(c.velocity.x, 0.0);
+  EXPECT_LE(norm(c.velocity), 4.0 + 1e-12);
+}

@@ -1,0 +1,149 @@
+// End-to-end tests of the entrap command: what a user sees and what it writes.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int status;
+  std::string output;  // stdout and stderr together
+};
+
+Result entrap(const std::string& args) {
+  const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / ("entrap_cli_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A scenario file with `text`, and the folder a run of it would write.
+struct BadCase {
+  std::string name;
+  std::string text;      // scenario file content ("" to use `args` alone)
+  std::string args;      // extra arguments
+  std::string expected;  // part of the one-line message
+};
+
+}  // namespace
+
+TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
+  const fs::path dir = scratch("bad");
+  const std::vector<BadCase> cases = {
+      {"missing", "", "run " + (dir / "nope.yaml").string(), "nope.yaml: no such file or built-in scenario"},
+      {"syntax", "agents: [1, 2\n", "", "s.yaml:2:1: YAML syntax error"},
+      {"unknown", "agents: {cuont: 3}\n", "", "s.yaml:1:10: agents.cuont: unknown key; did you mean 'count'?"},
+      {"type", "agents: {count: twelve}\n", "", "s.yaml:1:17: agents.count: expected an integer"},
+      {"negative_speed", "targets: {speed: -1.8}\n", "", "s.yaml:1:18: targets.speed: must be >= 0, got -1.8"},
+      {"zero_agents", "agents: {count: 0}\n", "", "s.yaml:1:17: agents.count: must be an integer in [1, 100000000], got 0"},
+      {"zero_arena", "arena: {width: 250, height: 0}\n", "", "s.yaml:1:29: arena.height: must be > 0, got 0"},
+      {"non_finite", "agents: {a_max: .nan}\n", "", "s.yaml:1:17: agents.a_max: must be a finite number > 0, got .nan"},
+      {"degenerate", "obstacles:\n  - polygon: [[10, 10], [20, 20], [30, 30]]\n", "", "s.yaml:2:14: obstacles[0].polygon: the polygon has zero area"},
+      {"self_intersecting", "obstacles:\n  - polygon: [[10, 10], [20, 20], [20, 10], [10, 20]]\n", "",
+       "obstacles[0].polygon: edges 0 and 2 intersect (self-intersecting polygon)"},
+      {"obstacle_outside", "obstacles:\n  - circle: {center: [10, 10], radius: 20}\n", "",
+       "s.yaml:2:13: obstacles[0].circle: the obstacle reaches outside the arena"},
+      {"target_outside", "targets: {positions: [[300, 20]]}\n", "", "s.yaml: targets.positions[0]: target must be in the arena"},
+      {"too_many_agents", "agents: {count: 100, min_spacing: 10, region: {min: [0, 0], max: [50, 50]}}\n", "",
+       "s.yaml: agents.count: 100 agents do not fit in the placement region"},
+      {"bad_set", "", "run paper-two-targets --set agents.count=-3", "--set: agents.count: must be an integer in [1, 100000000], got -3"},
+      {"bad_option", "", "run paper-two-targets --threads -1", "--threads"},
+      {"unknown_builtin", "", "run paper-two-target", "did you mean 'paper-two-targets'?"},
+  };
+  for (const auto& c : cases) {
+    const fs::path out = dir / ("out_" + c.name);
+    std::string args = c.args;
+    if (!c.text.empty()) {
+      std::ofstream(dir / "s.yaml") << c.text;
+      args = "run " + (dir / "s.yaml").string() + " " + c.args;
+    }
+    const Result r = entrap(args + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << c.name << ": " << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.name;
+    // validate gives the same verdict.
+    if (!c.text.empty()) {
+      EXPECT_EQ(entrap("validate " + (dir / "s.yaml").string()).status, 2) << c.name;
+    }
+  }
+  // No temporary folders were left behind either.
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
+}
+
+TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
+  const fs::path dir = scratch("run");
+  const Result a = entrap("run paper-two-targets --steps 200 --out " + (dir / "a").string());
+  ASSERT_EQ(a.status, 0) << a.output;
+  EXPECT_NE(a.output.find("paper-two-targets, seed 1, 200 steps, 12 agents, 2 targets, controller agent"), std::string::npos);
+  const Result b = entrap("run paper-two-targets --steps 200 --threads 2 --out " + (dir / "b").string());
+  ASSERT_EQ(b.status, 0) << b.output;
+  const std::string trace = read(dir / "a" / "trace.csv");
+  EXPECT_EQ(trace, read(dir / "b" / "trace.csv"));
+  EXPECT_EQ(read(dir / "a" / "run.json"), read(dir / "b" / "run.json"));
+  // 201 steps (0..200) of 12 agents and 2 targets, plus the header.
+  EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 1 + 201 * 14);
+  EXPECT_EQ(trace.substr(0, 30), "step,kind,id,x,y,vx,vy,target\n");
+  const auto run = nlohmann::json::parse(read(dir / "a" / "run.json"));
+  EXPECT_EQ(run["seed"], 1);
+  EXPECT_EQ(run["steps"], 200);
+  EXPECT_EQ(run["scenario"]["steps"], 200);
+  EXPECT_EQ(run["scenario"]["controller"]["agent"]["wall_form"], "vasarhelyi");
+  // A second run into the same folder replaces the earlier run.
+  EXPECT_EQ(entrap("run paper-two-targets --steps 10 -q --out " + (dir / "a").string()).status, 0);
+  EXPECT_EQ(nlohmann::json::parse(read(dir / "a" / "run.json"))["steps"], 10);
+}
+
+TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
+  const fs::path dir = scratch("keep");
+  std::ofstream(dir / "notes.txt") << "mine";
+  const Result r = entrap("run paper-two-targets --steps 5 --out " + dir.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("is not an entrap run folder"), std::string::npos) << r.output;
+  EXPECT_EQ(read(dir / "notes.txt"), "mine");
+}
+
+TEST(Cli, ValidateListVersionHelp) {
+  Result r = entrap("validate scene1-obstacles");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("builtin:scene1-obstacles: valid (12 agents, 1 targets, 7 obstacles"), std::string::npos) << r.output;
+  r = entrap("validate " + std::string(ENTRAP_SOURCE_DIR) + "/scenarios/open-arena.yaml");
+  EXPECT_EQ(r.status, 0) << r.output;
+  r = entrap("list");
+  EXPECT_EQ(r.status, 0);
+  for (const char* n : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "agent"})
+    EXPECT_NE(r.output.find(n), std::string::npos) << n;
+  r = entrap("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.output.rfind("entrap ", 0), 0u);
+  r = entrap("run --help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("--seed"), std::string::npos);
+  r = entrap("");
+  EXPECT_EQ(r.status, 2);
+}

@@ -1,0 +1,102 @@
+#include "entrap/state.hpp"
+
+#include <gtest/gtest.h>
+
+#include "entrap/scenario.hpp"
+#include "entrap/simulation.hpp"
+
+using namespace entrap;
+
+namespace {
+std::string placement_error(const std::string& text, std::uint64_t seed = 1) {
+  const LoadedScenario l = parse_scenario(text, "s.yaml");
+  try {
+    initial_state(*l.scene, seed);
+  } catch (const PlacementError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+TEST(Placement, RandomAgentsKeepSpacingAndClearance) {
+  const LoadedScenario l = load_scenario("scene1-obstacles", {"agents.count=40", "agents.region={min: [0, 0], max: [250, 250]}"});
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const State s = initial_state(*l.scene, seed);
+    ASSERT_EQ(s.agent_count(), 40);
+    for (int i = 0; i < 40; ++i) {
+      EXPECT_GE(l.scene->clearance(s.position(i)), l.scene->agent_placement.clearance);
+      for (int j = i + 1; j < 40; ++j) EXPECT_GE(norm(s.position(i) - s.position(j)), l.scene->agent_placement.min_spacing);
+      EXPECT_EQ(s.target[i], -1);
+      EXPECT_EQ(s.vx[i], 0.0);
+    }
+    for (const auto& t : s.targets) EXPECT_GE(l.scene->clearance(t.position), l.scene->target_motion.clearance);
+  }
+}
+
+TEST(Placement, ExplicitPositionsAreKept) {
+  const LoadedScenario l = parse_scenario("agents: {positions: [[10, 10], [20, 30]]}\ntargets: {positions: [[100, 100]]}\n", "s.yaml");
+  const State s = initial_state(*l.scene, 9);
+  EXPECT_EQ(s.position(1), (Vec2{20, 30}));
+  EXPECT_EQ(s.targets[0].position, (Vec2{100, 100}));
+}
+
+TEST(Placement, Errors) {
+  EXPECT_EQ(placement_error("agents: {count: 5000, min_spacing: 6}\n"),
+            "agents.count: 5000 agents do not fit in the placement region: at min_spacing 6 m it holds about 1209 "
+            "(allowed: fewer agents, a larger region or a smaller min_spacing)");
+  EXPECT_EQ(placement_error("obstacles: [{circle: {center: [50, 50], radius: 10}}]\nagents: {positions: [[10, 10], [50, 55]]}\n"),
+            "agents.positions[1]: point (50, 55) is inside an obstacle");
+  EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [10.5, 10]]}\n"),
+            "agents.positions[1]: agent overlaps an earlier agent (bodies of radius 0.5 m)");
+  EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [300, 10]]}\n"), "agents.positions[1]: point (300, 10) is outside the arena");
+  EXPECT_EQ(placement_error("targets: {positions: [[2, 2]]}\n"),
+            "targets.positions[0]: target must be in the arena and at least 5 m (targets.clearance) from every wall and obstacle");
+  EXPECT_EQ(placement_error("targets: {positions: [[260, 100]]}\n").substr(0, 42), "targets.positions[0]: target must be in th");
+  // The region is free, but nothing in it is far enough from the big circle.
+  EXPECT_NE(placement_error("obstacles: [{circle: {center: [125, 125], radius: 120}}]\n"
+                            "agents: {count: 1, region: {min: [0, 0], max: [5, 5]}, clearance: 0}\n"
+                            "targets: {region: {min: [100, 100], max: [150, 150]}}\n")
+                .find("targets.region: no point of the region"),
+            std::string::npos);
+}
+
+TEST(LevyTarget, StaysInFreeSpaceAtItsSpeed) {
+  const LoadedScenario l = load_scenario("scene2-passages");
+  const Scene& scene = *l.scene;
+  State s = initial_state(scene, 3);
+  TargetState t = s.targets[0];
+  int moved = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Vec2 before = t.position;
+    move_target(scene, t);
+    ASSERT_TRUE(scene.arena.contains(t.position));
+    ASSERT_GE(scene.clearance(t.position), scene.target_motion.clearance - 1e-9) << k;
+    const double step = norm(t.position - before);
+    ASSERT_LE(step, scene.target_motion.speed + 1e-9);
+    moved += step > 0;
+  }
+  EXPECT_GT(moved, 19000);  // blocked steps are rare
+}
+
+TEST(LevyTarget, TrajectoryDoesNotDependOnAgentsOrController) {
+  // Same seed, very different swarms and controller settings: same targets.
+  const LoadedScenario a = load_scenario("paper-two-targets");
+  const LoadedScenario b = load_scenario("paper-two-targets", {"agents.count=40", "controller.agent.r_arep=5",
+                                                               "controller.agent.decision.count_mode=committed"});
+  Simulation sa(a.scene, 11), sb(b.scene, 11);
+  for (int k = 0; k < 300; ++k) {
+    sa.step();
+    sb.step();
+    for (size_t j = 0; j < sa.state().targets.size(); ++j)
+      ASSERT_EQ(sa.state().targets[j].position, sb.state().targets[j].position) << k;
+  }
+}
+
+TEST(StateHash, ChangesWithAnyBit) {
+  const LoadedScenario l = load_scenario("paper-two-targets");
+  State s = initial_state(*l.scene, 1);
+  const auto h = state_hash(s);
+  s.vx[3] = 1e-300;
+  EXPECT_NE(state_hash(s), h);
+}
