@@ -139,7 +139,9 @@ std::function<int()> add_run(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--steps", o->steps, "Number of steps (default: the scenario's)")->check(CLI::PositiveNumber);
-  cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)");
+  cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_option("--out", o->out, "Output folder (default: runs/NAME-seedS)");
   cmd->add_option("--threads", o->threads, "Threads for the step (0: all cores); results do not depend on it")
       ->capture_default_str()

@@ -12,7 +12,9 @@ std::function<int()> add_validate(CLI::App& app) {
   auto scenario = std::make_shared<std::string>();
   auto sets = std::make_shared<std::vector<std::string>>();
   cmd->add_option("scenario", *scenario, "Scenario file or built-in name")->required();
-  cmd->add_option("--set", *sets, "Override a field: key.path=value (repeatable)");
+  cmd->add_option("--set", *sets, "Override a field: key.path=value (repeatable)")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   return [=] {
     const LoadedScenario l = load_scenario(*scenario, *sets);
     // Placement is part of validity: try it with the scenario's seed.

@@ -1,3 +1,18 @@
+#!/usr/bin/env python3
+"""Provisional tuning sweep for the AGENT defaults on paper-two-targets.
+
+Usage (from the repository root, after scripts/build.sh):
+    python3 tools/tune_agent.py SEEDS [key.path=value ...]
+
+Runs `build/entrap run paper-two-targets` for seeds 1..SEEDS with the given
+--set overrides and prints, over the seeds: how many runs had both targets
+entrapped at the same step (all 6 sectors of radius 32 m occupied), the
+median first such step, the mean number of such steps, decision switches per
+agent per 100 steps, the smallest inter-agent distance, the mean sector
+occupancy, and the fraction of steps (after step 200) with a 6/6 split.
+These indicators are computed here from the trace until `entrap compare`
+(issue 5) computes them in the library.
+"""
 import csv, sys, math, collections, subprocess, statistics, itertools
 def analyse(path, R=32.0, S=6):
     by = collections.defaultdict(list)

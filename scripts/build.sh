@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Configures and builds entrap. Usage: scripts/build.sh [--sanitize]
+# Release build in build/, or an AddressSanitizer + UndefinedBehaviorSanitizer
+# build in build-sanitize/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=build
+flags=(-DCMAKE_BUILD_TYPE=Release)
+if [ "${1:-}" = "--sanitize" ]; then
+  dir=build-sanitize
+  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENTRAP_SANITIZE=ON -DENTRAP_BENCH=OFF)
+fi
+if [ "${CI:-}" = "true" ]; then flags+=(-DENTRAP_WERROR=ON); fi
+cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null
+cmake --build "$dir" -j "$(nproc)"

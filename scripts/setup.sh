@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs the Debian packages entrap needs, only those that are missing.
+# Safe to run again: it does nothing when everything is there.
+set -euo pipefail
+
+packages=(
+  g++ cmake ninja-build pkg-config   # compiler and build
+  libyaml-cpp-dev                    # scenario files
+  libcli11-dev                       # the command line
+  nlohmann-json3-dev                 # run.json
+  libgtest-dev                       # tests
+  libbenchmark-dev                   # the benchmark program
+  python3                            # tools/ scripts
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "setup: installing ${missing[*]}" >&2
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
