@@ -112,7 +112,7 @@ class AgentController final : public Controller {
   Command command(const Observation& obs, std::span<double> next_memory) const override;
   const AgentParams& params() const { return params_; }
   // Metres beyond which an obstacle cannot affect the command.
-  double obstacle_range() const { return obstacle_range_; }
+  double obstacle_range() const override { return obstacle_range_; }
 
  private:
   AgentParams params_;

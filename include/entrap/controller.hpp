@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -65,6 +66,9 @@ class Controller {
   virtual std::string_view name() const = 0;
   // Other agents closer than this many metres appear in Observation::neighbours.
   virtual double sensing_range() const = 0;
+  // Obstacles farther than this many metres never change a command (the
+  // scene's obstacle index is built for it; infinite: every obstacle matters).
+  virtual double obstacle_range() const { return std::numeric_limits<double>::infinity(); }
   // Agents within this many metres of a target are counted in TargetView::nearby
   // (0: not needed, not counted).
   virtual double count_radius() const { return 0.0; }

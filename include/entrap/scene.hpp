@@ -3,10 +3,13 @@
 // by a run. Units: metres and simulation steps (speeds in m/step).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
@@ -68,6 +71,7 @@ struct TargetMotion {
   double flight_scale = 20.0; // metres per unit Mantegna step
   double max_flight = 0.0;    // longest flight in metres (0: the arena diagonal)
   double clearance = 5.0;     // metres kept from walls and obstacles
+  double sigma_u = 0.6966;    // Mantegna's sigma for beta (set by Scene::finalize)
 };
 
 struct TargetSpec {
@@ -81,6 +85,34 @@ struct TargetPlacement {
 };
 
 enum class NeighbourSearch { grid, all_pairs };
+
+// Obstacles near a point, so that a query costs the same however many far
+// obstacles there are: a uniform grid whose cells list, in increasing id
+// order, every obstacle whose bounding box comes within `reach` metres of
+// the cell.
+class ObstacleIndex {
+ public:
+  // Indexes `obstacles` for queries of up to `reach` metres (infinite: one cell with all).
+  void build(const Arena& arena, const std::vector<Obstacle>& obstacles, double reach);
+  // Ids of every obstacle that may lie within reach() of p (a superset), ascending.
+  std::span<const std::int32_t> near(Vec2 p) const {
+    const int cx = std::clamp(static_cast<int>(p.x * inv_cell_), 0, nx_ - 1);
+    const int cy = std::clamp(static_cast<int>(p.y * inv_cell_), 0, ny_ - 1);
+    const int c = cy * nx_ + cx;
+    return {ids_.data() + start_[c], ids_.data() + start_[c + 1]};
+  }
+  double reach() const { return reach_; }
+  // Number of obstacles indexed (0 before build).
+  std::size_t size() const { return count_; }
+
+ private:
+  double reach_ = 0.0;
+  double inv_cell_ = 0.0;
+  int nx_ = 1, ny_ = 1;
+  std::size_t count_ = 0;
+  std::vector<std::int32_t> start_{0, 0};
+  std::vector<std::int32_t> ids_;
+};
 
 struct Scene {
   std::string name;
@@ -100,8 +132,26 @@ struct Scene {
   }
   int target_count() const { return static_cast<int>(target_placement.targets.size()); }
 
+  ObstacleIndex obstacle_index;  // built by finalize()
+
+  // Builds the derived data (the obstacle index) once the controller is set.
+  void finalize();
+
+  // Calls fn(obstacle) for every obstacle that may lie within
+  // obstacle_index.reach() of p, in increasing id order.
+  template <class Fn>
+  void for_each_obstacle_near(Vec2 p, Fn&& fn) const {
+    if (obstacle_index.size() == obstacles.size()) {
+      for (const std::int32_t k : obstacle_index.near(p)) fn(obstacles[k]);
+    } else {
+      for (const Obstacle& o : obstacles) fn(o);
+    }
+  }
+
   // Point p is in free space: in the arena and outside every obstacle.
   bool is_free(Vec2 p) const;
+  // p is in the arena and at least `c` metres from every wall and obstacle.
+  bool has_clearance(Vec2 p, double c) const;
   // Distance in metres from p to the nearest wall or obstacle boundary
   // (negative when p is inside an obstacle or outside the arena).
   double clearance(Vec2 p) const;

@@ -229,6 +229,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   read_targets(top.child("targets"), s, out.resolved["targets"]);
   read_controller(top.child("controller"), s);
   top.finish();
+  s.finalize();
   out.scene = scene;
   out.source = file;
   return out;

@@ -58,7 +58,10 @@ RunFolder::RunFolder(std::filesystem::path final_dir) : final_(std::move(final_d
   fs::create_directories(parent);
   std::random_device rd;
   for (int attempt = 0; attempt < 100; ++attempt) {
-    const fs::path cand = parent / ("." + final_.filename().string() + ".tmp-" + std::to_string(rd() % 1000000));
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "." + string.
+    std::string name(".");
+    name.append(final_.filename().string()).append(".tmp-").append(std::to_string(rd() % 1000000));
+    const fs::path cand = parent / name;
     if (fs::create_directory(cand)) {
       tmp_ = cand;
       return;

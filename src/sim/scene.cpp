@@ -1,6 +1,10 @@
 #include "entrap/scene.hpp"
 
 #include <algorithm>
+#include <cmath>
+
+#include "entrap/controller.hpp"
+#include "entrap/random.hpp"
 
 namespace entrap {
 
@@ -13,9 +17,62 @@ bool inside(const Obstacle& o, Vec2 p) {
   return std::visit([&](const auto& s) { return inside(s, p); }, o.shape);
 }
 
+void ObstacleIndex::build(const Arena& arena, const std::vector<Obstacle>& obstacles, double reach) {
+  reach_ = reach;
+  count_ = obstacles.size();
+  // Cells about as large as the reach, at most about 2^20 of them.
+  double cell = std::isfinite(reach) ? std::max(reach, 1e-3) : std::max(arena.width, arena.height);
+  const double min_cell = std::sqrt(arena.width * arena.height / double(1 << 20));
+  cell = std::max({cell, min_cell, 1e-3});
+  inv_cell_ = 1.0 / cell;
+  nx_ = std::max(1, static_cast<int>(std::ceil(arena.width * inv_cell_)));
+  ny_ = std::max(1, static_cast<int>(std::ceil(arena.height * inv_cell_)));
+  auto cells_of = [&](const Obstacle& o, auto&& visit) {
+    const double r = std::isfinite(reach) ? reach : 0.0;
+    const bool all = !std::isfinite(reach);
+    const int x0 = all ? 0 : std::clamp(static_cast<int>((o.box.lo.x - r) * inv_cell_), 0, nx_ - 1);
+    const int x1 = all ? nx_ - 1 : std::clamp(static_cast<int>((o.box.hi.x + r) * inv_cell_), 0, nx_ - 1);
+    const int y0 = all ? 0 : std::clamp(static_cast<int>((o.box.lo.y - r) * inv_cell_), 0, ny_ - 1);
+    const int y1 = all ? ny_ - 1 : std::clamp(static_cast<int>((o.box.hi.y + r) * inv_cell_), 0, ny_ - 1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) visit(y * nx_ + x);
+  };
+  // Two passes (count, then fill) give each cell its ids in increasing order.
+  start_.assign(static_cast<size_t>(nx_) * ny_ + 1, 0);
+  for (const Obstacle& o : obstacles) cells_of(o, [&](int c) { ++start_[c + 1]; });
+  for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+  ids_.resize(start_.back());
+  std::vector<std::int32_t> fill(start_.begin(), start_.end() - 1);
+  for (size_t k = 0; k < obstacles.size(); ++k)
+    cells_of(obstacles[k], [&](int c) { ids_[fill[c]++] = static_cast<std::int32_t>(k); });
+}
+
+void Scene::finalize() {
+  target_motion.sigma_u = mantegna_sigma(target_motion.beta);
+  // The index must answer the controller's, the placement's and the targets' queries.
+  double reach = std::max(agent_placement.clearance, target_motion.clearance);
+  if (controller) reach = std::max(reach, controller->obstacle_range());
+  obstacle_index.build(arena, obstacles, reach);
+}
+
 bool Scene::is_free(Vec2 p) const {
   if (!arena.contains(p)) return false;
-  return std::none_of(obstacles.begin(), obstacles.end(), [&](const Obstacle& o) { return inside(o, p); });
+  bool free = true;
+  for_each_obstacle_near(p, [&](const Obstacle& o) { free = free && !inside(o, p); });
+  return free;
+}
+
+bool Scene::has_clearance(Vec2 p, double c) const {
+  if (!(p.x >= c && p.x <= arena.width - c && p.y >= c && p.y <= arena.height - c)) return false;
+  auto clear_of = [&](const Obstacle& o) {
+    return o.box.distance(p) >= c || closest_boundary_point(o, p).distance >= c;
+  };
+  if (c <= obstacle_index.reach() && obstacle_index.size() == obstacles.size()) {
+    for (const std::int32_t k : obstacle_index.near(p))
+      if (!clear_of(obstacles[k])) return false;
+    return true;
+  }
+  return std::all_of(obstacles.begin(), obstacles.end(), clear_of);
 }
 
 double Scene::clearance(Vec2 p) const {

@@ -11,30 +11,36 @@ namespace entrap {
 
 namespace {
 
-// A uniform grid over the arena, rebuilt every step by a counting sort, so
-// that agent ids inside each cell stay in increasing order.
+// A uniform grid over the arena, rebuilt every step by a counting sort that
+// keeps agent ids increasing inside each cell. The snapshot is copied into
+// cell order, so that scanning a cell reads contiguous memory.
 struct AgentGrid {
-  double cell = 1.0;
+  double inv_cell = 1.0;
   int nx = 1, ny = 1;
-  std::vector<std::int32_t> cell_start;  // nx*ny + 1 offsets into `order`
-  std::vector<std::int32_t> order;       // agent ids sorted by cell, then id
-  std::vector<std::int32_t> cell_of;     // cell index of each agent
+  std::vector<std::int32_t> cell_start;  // nx*ny + 1 offsets into the sorted arrays
+  std::vector<std::int32_t> fill;        // counting-sort cursors
+  std::vector<std::int32_t> cell_of;     // cell of each agent (by id)
+  // The snapshot in cell order: agent id, position, velocity, committed target.
+  std::vector<std::int32_t> id;
+  std::vector<double> x, y, vx, vy;
+  std::vector<std::int32_t> target;
 
   void configure(const Arena& arena, double range, int agents) {
     // Cells no smaller than the range, and not many more cells than agents.
-    cell = std::max(range, 1e-6);
-    const double area = arena.width * arena.height;
-    const double max_cells = 4.0 * agents + 16.0;
-    if (area / (cell * cell) > max_cells) cell = std::sqrt(area / max_cells);
-    nx = std::max(1, static_cast<int>(std::ceil(arena.width / cell)));
-    ny = std::max(1, static_cast<int>(std::ceil(arena.height / cell)));
+    double cell = std::max(range, 1e-6);
+    const double max_cells = 2.0 * agents + 16.0;
+    if (arena.width * arena.height / (cell * cell) > max_cells) cell = std::sqrt(arena.width * arena.height / max_cells);
+    inv_cell = 1.0 / cell;
+    nx = std::max(1, static_cast<int>(std::ceil(arena.width * inv_cell)));
+    ny = std::max(1, static_cast<int>(std::ceil(arena.height * inv_cell)));
     cell_start.assign(static_cast<size_t>(nx) * ny + 1, 0);
-    order.resize(agents);
-    cell_of.resize(agents);
+    fill.resize(static_cast<size_t>(nx) * ny);
+    for (auto* v : {&cell_of, &id, &target}) v->resize(agents);
+    for (auto* v : {&x, &y, &vx, &vy}) v->resize(agents);
   }
 
-  int cx(double x) const { return std::clamp(static_cast<int>(std::floor(x / cell)), 0, nx - 1); }
-  int cy(double y) const { return std::clamp(static_cast<int>(std::floor(y / cell)), 0, ny - 1); }
+  int cx(double px) const { return std::clamp(static_cast<int>(px * inv_cell), 0, nx - 1); }
+  int cy(double py) const { return std::clamp(static_cast<int>(py * inv_cell), 0, ny - 1); }
 
   void build(const State& s) {
     const int n = s.agent_count();
@@ -45,13 +51,38 @@ struct AgentGrid {
       ++cell_start[c + 1];
     }
     for (size_t c = 1; c < cell_start.size(); ++c) cell_start[c] += cell_start[c - 1];
-    // Stable placement: walking ids upward keeps each cell sorted by id.
-    std::vector<std::int32_t>& fill = scratch;
-    fill.assign(cell_start.begin(), cell_start.end() - 1);
-    for (int i = 0; i < n; ++i) order[fill[cell_of[i]]++] = i;
+    std::copy(cell_start.begin(), cell_start.end() - 1, fill.begin());
+    // Walking ids upward keeps each cell sorted by id.
+    for (int i = 0; i < n; ++i) {
+      const int k = fill[cell_of[i]]++;
+      id[k] = i;
+      x[k] = s.x[i];
+      y[k] = s.y[i];
+      vx[k] = s.vx[i];
+      vy[k] = s.vy[i];
+      target[k] = s.target[i];
+    }
   }
-  std::vector<std::int32_t> scratch;
 };
+
+// Runs body(k) for k in [0, n): on the calling thread when threads == 1 (no
+// parallel-region overhead for small swarms), else on `threads` threads.
+template <class Body>
+void parallel_for(int threads, int n, Body&& body) {
+  if (threads <= 1 || n < 2 * threads) {
+    for (int k = 0; k < n; ++k) body(k, 0);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    int tid = 0;
+#ifdef _OPENMP
+    tid = omp_get_thread_num();
+#endif
+#pragma omp for schedule(static)
+    for (int k = 0; k < n; ++k) body(k, tid);
+  }
+}
 
 }  // namespace
 
@@ -61,6 +92,7 @@ struct Simulation::Workspace {
   std::vector<double> next_memory;
   std::vector<TargetView> targets;
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
+  std::vector<std::int64_t> contacts, warnings;        // one counter per thread
   AgentGrid grid;
   int threads = 1;
 };
@@ -83,6 +115,8 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   w.targets.resize(state_.targets.size());
   w.neighbours.resize(w.threads);
   for (auto& b : w.neighbours) b.reserve(64);
+  w.contacts.resize(w.threads);
+  w.warnings.resize(w.threads);
   w.grid.configure(scene_->arena, scene_->controller->sensing_range(), n);
 }
 
@@ -102,72 +136,72 @@ void Simulation::step() {
   const double range = controller.sensing_range();
   const double range2 = range * range;
   const int mem = controller.memory_per_agent();
+  const bool use_grid = options_.search == NeighbourSearch::grid;
 
   // The step's per-target reductions: committed agents, agents nearby.
   const double cr2 = controller.count_radius() * controller.count_radius();
   for (int k = 0; k < nt; ++k)
-    w.targets[k] = {k, s.targets[k].position, s.targets[k].velocity,
-                    scene.target_placement.targets[k].priority, 0, 0};
-  for (int i = 0; i < n; ++i) {
+    w.targets[k] = {k, s.targets[k].position, s.targets[k].velocity, scene.target_placement.targets[k].priority, 0, 0};
+  for (int i = 0; i < n; ++i)
     if (s.target[i] >= 0) ++w.targets[s.target[i]].committed;
-    if (cr2 > 0.0)
-      for (int k = 0; k < nt; ++k)
-        if (norm2(s.targets[k].position - s.position(i)) < cr2) ++w.targets[k].nearby;
-  }
-  if (options_.search == NeighbourSearch::grid) w.grid.build(s);
+  if (cr2 > 0.0)
+    for (int k = 0; k < nt; ++k) {
+      const Vec2 t = s.targets[k].position;
+      std::int32_t c = 0;
+      for (int i = 0; i < n; ++i) {
+        const double dx = s.x[i] - t.x, dy = s.y[i] - t.y;
+        c += dx * dx + dy * dy < cr2;
+      }
+      w.targets[k].nearby = c;
+    }
+  if (use_grid) w.grid.build(s);
 
-  // Phase 1: commands from the frozen snapshot; each agent writes only its slot.
-#pragma omp parallel for num_threads(w.threads) schedule(static)
-  for (int i = 0; i < n; ++i) {
-    int tid = 0;
-#ifdef _OPENMP
-    tid = omp_get_thread_num();
-#endif
+  // Phase 1: commands from the frozen snapshot; each agent writes only its
+  // own slot. With the grid, agents are visited in cell order for locality.
+  const AgentGrid& g = w.grid;
+  parallel_for(w.threads, n, [&](int k, int tid) {
+    const int i = use_grid ? g.id[k] : k;
     std::vector<NeighbourView>& nb = w.neighbours[tid];
     nb.clear();
     const Vec2 p = s.position(i);
-    auto consider = [&](int j) {
-      if (j == i) return;
-      const Vec2 q{s.x[j], s.y[j]};
-      if (norm2(q - p) < range2) nb.push_back({j, q, {s.vx[j], s.vy[j]}, s.target[j]});
-    };
-    if (options_.search == NeighbourSearch::grid) {
-      const AgentGrid& g = w.grid;
+    if (use_grid) {
       const int cx = g.cx(p.x), cy = g.cy(p.y);
-      for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy)
-        for (int xx = std::max(0, cx - 1); xx <= std::min(g.nx - 1, cx + 1); ++xx) {
-          const int c = yy * g.nx + xx;
-          for (int k = g.cell_start[c]; k < g.cell_start[c + 1]; ++k) consider(g.order[k]);
+      for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy) {
+        const int row = yy * g.nx;
+        const int from = g.cell_start[row + std::max(0, cx - 1)];
+        const int to = g.cell_start[row + std::min(g.nx - 1, cx + 1) + 1];
+        for (int q = from; q < to; ++q) {
+          const double dx = g.x[q] - p.x, dy = g.y[q] - p.y;
+          if (dx * dx + dy * dy < range2 && g.id[q] != i)
+            nb.push_back({g.id[q], {g.x[q], g.y[q]}, {g.vx[q], g.vy[q]}, g.target[q]});
         }
+      }
       // Canonical order (by id) so the sums match the all-pairs reference bit for bit.
       std::sort(nb.begin(), nb.end(), [](const NeighbourView& a, const NeighbourView& b) { return a.id < b.id; });
     } else {
-      for (int j = 0; j < n; ++j) consider(j);
+      for (int j = 0; j < n; ++j) {
+        const double dx = s.x[j] - p.x, dy = s.y[j] - p.y;
+        if (dx * dx + dy * dy < range2 && j != i) nb.push_back({j, {s.x[j], s.y[j]}, {s.vx[j], s.vy[j]}, s.target[j]});
+      }
     }
-    const Observation obs{i,
-                          p,
-                          s.velocity(i),
-                          s.target[i],
-                          nb,
-                          w.targets,
-                          &scene,
+    const Observation obs{i,  p,         s.velocity(i), s.target[i], nb, w.targets, &scene,
                           std::span<const double>(s.memory.data() + static_cast<size_t>(i) * mem, mem)};
     const Command cmd =
         controller.command(obs, std::span<double>(w.next_memory.data() + static_cast<size_t>(i) * mem, mem));
     w.desired[i] = cmd.velocity;
     w.next_target[i] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
-  }
+  });
 
   // Phase 2: limits and motion. Each agent again touches only its own slot.
   const double v_limit = scene.agent.v_limit;
   const double a_max = scene.agent.a_max;
-  std::int64_t contacts = 0, warnings = 0;
-#pragma omp parallel for num_threads(w.threads) schedule(static) reduction(+ : contacts, warnings)
-  for (int i = 0; i < n; ++i) {
+  std::fill(w.contacts.begin(), w.contacts.end(), 0);
+  std::fill(w.warnings.begin(), w.warnings.end(), 0);
+  parallel_for(w.threads, n, [&](int i, int tid) {
     Vec2 want = w.desired[i];
     if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
       want = {};
-      ++warnings;
+      ++w.warnings[tid];
     }
     want = clip_norm(want, v_limit);
     const Vec2 v = s.velocity(i);
@@ -176,22 +210,25 @@ void Simulation::step() {
     Vec2 p_new = p + v_new;
     if (!scene.is_free(p_new)) {
       // Safety net: slide to the nearest free boundary point, else hold.
-      ++contacts;
+      ++w.contacts[tid];
       Vec2 q{std::clamp(p_new.x, 0.0, scene.arena.width), std::clamp(p_new.y, 0.0, scene.arena.height)};
-      for (const auto& o : scene.obstacles)
+      scene.for_each_obstacle_near(q, [&](const Obstacle& o) {
         if (inside(o, q)) {
           const BoundaryPoint b = closest_boundary_point(o, q);
           q = b.point + b.outward * 1e-6;
         }
+      });
       p_new = scene.is_free(q) ? q : p;
     }
     s.x[i] = p_new.x;
     s.y[i] = p_new.y;
     s.vx[i] = v_new.x;
     s.vy[i] = v_new.y;
+  });
+  for (int t = 0; t < w.threads; ++t) {
+    s.contacts += w.contacts[t];
+    s.numeric_warnings += w.warnings[t];
   }
-  s.contacts += contacts;
-  s.numeric_warnings += warnings;
   s.target.swap(w.next_target);
   s.memory.swap(w.next_memory);
   for (auto& t : s.targets) move_target(scene, t);

@@ -91,7 +91,7 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
                                                  " m and clearance " + fmt(pl.clearance) +
                                                  " m (allowed: fewer agents, a larger or freer region)");
       const Vec2 p{rng.uniform(r.lo.x, r.hi.x), rng.uniform(r.lo.y, r.hi.y)};
-      if (scene.clearance(p) < pl.clearance) continue;
+      if (!scene.has_clearance(p, pl.clearance)) continue;
       if (pl.min_spacing > 0.0 && !grid.far_from_all(p, pl.min_spacing)) continue;
       grid.add(p);
       pos.push_back(p);
@@ -109,7 +109,7 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
 }
 
 bool target_may_stand(const Scene& scene, Vec2 p) {
-  return scene.arena.contains(p) && scene.clearance(p) >= scene.target_motion.clearance;
+  return scene.has_clearance(p, scene.target_motion.clearance);
 }
 
 void place_targets(const Scene& scene, std::uint64_t seed, State& s) {
@@ -159,7 +159,7 @@ void move_target(const Scene& scene, TargetState& t) {
     t.velocity = {};
     return;
   }
-  const double sigma = mantegna_sigma(m.beta);
+  const double sigma = m.sigma_u;
   const double longest = m.max_flight > 0.0 ? m.max_flight : std::hypot(scene.arena.width, scene.arena.height);
   // A blocked flight ends; a new heading and length are drawn (up to 32 times).
   for (int attempt = 0; attempt < 32; ++attempt) {

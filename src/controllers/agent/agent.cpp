@@ -164,11 +164,11 @@ Command AgentController::command(const Observation& obs, std::span<double>) cons
   // Eq. 6: one virtual agent per wall and per obstacle within range.
   for (const BoundaryPoint& b : obs.scene->arena.wall_points(p))
     if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
-  for (const Obstacle& o : obs.scene->obstacles) {
-    if (o.box.distance(p) >= obstacle_range_) continue;
+  obs.scene->for_each_obstacle_near(p, [&](const Obstacle& o) {
+    if (o.box.distance(p) >= obstacle_range_) return;
     const BoundaryPoint b = closest_boundary_point(o, p);
     if (b.distance < obstacle_range_) add_term(v, virtual_agent_term(P.obstacle, P.wall_form, b, obs.velocity));
-  }
+  });
   // Eq. 8: clip the speed, keep the direction.
   return {clip_norm(v, P.v_limit), chosen};
 }
