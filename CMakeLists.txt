@@ -19,8 +19,10 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenMP REQUIRED)
 
-# Results must not depend on fused multiply-add contraction.
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off)
+# Results must not depend on fused multiply-add contraction. sqrt never sets
+# errno here (no negative arguments), so it can be a single instruction;
+# this changes no result.
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off -fno-math-errno)
 if(ENTRAP_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -22,9 +22,9 @@ class ParamReader;
 
 // Another agent as agent i sees it.
 struct NeighbourView {
-  std::int32_t id;
   Vec2 position;        // m
   Vec2 velocity;        // m/step
+  std::int32_t id;
   std::int32_t target;  // the target it has committed to (broadcast), -1 for none
 };
 

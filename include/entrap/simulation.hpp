@@ -34,6 +34,9 @@ class Simulation {
   }
 
   const State& state() const { return state_; }
+  // Replaces the state (a copy of this run's, for example, to replay from
+  // it); it must have the scene's agent and target counts.
+  void set_state(State state);
   const Scene& scene() const { return *scene_; }
   std::shared_ptr<const Scene> scene_ptr() const { return scene_; }
   // The targets as agents saw them in the last step (with committed/nearby counts).

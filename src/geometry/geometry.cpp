@@ -38,7 +38,10 @@ bool inside(const Polygon& poly, Vec2 p) {
   for (size_t i = 0, j = n - 1; i < n; j = i++) {
     const Vec2 a = v[j];
     const Vec2 b = v[i];
-    if (closest_point_on_segment(a, b, p) == p) return false;
+    // On the edge: collinear with it and within its box.
+    if (cross(b - a, p - a) == 0.0 && std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) &&
+        std::min(a.y, b.y) <= p.y && p.y <= std::max(a.y, b.y))
+      return false;
     if ((a.y > p.y) != (b.y > p.y)) {
       const double xc = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
       if (p.x < xc) in = !in;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -65,11 +66,15 @@ struct AgentGrid {
   }
 };
 
+// Below this many agents the grid costs more than it saves.
+constexpr int small_swarm = 64;
+
 // Runs body(k) for k in [0, n): on the calling thread when threads == 1 (no
-// parallel-region overhead for small swarms), else on `threads` threads.
+// parallel-region overhead for small swarms: under 256 agents per thread),
+// else on `threads` threads.
 template <class Body>
 void parallel_for(int threads, int n, Body&& body) {
-  if (threads <= 1 || n < 2 * threads) {
+  if (threads <= 1 || n < 256 * threads) {
     for (int k = 0; k < n; ++k) body(k, 0);
     return;
   }
@@ -126,6 +131,13 @@ Simulation& Simulation::operator=(Simulation&&) noexcept = default;
 
 const std::vector<TargetView>& Simulation::target_views() const { return work_->targets; }
 
+void Simulation::set_state(State state) {
+  if (state.agent_count() != state_.agent_count() || state.targets.size() != state_.targets.size() ||
+      state.memory.size() != state_.memory.size())
+    throw std::invalid_argument("Simulation::set_state: the state does not fit this scene");
+  state_ = std::move(state);
+}
+
 void Simulation::step() {
   const Scene& scene = *scene_;
   const Controller& controller = *scene.controller;
@@ -136,10 +148,16 @@ void Simulation::step() {
   const double range = controller.sensing_range();
   const double range2 = range * range;
   const int mem = controller.memory_per_agent();
-  const bool use_grid = options_.search == NeighbourSearch::grid;
+  // Small swarms are scanned pair by pair even in grid mode: it is faster,
+  // and both searches give the same neighbours in the same order.
+  const bool use_grid = options_.search == NeighbourSearch::grid && n > small_swarm;
 
-  // The step's per-target reductions: committed agents, agents nearby.
-  const double cr2 = controller.count_radius() * controller.count_radius();
+  // The step's per-target reductions: committed agents, and agents within
+  // the controller's count radius (through the grid's cells near the target).
+  if (use_grid) w.grid.build(s);
+  const AgentGrid& g = w.grid;
+  const double cr = controller.count_radius();
+  const double cr2 = cr * cr;
   for (int k = 0; k < nt; ++k)
     w.targets[k] = {k, s.targets[k].position, s.targets[k].velocity, scene.target_placement.targets[k].priority, 0, 0};
   for (int i = 0; i < n; ++i)
@@ -148,43 +166,67 @@ void Simulation::step() {
     for (int k = 0; k < nt; ++k) {
       const Vec2 t = s.targets[k].position;
       std::int32_t c = 0;
-      for (int i = 0; i < n; ++i) {
-        const double dx = s.x[i] - t.x, dy = s.y[i] - t.y;
-        c += dx * dx + dy * dy < cr2;
+      if (use_grid) {
+        for (int yy = g.cy(t.y - cr); yy <= g.cy(t.y + cr); ++yy) {
+          const int from = g.cell_start[yy * g.nx + g.cx(t.x - cr)];
+          const int to = g.cell_start[yy * g.nx + g.cx(t.x + cr) + 1];
+          for (int q = from; q < to; ++q) {
+            const double dx = g.x[q] - t.x, dy = g.y[q] - t.y;
+            c += dx * dx + dy * dy < cr2;
+          }
+        }
+      } else {
+        for (int i = 0; i < n; ++i) {
+          const double dx = s.x[i] - t.x, dy = s.y[i] - t.y;
+          c += dx * dx + dy * dy < cr2;
+        }
       }
       w.targets[k].nearby = c;
     }
-  if (use_grid) w.grid.build(s);
 
   // Phase 1: commands from the frozen snapshot; each agent writes only its
   // own slot. With the grid, agents are visited in cell order for locality.
-  const AgentGrid& g = w.grid;
   parallel_for(w.threads, n, [&](int k, int tid) {
     const int i = use_grid ? g.id[k] : k;
     std::vector<NeighbourView>& nb = w.neighbours[tid];
-    nb.clear();
+    std::span<const NeighbourView> neighbours;
     const Vec2 p = s.position(i);
     if (use_grid) {
+      // Scan the 3 x 3 cells around the agent: three contiguous runs of the
+      // cell-ordered snapshot, one per row.
       const int cx = g.cx(p.x), cy = g.cy(p.y);
-      for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy) {
-        const int row = yy * g.nx;
-        const int from = g.cell_start[row + std::max(0, cx - 1)];
-        const int to = g.cell_start[row + std::min(g.nx - 1, cx + 1) + 1];
+      const int x0 = std::max(0, cx - 1), x1 = std::min(g.nx - 1, cx + 1);
+      const int y0 = std::max(0, cy - 1), y1 = std::min(g.ny - 1, cy + 1);
+      int candidates = 0;
+      for (int yy = y0; yy <= y1; ++yy) candidates += g.cell_start[yy * g.nx + x1 + 1] - g.cell_start[yy * g.nx + x0];
+      // A buffer that only grows (no zeroing, no allocation once warm).
+      if (nb.size() < static_cast<size_t>(candidates)) nb.resize(2 * static_cast<size_t>(candidates));
+      NeighbourView* out = nb.data();
+      size_t m = 0;
+      for (int yy = y0; yy <= y1; ++yy) {
+        const int from = g.cell_start[yy * g.nx + x0];
+        const int to = g.cell_start[yy * g.nx + x1 + 1];
         for (int q = from; q < to; ++q) {
           const double dx = g.x[q] - p.x, dy = g.y[q] - p.y;
-          if (dx * dx + dy * dy < range2 && g.id[q] != i)
-            nb.push_back({g.id[q], {g.x[q], g.y[q]}, {g.vx[q], g.vy[q]}, g.target[q]});
+          if (!(dx * dx + dy * dy < range2) || g.id[q] == i) continue;
+          // Insert in canonical order (by id) so the sums match the all-pairs
+          // reference bit for bit; lists are short and runs mostly sorted.
+          const NeighbourView cur{{g.x[q], g.y[q]}, {g.vx[q], g.vy[q]}, g.id[q], g.target[q]};
+          size_t b = m++;
+          for (; b > 0 && out[b - 1].id > cur.id; --b) out[b] = out[b - 1];
+          out[b] = cur;
         }
       }
-      // Canonical order (by id) so the sums match the all-pairs reference bit for bit.
-      std::sort(nb.begin(), nb.end(), [](const NeighbourView& a, const NeighbourView& b) { return a.id < b.id; });
+      neighbours = {out, m};
     } else {
+      nb.clear();
       for (int j = 0; j < n; ++j) {
         const double dx = s.x[j] - p.x, dy = s.y[j] - p.y;
-        if (dx * dx + dy * dy < range2 && j != i) nb.push_back({j, {s.x[j], s.y[j]}, {s.vx[j], s.vy[j]}, s.target[j]});
+        if (dx * dx + dy * dy < range2 && j != i) nb.push_back({{s.x[j], s.y[j]}, {s.vx[j], s.vy[j]}, j, s.target[j]});
       }
+      neighbours = nb;
     }
-    const Observation obs{i,  p,         s.velocity(i), s.target[i], nb, w.targets, &scene,
+    const Observation obs{i,  p,         s.velocity(i), s.target[i], neighbours, w.targets, &scene,
                           std::span<const double>(s.memory.data() + static_cast<size_t>(i) * mem, mem)};
     const Command cmd =
         controller.command(obs, std::span<double>(w.next_memory.data() + static_cast<size_t>(i) * mem, mem));

@@ -99,19 +99,55 @@ double factor_distance(const AgentParams&, const Observation& obs, const TargetV
 double factor_count(const AgentParams& P, const Observation& obs, const TargetView& t) {
   // The agent itself is not one of "the agents surrounding the target".
   if (P.count_mode == CountMode::committed) return t.committed - (obs.target == t.id ? 1 : 0);
-  const bool self_near = norm2(t.position - obs.position) < P.count_radius * P.count_radius;
-  return t.nearby - (self_near ? 1 : 0);
+  return t.nearby - (norm2(t.position - obs.position) < P.count_radius * P.count_radius ? 1 : 0);
 }
 
 double factor_priority(const AgentParams&, const Observation&, const TargetView& t) { return -t.priority; }
 
-double seq_one(const AgentParams& P, const Observation& obs, const TargetView& t) {
+}  // namespace
+
+// Seq_n of Eq. 10, given the squared distance r2 (m^2) from the agent to
+// the target; the one formula behind seq_values, seq_decision and the command.
+// The self test uses r2 exactly as the simulation's nearby count does.
+inline double seq_value(const SeqWeights& W, int self_target, const TargetView& t, double r2) {
   double s = 0.0;
-  if (P.w_distance != 0.0) s += P.w_distance * factor_distance(P, obs, t);
-  if (P.w_count != 0.0) s += P.w_count * factor_count(P, obs, t);
-  if (P.w_priority != 0.0) s += P.w_priority * factor_priority(P, obs, t);
+  if (W.distance != 0.0) s += W.distance * std::sqrt(r2);
+  if (W.count != 0.0) {
+    // The agent itself is not one of "the agents surrounding the target".
+    const double n = W.committed ? t.committed - (self_target == t.id ? 1 : 0) : t.nearby - (r2 < W.count_radius2 ? 1 : 0);
+    s += W.count * n;
+  }
+  if (W.priority != 0.0) s += W.priority * -t.priority;
   return s;
 }
+
+SeqWeights seq_weights(const AgentParams& P) {
+  return {P.w_distance, P.w_count, P.w_priority, P.count_radius * P.count_radius, P.count_mode == CountMode::committed};
+}
+
+namespace {
+
+double seq_one(const AgentParams& P, const Observation& obs, const TargetView& t) {
+  return seq_value(seq_weights(P), obs.target, t, norm2(t.position - obs.position));
+}
+
+// Picks the smallest Seq, lowest id on ties, kept within the hysteresis margin.
+struct SeqChoice {
+  int best = -1;
+  double best_seq = std::numeric_limits<double>::infinity();
+  double current_seq = std::numeric_limits<double>::infinity();
+  void offer(int id, double s, int current) {
+    if (id == current) current_seq = s;
+    if (best < 0 || s < best_seq) {
+      best = id;
+      best_seq = s;
+    }
+  }
+  int decide(const AgentParams& P, int current) const {
+    if (P.hysteresis > 0.0 && current >= 0 && best != current && best_seq > current_seq - P.hysteresis) return current;
+    return best;
+  }
+};
 
 }  // namespace
 
@@ -126,25 +162,14 @@ void seq_values(const AgentParams& P, const Observation& obs, std::span<double> 
 }
 
 int seq_decision(const AgentParams& P, const Observation& obs) {
-  int best = -1;
-  double best_seq = std::numeric_limits<double>::infinity();
-  double current_seq = std::numeric_limits<double>::infinity();
-  for (const TargetView& t : obs.targets) {
-    const double s = seq_one(P, obs, t);
-    if (t.id == obs.target) current_seq = s;
-    if (best < 0 || s < best_seq) {
-      best = t.id;
-      best_seq = s;
-    }
-  }
-  // Hysteresis: stay unless another target is better by more than the margin.
-  if (P.hysteresis > 0.0 && obs.target >= 0 && best != obs.target && best_seq > current_seq - P.hysteresis)
-    return obs.target;
-  return best;
+  SeqChoice c;
+  for (const TargetView& t : obs.targets) c.offer(t.id, seq_one(P, obs, t), obs.target);
+  return c.decide(P, obs.target);
 }
 
 AgentController::AgentController(AgentParams params)
     : params_(params),
+      weights_(seq_weights(params)),
       wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
       obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
 
@@ -152,11 +177,20 @@ Command AgentController::command(const Observation& obs, std::span<double>) cons
   const AgentParams& P = params_;
   const Vec2 p = obs.position;
   Vec2 v{};
-  // Eq. 5: repulsion from neighbours (in id order) and from every target.
+  // Eq. 5: repulsion from neighbours (in id order).
   for (const NeighbourView& nb : obs.neighbours) add_term(v, agent_repulsion(P, p, nb.position, obs.id, nb.id));
-  for (const TargetView& t : obs.targets) add_term(v, target_repulsion(P, p, t.position, obs.id));
-  // Eqs. 9, 2: choose a target, approach it.
-  const int chosen = seq_decision(P, obs);
+  // One pass over the targets: Eq. 4 repulsion from every target, and Seq
+  // (Eqs. 9, 10) from the same distance.
+  SeqChoice choice;
+  const SeqWeights W = weights_;
+  const double r_trep2 = P.r_trep * P.r_trep;
+  for (const TargetView& t : obs.targets) {
+    const double r2 = norm2(t.position - p);
+    if (r2 < r_trep2) add_term(v, target_repulsion(P, p, t.position, obs.id));
+    choice.offer(t.id, seq_value(W, obs.target, t, r2), obs.target);
+  }
+  // Eq. 2: approach the chosen target.
+  const int chosen = choice.decide(P, obs.target);
   if (chosen >= 0) {
     const Vec2 approach = target_approach(P, p, obs.targets[chosen].position, obs.id);
     add_term(v, P.clip_approach ? clip_norm(approach, P.v_limit) : approach);
@@ -164,10 +198,15 @@ Command AgentController::command(const Observation& obs, std::span<double>) cons
   // Eq. 6: one virtual agent per wall and per obstacle within range.
   for (const BoundaryPoint& b : obs.scene->arena.wall_points(p))
     if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
+  // An obstacle acts only within r_wall + braking_distance(|v_i| + v_shill)
+  // (|v_i - v_d| cannot exceed that speed): farther ones are skipped exactly.
+  const double reach = P.wall_form == WallForm::literal
+                           ? obstacle_range_
+                           : P.obstacle.r_wall + braking_distance(norm(obs.velocity) + P.obstacle.v_shill, P.obstacle.a, P.obstacle.p);
   obs.scene->for_each_obstacle_near(p, [&](const Obstacle& o) {
-    if (o.box.distance(p) >= obstacle_range_) return;
+    if (o.box.distance(p) >= reach) return;
     const BoundaryPoint b = closest_boundary_point(o, p);
-    if (b.distance < obstacle_range_) add_term(v, virtual_agent_term(P.obstacle, P.wall_form, b, obs.velocity));
+    if (b.distance < reach) add_term(v, virtual_agent_term(P.obstacle, P.wall_form, b, obs.velocity));
   });
   // Eq. 8: clip the speed, keep the direction.
   return {clip_norm(v, P.v_limit), chosen};

@@ -1,0 +1,229 @@
+// entrap_bench: speed and memory of the step on named fixed scenes.
+//
+//   build/bench/entrap_bench [--reps N] [--csv FILE] [--markdown FILE] [--only REGEX] [benchmark flags]
+//
+// Times steps of each scene from its placed state (median over N repetitions, Google Benchmark)
+// with 1 and 2 threads, and with the all-pairs reference where it is
+// affordable; times the paper's whole 1000-step run with and without the
+// trace; measures each scene's peak memory in a child process; then writes
+// one CSV row per measurement with the derived ratios.
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <regex>
+#include <sstream>
+
+#include "entrap/simulation.hpp"
+#include "entrap/trace.hpp"
+#include "scenes.hpp"
+
+using namespace entrap;
+using namespace entrap::bench;
+
+namespace {
+
+const LoadedScenario& scene_of(const std::string& name) {
+  static std::map<std::string, LoadedScenario> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) it = cache.emplace(name, make_bench_scene(name)).first;
+  return it->second;
+}
+
+// One simulation per configuration and the state it starts every timed
+// iteration from, so that the density stays that of the placement (agents
+// move at most 4 m per step and steps_per_iteration steps are timed).
+struct Prepared {
+  std::unique_ptr<Simulation> sim;
+  State start;
+};
+Prepared& prepared_of(const std::string& name, int threads, NeighbourSearch search) {
+  static std::map<std::string, Prepared> cache;
+  const std::string key = name + "/" + std::to_string(threads) + "/" + std::to_string(static_cast<int>(search));
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    auto sim = std::make_unique<Simulation>(scene_of(name).scene, 1, SimulationOptions{threads, search});
+    for (int k = 0; k < 3; ++k) sim->step();  // warm-up: buffers sized, first decisions made
+    State start = sim->state();
+    it = cache.emplace(key, Prepared{std::move(sim), std::move(start)}).first;
+  }
+  return it->second;
+}
+
+constexpr int steps_per_iteration = 10;
+
+void bm_step(benchmark::State& st, std::string name, int threads, NeighbourSearch search) {
+  Prepared& p = prepared_of(name, threads, search);
+  for (auto _ : st) {
+    st.PauseTiming();
+    p.sim->set_state(p.start);
+    st.ResumeTiming();
+    p.sim->run(steps_per_iteration);
+  }
+  st.counters["agents"] = p.sim->state().agent_count();
+  st.SetItemsProcessed(st.iterations() * steps_per_iteration * p.sim->state().agent_count());
+}
+
+void bm_paper_run(benchmark::State& st, bool trace) {
+  const auto scene = scene_of("paper").scene;
+  const auto path = std::filesystem::temp_directory_path() / "entrap_bench_trace.csv";
+  for (auto _ : st) {
+    Simulation sim(scene, 1);
+    if (trace) {
+      std::ofstream out(path, std::ios::binary);
+      TraceWriter w(out);
+      w.write(sim.state());
+      for (int k = 0; k < 1000; ++k) {
+        sim.step();
+        w.write(sim.state());
+      }
+    } else {
+      sim.run(1000);
+    }
+    benchmark::DoNotOptimize(sim.state().x.data());
+  }
+  std::filesystem::remove(path);
+}
+
+// Collects the median of every benchmark while the console shows progress.
+class Collector : public benchmark::ConsoleReporter {
+ public:
+  std::map<std::string, double> seconds;  // benchmark name -> median seconds per iteration
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs)
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name == "median" && r.iterations > 0)
+        seconds[r.run_name.function_name] = r.real_accumulated_time / static_cast<double>(r.iterations) /
+                                           (r.run_name.function_name.rfind("step/", 0) == 0 ? steps_per_iteration : 1);
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+// Peak resident memory of a child that builds `name` and steps it 5 times
+// with 2 threads, in bytes.
+double peak_bytes(const std::string& self, const std::string& name) {
+  const std::string cmd = self + " --memory " + name;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return 0;
+  double bytes = 0;
+  if (std::fscanf(p, "%lf", &bytes) != 1) bytes = 0;
+  pclose(p);
+  return bytes;
+}
+
+int memory_child(const std::string& name) {
+  Simulation sim(scene_of(name).scene, 1, SimulationOptions{2, NeighbourSearch::grid});
+  sim.run(5);
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  std::printf("%.0f\n", static_cast<double>(u.ru_maxrss) * 1024.0);
+  return 0;
+}
+
+std::string fmt(double v, int digits = 4) {
+  std::ostringstream os;
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc == 3 && std::strcmp(argv[1], "--memory") == 0) return memory_child(argv[2]);
+  int reps = 5;
+  std::string csv_path = "bench-results.csv", md_path, only = ".*";
+  std::vector<char*> args{argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--reps" && i + 1 < argc) reps = std::stoi(argv[++i]);
+    else if (a == "--csv" && i + 1 < argc) csv_path = argv[++i];
+    else if (a == "--markdown" && i + 1 < argc) md_path = argv[++i];
+    else if (a == "--only" && i + 1 < argc) only = argv[++i];
+    else args.push_back(argv[i]);
+  }
+  const std::regex only_re(only);
+
+  // Step benchmarks: every scene at 1 and 2 threads, plus the reference.
+  struct Config {
+    std::string scene;
+    int threads;
+    NeighbourSearch search;
+    std::string bench;
+  };
+  std::vector<Config> configs;
+  for (const auto& s : bench_scenes()) {
+    if (!std::regex_search(s.name, only_re)) continue;
+    for (const int t : {1, 2}) configs.push_back({s.name, t, NeighbourSearch::grid, "step/" + s.name + "/grid/threads:" + std::to_string(t)});
+    if (s.reference) configs.push_back({s.name, 1, NeighbourSearch::all_pairs, "step/" + s.name + "/all_pairs/threads:1"});
+  }
+  for (const auto& c : configs)
+    benchmark::RegisterBenchmark(c.bench.c_str(), bm_step, c.scene, c.threads, c.search)
+        ->Repetitions(reps)
+        ->ReportAggregatesOnly(true)
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
+  const bool paper_runs = std::regex_search("paper", only_re);
+  if (paper_runs) {
+    benchmark::RegisterBenchmark("run/paper/no_output", bm_paper_run, false)->Repetitions(reps)->ReportAggregatesOnly(true)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("run/paper/trace", bm_paper_run, true)->Repetitions(reps)->ReportAggregatesOnly(true)->Unit(benchmark::kMillisecond)->UseRealTime();
+  }
+  int bargc = static_cast<int>(args.size());
+  benchmark::Initialize(&bargc, args.data());
+  Collector collector;
+  benchmark::RunSpecifiedBenchmarks(&collector);
+  benchmark::Shutdown();
+
+  // Derived table.
+  std::ofstream csv(csv_path);
+  csv << "scene,agents,obstacles,threads,search,seconds_per_step,agent_steps_per_second,ns_per_agent_step,"
+         "speedup_vs_all_pairs,speedup_2_vs_1_threads,cost_vs_swarm_1k,peak_bytes_per_agent\n";
+  std::ostringstream md;
+  md << "| scene | agents | obstacles | threads | search | s/step | agent-steps/s | ns/agent-step | vs all-pairs | 2 vs 1 thread | cost vs 1k | peak B/agent |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto sec = [&](const std::string& b) {
+    auto it = collector.seconds.find(b);
+    return it == collector.seconds.end() ? 0.0 : it->second;
+  };
+  const std::string self = std::filesystem::canonical("/proc/self/exe").string();
+  std::map<std::string, double> memory;
+  for (const auto& c : configs) {
+    const double t = sec(c.bench);
+    if (t <= 0) continue;
+    const auto& l = scene_of(c.scene);
+    const int n = l.scene->agent_count();
+    const double ns = 1e9 * t / n;
+    const double ref = sec("step/" + c.scene + "/all_pairs/threads:1");
+    const double one = sec("step/" + c.scene + "/grid/threads:1");
+    const double k1 = sec("step/swarm_1k/grid/threads:" + std::to_string(c.threads));
+    const bool grid = c.search == NeighbourSearch::grid;
+    if (grid && c.threads == 2 && !memory.count(c.scene)) memory[c.scene] = peak_bytes(self, c.scene) / n;
+    const std::string speedup = grid && ref > 0 ? fmt(ref / t) : "";
+    const std::string scaling = grid && c.threads == 2 && one > 0 ? fmt(one / t) : "";
+    const std::string cost = grid && k1 > 0 ? fmt(ns / (1e9 * k1 / 1000.0)) : "";
+    const std::string mem = grid && c.threads == 2 ? fmt(memory[c.scene], 5) : "";
+    const char* search = grid ? "grid" : "all_pairs";
+    csv << c.scene << ',' << n << ',' << l.scene->obstacles.size() << ',' << c.threads << ',' << search << ',' << t << ','
+        << n / t << ',' << ns << ',' << speedup << ',' << scaling << ',' << cost << ',' << mem << '\n';
+    md << "| " << c.scene << " | " << n << " | " << l.scene->obstacles.size() << " | " << c.threads << " | " << search << " | "
+       << fmt(t) << " | " << fmt(n / t, 3) << " | " << fmt(ns, 3) << " | " << speedup << " | " << scaling << " | " << cost
+       << " | " << mem << " |\n";
+  }
+  if (paper_runs) {
+    md << "\n| paper-two-targets, 1000 steps | median seconds per run |\n|---|---|\n";
+    for (const char* b : {"run/paper/no_output", "run/paper/trace"}) {
+      csv << b << ",12,0,1,grid," << sec(b) << ",,,,,,\n";
+      md << "| " << b << " | " << fmt(sec(b)) << " |\n";
+    }
+  }
+  std::cout << '\n' << md.str();
+  if (!md_path.empty()) std::ofstream(md_path) << md.str();
+  std::cerr << "wrote " << csv_path << '\n';
+  return 0;
+}

@@ -1,0 +1,63 @@
+#include "scenes.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "entrap/random.hpp"
+
+namespace entrap::bench {
+
+namespace {
+
+// A square arena with `agents` agents at one per area_per_agent m^2, 10 Levy
+// targets, and `obstacles` obstacles (alternating circles of radius 6 m and
+// 10 m squares) at fixed random places.
+std::string swarm_yaml(int agents, int obstacles) {
+  const double side = std::sqrt(area_per_agent * agents);
+  std::ostringstream y;
+  y.precision(17);
+  y << "name: bench\nsteps: 1000\nseed: 1\n";
+  y << "arena: {width: " << side << ", height: " << side << "}\n";
+  y << "agents: {count: " << agents << ", min_spacing: 6}\n";
+  y << "targets: {count: 10, speed: 1.8}\n";
+  y << "obstacles:\n";
+  Rng rng(12345);
+  for (int k = 0; k < obstacles; ++k) {
+    const double x = rng.uniform(20, side - 20), yy = rng.uniform(20, side - 20);
+    if (k % 2 == 0) {
+      y << "  - circle: {center: [" << x << ", " << yy << "], radius: 6}\n";
+    } else {
+      y << "  - polygon: [[" << x - 5 << ", " << yy - 5 << "], [" << x + 5 << ", " << yy - 5 << "], [" << x + 5 << ", "
+        << yy + 5 << "], [" << x - 5 << ", " << yy + 5 << "]]\n";
+    }
+  }
+  if (obstacles == 0) y << "  []\n";
+  return y.str();
+}
+
+}  // namespace
+
+const std::vector<BenchScene>& bench_scenes() {
+  static const std::vector<BenchScene> scenes = {
+      {"paper", "paper-two-targets: 12 agents, 2 targets, 250 m x 250 m", true},
+      {"swarm_1k", "1,000 agents, 10 targets, 10 obstacles", true},
+      {"swarm_10k", "10,000 agents, 10 targets, 100 obstacles", true},
+      {"swarm_100k", "100,000 agents, 10 targets, 1,000 obstacles", false},
+      {"swarm_1m", "1,000,000 agents, 10 targets, 10,000 obstacles", false},
+      {"obstacles_1k", "1,000 agents, 10 targets, 1,000 obstacles (10x denser)", true},
+  };
+  return scenes;
+}
+
+LoadedScenario make_bench_scene(const std::string& name) {
+  if (name == "paper") return load_scenario("paper-two-targets");
+  if (name == "swarm_1k") return parse_scenario(swarm_yaml(1000, 10), name);
+  if (name == "swarm_10k") return parse_scenario(swarm_yaml(10000, 100), name);
+  if (name == "swarm_100k") return parse_scenario(swarm_yaml(100000, 1000), name);
+  if (name == "swarm_1m") return parse_scenario(swarm_yaml(1000000, 10000), name);
+  if (name == "obstacles_1k") return parse_scenario(swarm_yaml(1000, 1000), name);
+  throw std::runtime_error("unknown bench scene " + name);
+}
+
+}  // namespace entrap::bench
