@@ -13,12 +13,13 @@ namespace {
 void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps) {
   Simulation sim(scene, seed);
   const double v_limit = scene->agent.v_limit, a_max = scene->agent.a_max;
-  std::vector<double> vx(sim.state().vx), vy(sim.state().vy);
+  std::vector<double> vx(sim.state().vx), vy(sim.state().vy);  // by agent id (all zero at the start)
   for (int k = 0; k < steps; ++k) {
     sim.step();
     const State& s = sim.state();
     for (int i = 0; i < s.agent_count(); ++i) {
-      const Vec2 p = s.position(i), v = s.velocity(i);
+      ASSERT_EQ(s.id[s.slot[i]], i);
+      const Vec2 p = s.position_of(i), v = s.velocity_of(i);
       ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(v.x) && std::isfinite(v.y))
           << scene->name << " seed " << seed << " step " << k << " agent " << i;
       ASSERT_TRUE(scene->arena.contains(p)) << scene->name << " seed " << seed << " step " << k << " agent " << i;
@@ -98,8 +99,8 @@ TEST(Simulation, AgentsGroupAroundBothTargets) {
     const State& s = sim.state();
     int near0 = 0, near1 = 0;
     for (int i = 0; i < s.agent_count(); ++i) {
-      near0 += norm(s.position(i) - s.targets[0].position) < 32.0 && s.target[i] == 0;
-      near1 += norm(s.position(i) - s.targets[1].position) < 32.0 && s.target[i] == 1;
+      near0 += norm(s.position_of(i) - s.targets[0].position) < 32.0 && s.target_of(i) == 0;
+      near1 += norm(s.position_of(i) - s.targets[1].position) < 32.0 && s.target_of(i) == 1;
     }
     both += near0 >= 4 && near1 >= 4;
   }

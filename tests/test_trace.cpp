@@ -30,6 +30,8 @@ TEST(TraceWriter, HandBuiltState) {
   s.vx = {0, -1};
   s.vy = {0.5, 0};
   s.target = {1, -1};
+  s.id = {0, 1};
+  s.slot = {0, 1};
   TargetState t;
   t.position = {10, 20};
   t.velocity = {1.8, 0};
@@ -42,6 +44,21 @@ TEST(TraceWriter, HandBuiltState) {
             "7,agent,0,1.5,0.25,0,0.5,1\n"
             "7,agent,1,2,3,-1,0,-1\n"
             "7,target,0,10,20,1.8,0,\n");
+}
+
+TEST(TraceWriter, RowsInIdOrderWhateverTheSlots) {
+  State s;
+  s.x = {2, 1};
+  s.y = {0, 0};
+  s.vx = {0, 0};
+  s.vy = {0, 0};
+  s.target = {-1, 0};
+  s.id = {1, 0};  // slot 0 holds agent 1
+  s.slot = {1, 0};
+  std::ostringstream out;
+  TraceWriter w(out);
+  w.write(s);
+  EXPECT_EQ(out.str(), "step,kind,id,x,y,vx,vy,target\n0,agent,0,1,0,0,0,0\n0,agent,1,2,0,0,0,-1\n");
 }
 
 namespace {

@@ -20,13 +20,18 @@ struct TargetState {
   Rng rng;               // this target's own motion stream
 };
 
+// Agents are stored in slots. The simulation re-sorts the slots by grid cell
+// every step, so that neighbours lie close in memory; an agent's id never
+// changes. Index the arrays by slot k; find agent `id` at slot[id].
 struct State {
   std::int64_t step = 0;
-  // Agents, one entry per agent id.
+  // Agents, one entry per slot.
   std::vector<double> x, y;    // m
   std::vector<double> vx, vy;  // m/step
   std::vector<std::int32_t> target;  // committed target, -1 for none
-  std::vector<double> memory;  // controller memory, memory_per_agent() values per agent
+  std::vector<double> memory;  // controller memory, memory_per_agent() values per slot
+  std::vector<std::int32_t> id;    // agent id of each slot
+  std::vector<std::int32_t> slot;  // slot of each agent id
   std::vector<TargetState> targets;
   // Times an agent's move would have left free space and was held back
   // (a safety net of the integrator; a good controller keeps this at 0).
@@ -35,8 +40,13 @@ struct State {
   std::int64_t numeric_warnings = 0;
 
   int agent_count() const { return static_cast<int>(x.size()); }
-  Vec2 position(int i) const { return {x[i], y[i]}; }
-  Vec2 velocity(int i) const { return {vx[i], vy[i]}; }
+  // By slot k.
+  Vec2 position(int k) const { return {x[k], y[k]}; }
+  Vec2 velocity(int k) const { return {vx[k], vy[k]}; }
+  // By agent id.
+  Vec2 position_of(int agent) const { return position(slot[agent]); }
+  Vec2 velocity_of(int agent) const { return velocity(slot[agent]); }
+  std::int32_t target_of(int agent) const { return target[slot[agent]]; }
 };
 
 // Placement that cannot be done (too many agents for the region, no free
@@ -60,7 +70,8 @@ State initial_state(const Scene& scene, std::uint64_t seed);
 // Random streams derived from a run's seed.
 enum Stream : std::uint64_t { stream_agent_placement = 1, stream_target_placement = 2, stream_target_motion = 3 };
 
-// FNV-1a 64-bit hash of every bit of the state (for determinism tests).
+// FNV-1a 64-bit hash of every bit of the state, agents in id order (so it
+// does not depend on the slot order), for determinism tests.
 std::uint64_t state_hash(const State& state);
 
 // Moves one target by one step of its motion model (Levy flight), never

@@ -37,9 +37,11 @@ void TraceWriter::write(const State& s) {
     }
     buf_ += ',';
   };
+  // Agents in id order, whatever their slots.
   for (int i = 0; i < s.agent_count(); ++i) {
-    row("agent", i, s.x[i], s.y[i], s.vx[i], s.vy[i]);
-    append_int(buf_, s.target[i]);
+    const int k = s.slot[i];
+    row("agent", i, s.x[k], s.y[k], s.vx[k], s.vy[k]);
+    append_int(buf_, s.target[k]);
     buf_ += '\n';
   }
   for (size_t k = 0; k < s.targets.size(); ++k) {

@@ -12,19 +12,19 @@ namespace entrap {
 
 namespace {
 
-// A uniform grid over the arena, rebuilt every step by a counting sort that
-// keeps agent ids increasing inside each cell. The snapshot is copied into
-// cell order, so that scanning a cell reads contiguous memory.
+// Below this many agents the grid costs more than it saves.
+constexpr int small_swarm = 64;
+
+// A uniform grid over the arena. Every step the state's slots are re-sorted
+// by cell (a stable counting sort), so a cell's agents occupy consecutive
+// slots; since agents move little between steps, the permutation is close to
+// the identity and the sort itself stays cache friendly.
 struct AgentGrid {
   double inv_cell = 1.0;
   int nx = 1, ny = 1;
-  std::vector<std::int32_t> cell_start;  // nx*ny + 1 offsets into the sorted arrays
+  std::vector<std::int32_t> cell_start;  // nx*ny + 1 slot offsets
+  std::vector<std::int32_t> cell_of;     // cell of each (old) slot
   std::vector<std::int32_t> fill;        // counting-sort cursors
-  std::vector<std::int32_t> cell_of;     // cell of each agent (by id)
-  // The snapshot in cell order: agent id, position, velocity, committed target.
-  std::vector<std::int32_t> id;
-  std::vector<double> x, y, vx, vy;
-  std::vector<std::int32_t> target;
 
   void configure(const Arena& arena, double range, int agents) {
     // Cells no smaller than the range, and not many more cells than agents.
@@ -36,42 +36,53 @@ struct AgentGrid {
     ny = std::max(1, static_cast<int>(std::ceil(arena.height * inv_cell)));
     cell_start.assign(static_cast<size_t>(nx) * ny + 1, 0);
     fill.resize(static_cast<size_t>(nx) * ny);
-    for (auto* v : {&cell_of, &id, &target}) v->resize(agents);
-    for (auto* v : {&x, &y, &vx, &vy}) v->resize(agents);
+    cell_of.resize(agents);
   }
 
   int cx(double px) const { return std::clamp(static_cast<int>(px * inv_cell), 0, nx - 1); }
   int cy(double py) const { return std::clamp(static_cast<int>(py * inv_cell), 0, ny - 1); }
-
-  void build(const State& s) {
-    const int n = s.agent_count();
-    std::fill(cell_start.begin(), cell_start.end(), 0);
-    for (int i = 0; i < n; ++i) {
-      const int c = cy(s.y[i]) * nx + cx(s.x[i]);
-      cell_of[i] = c;
-      ++cell_start[c + 1];
-    }
-    for (size_t c = 1; c < cell_start.size(); ++c) cell_start[c] += cell_start[c - 1];
-    std::copy(cell_start.begin(), cell_start.end() - 1, fill.begin());
-    // Walking ids upward keeps each cell sorted by id.
-    for (int i = 0; i < n; ++i) {
-      const int k = fill[cell_of[i]]++;
-      id[k] = i;
-      x[k] = s.x[i];
-      y[k] = s.y[i];
-      vx[k] = s.vx[i];
-      vy[k] = s.vy[i];
-      target[k] = s.target[i];
-    }
-  }
 };
 
-// Below this many agents the grid costs more than it saves.
-constexpr int small_swarm = 64;
+// Scratch arrays for applying a permutation to the state.
+struct Reorder {
+  std::vector<double> x, y, vx, vy, memory;
+  std::vector<std::int32_t> target, id;
+};
 
-// Runs body(k) for k in [0, n): on the calling thread when threads == 1 (no
-// parallel-region overhead for small swarms: under 256 agents per thread),
-// else on `threads` threads.
+// Sorts the slots of `s` by grid cell and fills g.cell_start.
+void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem) {
+  const int n = s.agent_count();
+  std::fill(g.cell_start.begin(), g.cell_start.end(), 0);
+  for (int k = 0; k < n; ++k) {
+    const int c = g.cy(s.y[k]) * g.nx + g.cx(s.x[k]);
+    g.cell_of[k] = c;
+    ++g.cell_start[c + 1];
+  }
+  for (size_t c = 1; c < g.cell_start.size(); ++c) g.cell_start[c] += g.cell_start[c - 1];
+  std::copy(g.cell_start.begin(), g.cell_start.end() - 1, g.fill.begin());
+  for (int k = 0; k < n; ++k) {
+    const int to = g.fill[g.cell_of[k]]++;
+    r.x[to] = s.x[k];
+    r.y[to] = s.y[k];
+    r.vx[to] = s.vx[k];
+    r.vy[to] = s.vy[k];
+    r.target[to] = s.target[k];
+    r.id[to] = s.id[k];
+    for (int j = 0; j < mem; ++j) r.memory[static_cast<size_t>(to) * mem + j] = s.memory[static_cast<size_t>(k) * mem + j];
+  }
+  s.x.swap(r.x);
+  s.y.swap(r.y);
+  s.vx.swap(r.vx);
+  s.vy.swap(r.vy);
+  s.target.swap(r.target);
+  s.id.swap(r.id);
+  s.memory.swap(r.memory);
+  for (int k = 0; k < n; ++k) s.slot[s.id[k]] = k;
+}
+
+// Runs body(k, thread) for k in [0, n): on the calling thread when threads is
+// 1 or the swarm is small (under 256 agents per thread a parallel region costs
+// more than it saves), else on `threads` threads.
 template <class Body>
 void parallel_for(int threads, int n, Body&& body) {
   if (threads <= 1 || n < 256 * threads) {
@@ -92,13 +103,14 @@ void parallel_for(int threads, int n, Body&& body) {
 }  // namespace
 
 struct Simulation::Workspace {
-  std::vector<Vec2> desired;
-  std::vector<std::int32_t> next_target;
-  std::vector<double> next_memory;
+  std::vector<Vec2> desired;              // by slot
+  std::vector<std::int32_t> next_target;  // by slot
+  std::vector<double> next_memory;        // by slot
   std::vector<TargetView> targets;
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
   std::vector<std::int64_t> contacts, warnings;        // one counter per thread
   AgentGrid grid;
+  Reorder reorder;
   int threads = 1;
 };
 
@@ -119,10 +131,17 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   w.next_memory.resize(state_.memory.size());
   w.targets.resize(state_.targets.size());
   w.neighbours.resize(w.threads);
-  for (auto& b : w.neighbours) b.reserve(64);
+  for (auto& b : w.neighbours) b.resize(64);
   w.contacts.resize(w.threads);
   w.warnings.resize(w.threads);
-  w.grid.configure(scene_->arena, scene_->controller->sensing_range(), n);
+  if (options_.search == NeighbourSearch::grid && n > small_swarm) {
+    w.grid.configure(scene_->arena, scene_->controller->sensing_range(), n);
+    Reorder& r = w.reorder;
+    for (auto* v : {&r.x, &r.y, &r.vx, &r.vy}) v->resize(n);
+    r.target.resize(n);
+    r.id.resize(n);
+    r.memory.resize(state_.memory.size());
+  }
 }
 
 Simulation::~Simulation() = default;
@@ -133,7 +152,8 @@ const std::vector<TargetView>& Simulation::target_views() const { return work_->
 
 void Simulation::set_state(State state) {
   if (state.agent_count() != state_.agent_count() || state.targets.size() != state_.targets.size() ||
-      state.memory.size() != state_.memory.size())
+      state.memory.size() != state_.memory.size() || state.id.size() != state_.id.size() ||
+      state.slot.size() != state_.slot.size())
     throw std::invalid_argument("Simulation::set_state: the state does not fit this scene");
   state_ = std::move(state);
 }
@@ -151,104 +171,93 @@ void Simulation::step() {
   // Small swarms are scanned pair by pair even in grid mode: it is faster,
   // and both searches give the same neighbours in the same order.
   const bool use_grid = options_.search == NeighbourSearch::grid && n > small_swarm;
+  if (use_grid) sort_slots(s, w.grid, w.reorder, mem);
+  const AgentGrid& g = w.grid;
 
   // The step's per-target reductions: committed agents, and agents within
   // the controller's count radius (through the grid's cells near the target).
-  if (use_grid) w.grid.build(s);
-  const AgentGrid& g = w.grid;
   const double cr = controller.count_radius();
   const double cr2 = cr * cr;
-  for (int k = 0; k < nt; ++k)
-    w.targets[k] = {k, s.targets[k].position, s.targets[k].velocity, scene.target_placement.targets[k].priority, 0, 0};
-  for (int i = 0; i < n; ++i)
-    if (s.target[i] >= 0) ++w.targets[s.target[i]].committed;
+  for (int t = 0; t < nt; ++t)
+    w.targets[t] = {t, s.targets[t].position, s.targets[t].velocity, scene.target_placement.targets[t].priority, 0, 0};
+  for (int k = 0; k < n; ++k)
+    if (s.target[k] >= 0) ++w.targets[s.target[k]].committed;
   if (cr2 > 0.0)
-    for (int k = 0; k < nt; ++k) {
-      const Vec2 t = s.targets[k].position;
-      std::int32_t c = 0;
-      if (use_grid) {
-        for (int yy = g.cy(t.y - cr); yy <= g.cy(t.y + cr); ++yy) {
-          const int from = g.cell_start[yy * g.nx + g.cx(t.x - cr)];
-          const int to = g.cell_start[yy * g.nx + g.cx(t.x + cr) + 1];
-          for (int q = from; q < to; ++q) {
-            const double dx = g.x[q] - t.x, dy = g.y[q] - t.y;
-            c += dx * dx + dy * dy < cr2;
-          }
+    for (int t = 0; t < nt; ++t) {
+      const Vec2 c = s.targets[t].position;
+      int from = 0, to = n;
+      std::int32_t count = 0;
+      for (int yy = use_grid ? g.cy(c.y - cr) : 0; yy <= (use_grid ? g.cy(c.y + cr) : 0); ++yy) {
+        if (use_grid) {
+          from = g.cell_start[yy * g.nx + g.cx(c.x - cr)];
+          to = g.cell_start[yy * g.nx + g.cx(c.x + cr) + 1];
         }
-      } else {
-        for (int i = 0; i < n; ++i) {
-          const double dx = s.x[i] - t.x, dy = s.y[i] - t.y;
-          c += dx * dx + dy * dy < cr2;
+        for (int q = from; q < to; ++q) {
+          const double dx = s.x[q] - c.x, dy = s.y[q] - c.y;
+          count += dx * dx + dy * dy < cr2;
         }
       }
-      w.targets[k].nearby = c;
+      w.targets[t].nearby = count;
     }
 
-  // Phase 1: commands from the frozen snapshot; each agent writes only its
-  // own slot. With the grid, agents are visited in cell order for locality.
+  // Phase 1: commands from the frozen snapshot; each slot writes only its own
+  // entries. Neighbours are summed in increasing id order, so the grid and
+  // the all-pairs scan give the same bits.
   parallel_for(w.threads, n, [&](int k, int tid) {
-    const int i = use_grid ? g.id[k] : k;
-    std::vector<NeighbourView>& nb = w.neighbours[tid];
-    std::span<const NeighbourView> neighbours;
-    const Vec2 p = s.position(i);
+    const int self = s.id[k];
+    const Vec2 p = s.position(k);
+    // The slot ranges to scan: three rows of three cells, or everything.
+    int ranges[3][2] = {{0, n}, {0, 0}, {0, 0}};
+    int rows = 1;
     if (use_grid) {
-      // Scan the 3 x 3 cells around the agent: three contiguous runs of the
-      // cell-ordered snapshot, one per row.
       const int cx = g.cx(p.x), cy = g.cy(p.y);
       const int x0 = std::max(0, cx - 1), x1 = std::min(g.nx - 1, cx + 1);
-      const int y0 = std::max(0, cy - 1), y1 = std::min(g.ny - 1, cy + 1);
-      int candidates = 0;
-      for (int yy = y0; yy <= y1; ++yy) candidates += g.cell_start[yy * g.nx + x1 + 1] - g.cell_start[yy * g.nx + x0];
-      // A buffer that only grows (no zeroing, no allocation once warm).
-      if (nb.size() < static_cast<size_t>(candidates)) nb.resize(2 * static_cast<size_t>(candidates));
-      NeighbourView* out = nb.data();
-      size_t m = 0;
-      for (int yy = y0; yy <= y1; ++yy) {
-        const int from = g.cell_start[yy * g.nx + x0];
-        const int to = g.cell_start[yy * g.nx + x1 + 1];
-        for (int q = from; q < to; ++q) {
-          const double dx = g.x[q] - p.x, dy = g.y[q] - p.y;
-          if (!(dx * dx + dy * dy < range2) || g.id[q] == i) continue;
-          // Insert in canonical order (by id) so the sums match the all-pairs
-          // reference bit for bit; lists are short and runs mostly sorted.
-          const NeighbourView cur{{g.x[q], g.y[q]}, {g.vx[q], g.vy[q]}, g.id[q], g.target[q]};
-          size_t b = m++;
-          for (; b > 0 && out[b - 1].id > cur.id; --b) out[b] = out[b - 1];
-          out[b] = cur;
-        }
+      rows = 0;
+      for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy, ++rows) {
+        ranges[rows][0] = g.cell_start[yy * g.nx + x0];
+        ranges[rows][1] = g.cell_start[yy * g.nx + x1 + 1];
       }
-      neighbours = {out, m};
-    } else {
-      nb.clear();
-      for (int j = 0; j < n; ++j) {
-        const double dx = s.x[j] - p.x, dy = s.y[j] - p.y;
-        if (dx * dx + dy * dy < range2 && j != i) nb.push_back({{s.x[j], s.y[j]}, {s.vx[j], s.vy[j]}, j, s.target[j]});
-      }
-      neighbours = nb;
     }
-    const Observation obs{i,  p,         s.velocity(i), s.target[i], neighbours, w.targets, &scene,
-                          std::span<const double>(s.memory.data() + static_cast<size_t>(i) * mem, mem)};
+    size_t candidates = 0;
+    for (int r = 0; r < rows; ++r) candidates += ranges[r][1] - ranges[r][0];
+    // A buffer that only grows (no zeroing, no allocation once warm).
+    std::vector<NeighbourView>& buffer = w.neighbours[tid];
+    if (buffer.size() < candidates) buffer.resize(2 * candidates);
+    NeighbourView* out = buffer.data();
+    size_t m = 0;
+    for (int r = 0; r < rows; ++r)
+      for (int q = ranges[r][0]; q < ranges[r][1]; ++q) {
+        const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+        if (!(dx * dx + dy * dy < range2) || q == k) continue;
+        // Insertion by id: the lists are short.
+        const NeighbourView cur{{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
+        size_t b = m++;
+        for (; b > 0 && out[b - 1].id > cur.id; --b) out[b] = out[b - 1];
+        out[b] = cur;
+      }
+    const Observation obs{self, p, s.velocity(k), s.target[k], std::span<const NeighbourView>(out, m), w.targets, &scene,
+                          std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem)};
     const Command cmd =
-        controller.command(obs, std::span<double>(w.next_memory.data() + static_cast<size_t>(i) * mem, mem));
-    w.desired[i] = cmd.velocity;
-    w.next_target[i] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
+        controller.command(obs, std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem));
+    w.desired[k] = cmd.velocity;
+    w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
   });
 
-  // Phase 2: limits and motion. Each agent again touches only its own slot.
+  // Phase 2: limits and motion. Each slot again touches only its own entries.
   const double v_limit = scene.agent.v_limit;
   const double a_max = scene.agent.a_max;
   std::fill(w.contacts.begin(), w.contacts.end(), 0);
   std::fill(w.warnings.begin(), w.warnings.end(), 0);
-  parallel_for(w.threads, n, [&](int i, int tid) {
-    Vec2 want = w.desired[i];
+  parallel_for(w.threads, n, [&](int k, int tid) {
+    Vec2 want = w.desired[k];
     if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
       want = {};
       ++w.warnings[tid];
     }
     want = clip_norm(want, v_limit);
-    const Vec2 v = s.velocity(i);
+    const Vec2 v = s.velocity(k);
     const Vec2 v_new = clip_norm(v + clip_norm(want - v, a_max), v_limit);
-    const Vec2 p = s.position(i);
+    const Vec2 p = s.position(k);
     Vec2 p_new = p + v_new;
     if (!scene.is_free(p_new)) {
       // Safety net: slide to the nearest free boundary point, else hold.
@@ -262,10 +271,10 @@ void Simulation::step() {
       });
       p_new = scene.is_free(q) ? q : p;
     }
-    s.x[i] = p_new.x;
-    s.y[i] = p_new.y;
-    s.vx[i] = v_new.x;
-    s.vy[i] = v_new.y;
+    s.x[k] = p_new.x;
+    s.y[k] = p_new.y;
+    s.vx[k] = v_new.x;
+    s.vy[k] = v_new.y;
   });
   for (int t = 0; t < w.threads; ++t) {
     s.contacts += w.contacts[t];

@@ -106,6 +106,9 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
   s.vx.assign(n, 0.0);
   s.vy.assign(n, 0.0);
   s.target.assign(n, -1);
+  s.id.resize(n);
+  s.slot.resize(n);
+  for (int i = 0; i < n; ++i) s.id[i] = s.slot[i] = i;
 }
 
 bool target_may_stand(const Scene& scene, Vec2 p) {
@@ -191,14 +194,17 @@ std::uint64_t state_hash(const State& s) {
   };
   auto mixd = [&](double d) { mix(std::bit_cast<std::uint64_t>(d)); };
   mix(static_cast<std::uint64_t>(s.step));
-  for (int i = 0; i < s.agent_count(); ++i) {
-    mixd(s.x[i]);
-    mixd(s.y[i]);
-    mixd(s.vx[i]);
-    mixd(s.vy[i]);
-    mix(static_cast<std::uint64_t>(static_cast<std::int64_t>(s.target[i])));
+  const int n = s.agent_count();
+  const size_t mem = n > 0 ? s.memory.size() / n : 0;
+  for (int i = 0; i < n; ++i) {
+    const int k = s.slot[i];
+    mixd(s.x[k]);
+    mixd(s.y[k]);
+    mixd(s.vx[k]);
+    mixd(s.vy[k]);
+    mix(static_cast<std::uint64_t>(static_cast<std::int64_t>(s.target[k])));
+    for (size_t j = 0; j < mem; ++j) mixd(s.memory[k * mem + j]);
   }
-  for (const double m : s.memory) mixd(m);
   for (const auto& t : s.targets) {
     mixd(t.position.x);
     mixd(t.position.y);
