@@ -50,13 +50,13 @@ const std::vector<BenchScene>& bench_scenes() {
   return scenes;
 }
 
-LoadedScenario make_bench_scene(const std::string& name) {
-  if (name == "paper") return load_scenario("paper-two-targets");
-  if (name == "swarm_1k") return parse_scenario(swarm_yaml(1000, 10), name);
-  if (name == "swarm_10k") return parse_scenario(swarm_yaml(10000, 100), name);
-  if (name == "swarm_100k") return parse_scenario(swarm_yaml(100000, 1000), name);
-  if (name == "swarm_1m") return parse_scenario(swarm_yaml(1000000, 10000), name);
-  if (name == "obstacles_1k") return parse_scenario(swarm_yaml(1000, 1000), name);
+LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::string>& overrides) {
+  if (name == "paper") return load_scenario("paper-two-targets", overrides);
+  if (name == "swarm_1k") return parse_scenario(swarm_yaml(1000, 10), name, overrides);
+  if (name == "swarm_10k") return parse_scenario(swarm_yaml(10000, 100), name, overrides);
+  if (name == "swarm_100k") return parse_scenario(swarm_yaml(100000, 1000), name, overrides);
+  if (name == "swarm_1m") return parse_scenario(swarm_yaml(1000000, 10000), name, overrides);
+  if (name == "obstacles_1k") return parse_scenario(swarm_yaml(1000, 1000), name, overrides);
   throw std::runtime_error("unknown bench scene " + name);
 }
 

@@ -18,7 +18,7 @@ struct BenchScene {
 const std::vector<BenchScene>& bench_scenes();
 
 // Builds the scene `name` (swarm_1k ... swarm_1m, obstacles_1k, paper).
-LoadedScenario make_bench_scene(const std::string& name);
+LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::string>& overrides = {});
 
 // Density of the swarm scenes: one agent per this many square metres.
 inline constexpr double area_per_agent = 400.0;

@@ -20,8 +20,8 @@ bool inside(const Obstacle& o, Vec2 p) {
 void ObstacleIndex::build(const Arena& arena, const std::vector<Obstacle>& obstacles, double reach) {
   reach_ = reach;
   count_ = obstacles.size();
-  // Cells about as large as the reach, at most about 2^20 of them.
-  double cell = std::isfinite(reach) ? std::max(reach, 1e-3) : std::max(arena.width, arena.height);
+  // Cells half as large as the reach (tighter lists), at most about 2^20 of them.
+  double cell = std::isfinite(reach) ? std::max(0.5 * reach, 1e-3) : std::max(arena.width, arena.height);
   const double min_cell = std::sqrt(arena.width * arena.height / double(1 << 20));
   cell = std::max({cell, min_cell, 1e-3});
   inv_cell_ = 1.0 / cell;

@@ -14,7 +14,7 @@ namespace {
 constexpr double golden_angle = 2.399963229728653;
 
 // A fixed direction for a degenerate pair (same point), from ids alone.
-Vec2 tie_direction(int a, int b) {
+[[gnu::cold]] Vec2 tie_direction(int a, int b) {
   const double angle = golden_angle * static_cast<double>(a * 7919 + b);
   return {std::cos(angle), std::sin(angle)};
 }
@@ -173,7 +173,8 @@ AgentController::AgentController(AgentParams params)
       wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
       obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
 
-Command AgentController::command(const Observation& obs, std::span<double>) const {
+// Flattened: the per-pair equation functions are inlined into this loop.
+[[gnu::flatten]] Command AgentController::command(const Observation& obs, std::span<double>) const {
   const AgentParams& P = params_;
   const Vec2 p = obs.position;
   Vec2 v{};
@@ -196,8 +197,10 @@ Command AgentController::command(const Observation& obs, std::span<double>) cons
     add_term(v, P.clip_approach ? clip_norm(approach, P.v_limit) : approach);
   }
   // Eq. 6: one virtual agent per wall and per obstacle within range.
-  for (const BoundaryPoint& b : obs.scene->arena.wall_points(p))
-    if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
+  const Arena& arena = obs.scene->arena;
+  if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < wall_range_)
+    for (const BoundaryPoint& b : arena.wall_points(p))
+      if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
   // An obstacle acts only within r_wall + braking_distance(|v_i| + v_shill)
   // (|v_i - v_d| cannot exceed that speed): farther ones are skipped exactly.
   const double reach = P.wall_form == WallForm::literal
