@@ -119,6 +119,15 @@ TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   EXPECT_EQ(nlohmann::json::parse(read(dir / "a" / "run.json"))["steps"], 10);
 }
 
+TEST(Cli, SetBeforeTheScenarioTakesOneValue) {
+  const fs::path dir = scratch("setfirst");
+  const Result r = entrap("run --set agents.count=5 --set steps=3 scene1-obstacles --out " + (dir / "o").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("scene1-obstacles, seed 1, 3 steps, 5 agents"), std::string::npos) << r.output;
+  const auto run = nlohmann::json::parse(read(dir / "o" / "run.json"));
+  EXPECT_EQ(run["scenario"]["agents"]["count"], 5);
+}
+
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";

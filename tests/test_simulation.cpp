@@ -9,8 +9,9 @@ using namespace entrap;
 
 namespace {
 
-// Runs `steps` steps and checks the invariants after each one.
-void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps) {
+// Runs `steps` steps and checks the invariants after each one; with
+// `no_contacts`, also that the integrator's safety net never acted.
+void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, bool no_contacts = true) {
   Simulation sim(scene, seed);
   const double v_limit = scene->agent.v_limit, a_max = scene->agent.a_max;
   std::vector<double> vx(sim.state().vx), vy(sim.state().vy);  // by agent id (all zero at the start)
@@ -33,7 +34,9 @@ void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t s
   }
   // The controller itself keeps agents out of obstacles: the integrator's
   // safety net never had to hold an agent back.
-  EXPECT_EQ(sim.state().contacts, 0) << scene->name << " seed " << seed;
+  if (no_contacts) {
+    EXPECT_EQ(sim.state().contacts, 0) << scene->name << " seed " << seed;
+  }
   EXPECT_EQ(sim.state().numeric_warnings, 0);
 }
 
@@ -61,6 +64,32 @@ INSTANTIATE_TEST_SUITE_P(AllBuiltins, BuiltinProperties,
                            return n;
                          });
 
+TEST(Properties, GridSizedSwarmsAmongObstacles) {
+  // The built-in scenes are small enough for the pair-by-pair path; these
+  // swarms go through the grid and the slot re-sorting. A hundred agents
+  // crowding one target among obstacles do press on them (the safety net
+  // acts, see docs/agent.md), so only the hard invariants are checked.
+  for (const char* name : {"scene1-obstacles", "scene2-passages"}) {
+    const LoadedScenario l = load_scenario(name, {"agents.count=100", "agents.region={min: [5, 5], max: [245, 245]}"});
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) check_invariants(l.scene, seed, 400, false);
+  }
+}
+
+TEST(Simulation, SetStateReplaysExactly) {
+  const auto scene = load_scenario("scene1-obstacles", {"agents.count=100", "agents.region={min: [5, 5], max: [245, 245]}"}).scene;
+  Simulation sim(scene, 4);
+  sim.run(50);
+  const State saved = sim.state();
+  sim.run(50);
+  const auto h = state_hash(sim.state());
+  sim.set_state(saved);
+  sim.run(50);
+  EXPECT_EQ(state_hash(sim.state()), h);
+  State wrong = saved;
+  wrong.x.pop_back();
+  EXPECT_THROW(sim.set_state(wrong), std::invalid_argument);
+}
+
 TEST(Determinism, RecordedFinalStateHashes) {
   // Recorded constants: a change here is a change of the simulation's results.
   EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0xadcbc35b67d86fb5ull);
@@ -75,6 +104,14 @@ TEST(Determinism, GridEqualsAllPairsAndThreadCountDoesNotMatter) {
     EXPECT_EQ(final_hash(scene, 5, 400, {2, NeighbourSearch::grid}), ref) << name;
     EXPECT_EQ(final_hash(scene, 5, 400, {4, NeighbourSearch::grid}), ref) << name;
   }
+}
+
+TEST(Determinism, GridSizedBuiltinEqualsAllPairs) {
+  const auto scene = load_scenario("scene2-passages", {"agents.count=150", "agents.region={min: [5, 5], max: [75, 245]}"}).scene;
+  const auto ref = final_hash(scene, 3, 300, {1, NeighbourSearch::all_pairs});
+  EXPECT_EQ(final_hash(scene, 3, 300, {1, NeighbourSearch::grid}), ref);
+  EXPECT_EQ(final_hash(scene, 3, 300, {2, NeighbourSearch::grid}), ref);
+  EXPECT_EQ(final_hash(scene, 3, 300, {4, NeighbourSearch::grid}), ref);
 }
 
 TEST(Determinism, DenseRandomSceneGridEqualsAllPairs) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 
@@ -90,6 +92,39 @@ TEST(LevyTarget, TrajectoryDoesNotDependOnAgentsOrController) {
     sb.step();
     for (size_t j = 0; j < sa.state().targets.size(); ++j)
       ASSERT_EQ(sa.state().targets[j].position, sb.state().targets[j].position) << k;
+  }
+}
+
+TEST(ObstacleIndex, ListsEveryObstacleWithinReach) {
+  // Random circles and squares; every obstacle within the reach of a point
+  // must be among the index's candidates for that point, in increasing order.
+  std::string yaml = "arena: {width: 500, height: 300}\nobstacles:\n";
+  Rng rng(5);
+  for (int k = 0; k < 80; ++k) {
+    const double x = rng.uniform(20, 480), y = rng.uniform(20, 280);
+    yaml += k % 2 ? "  - circle: {center: [" + std::to_string(x) + ", " + std::to_string(y) + "], radius: 4}\n"
+                  : "  - polygon: [[" + std::to_string(x) + ", " + std::to_string(y) + "], [" + std::to_string(x + 9) + ", " +
+                        std::to_string(y) + "], [" + std::to_string(x) + ", " + std::to_string(y + 7) + "]]\n";
+  }
+  const LoadedScenario l = parse_scenario(yaml, "index.yaml");
+  const Scene& scene = *l.scene;
+  const double reach = scene.obstacle_index.reach();
+  ASSERT_GT(reach, 40.0);
+  ASSERT_EQ(scene.obstacle_index.size(), scene.obstacles.size());
+  for (int q = 0; q < 4000; ++q) {
+    const Vec2 p{rng.uniform(0, 500), rng.uniform(0, 300)};
+    const auto near = scene.obstacle_index.near(p);
+    ASSERT_TRUE(std::is_sorted(near.begin(), near.end()));
+    for (size_t k = 0; k < scene.obstacles.size(); ++k) {
+      if (closest_boundary_point(scene.obstacles[k], p).distance < reach) {
+        ASSERT_TRUE(std::binary_search(near.begin(), near.end(), static_cast<std::int32_t>(k))) << k;
+      }
+    }
+    // The index-based tests agree with the exact linear ones.
+    ASSERT_EQ(scene.has_clearance(p, 5.0), scene.arena.contains(p) && scene.clearance(p) >= 5.0);
+    bool free = scene.arena.contains(p);
+    for (const auto& o : scene.obstacles) free = free && !inside(o, p);
+    ASSERT_EQ(scene.is_free(p), free);
   }
 }
 
