@@ -3,6 +3,7 @@
 #include <cmath>
 #include <gtest/gtest.h>
 
+#include "entrap/random.hpp"
 #include "entrap/scene.hpp"
 
 using namespace entrap;
@@ -110,7 +111,7 @@ struct SeqCase {
   Scene scene;
   std::vector<TargetView> targets;
   Observation obs(Vec2 pos, int current) const {
-    return Observation{0, pos, {0, 0}, current, {}, targets, &scene, {}};
+    return Observation{0, pos, {0, 0}, current, {}, targets, &scene, {}, {}};
   }
 };
 }  // namespace
@@ -185,7 +186,9 @@ TEST(AgentCommand, FarTargetFullSpeedTowardIt) {
   scene.arena = {1000, 1000};
   AgentController ctl{AgentParams{}};
   const std::vector<TargetView> targets = {{0, {800, 500}, {}, 0, 0, 0}};
-  const Observation obs{0, {500, 500}, {0, 0}, -1, {}, targets, &scene, {}};
+  std::vector<double> step_values(2);
+  ctl.prepare_step(targets, step_values);
+  const Observation obs{0, {500, 500}, {0, 0}, -1, {}, targets, &scene, {}, step_values};
   const Command c = ctl.command(obs, {});
   EXPECT_EQ(c.target, 0);
   EXPECT_NEAR(c.velocity.x, 4.0, 1e-12);  // clipped at v_limit (Eq. 8)
@@ -197,9 +200,38 @@ TEST(AgentCommand, WallPushesBack) {
   scene.arena = {100, 100};
   AgentController ctl{AgentParams{}};
   // No targets; an agent 1 m from the left wall moving toward it.
-  const Observation obs{0, {1, 50}, {-2, 0}, -1, {}, {}, &scene, {}};
+  const Observation obs{0, {1, 50}, {-2, 0}, -1, {}, {}, &scene, {}, {}};
   const Command c = ctl.command(obs, {});
   EXPECT_EQ(c.target, -1);
   EXPECT_GT(c.velocity.x, 0.0);
   EXPECT_LE(norm(c.velocity), 4.0 + 1e-12);
+}
+
+TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
+  // The command takes Seq's constant part from prepare_step(); its choice must
+  // be seq_decision's, for both counting modes, priorities and hysteresis.
+  Scene scene;
+  scene.arena = {400, 400};
+  Rng rng(3);
+  for (const CountMode mode : {CountMode::committed, CountMode::radius}) {
+    for (const double hysteresis : {0.0, 15.0}) {
+      AgentParams P;
+      P.count_mode = mode;
+      P.w_priority = 7.0;
+      P.hysteresis = hysteresis;
+      AgentController ctl{P};
+      for (int trial = 0; trial < 500; ++trial) {
+        std::vector<TargetView> targets;
+        for (int t = 0; t < 5; ++t)
+          targets.push_back({t, {rng.uniform(0, 400), rng.uniform(0, 400)}, {}, std::floor(rng.uniform(0, 3)),
+                             static_cast<std::int32_t>(rng.uniform(0, 8)), static_cast<std::int32_t>(rng.uniform(0, 8))});
+        std::vector<double> step_values(2 * targets.size());
+        ctl.prepare_step(targets, step_values);
+        const Vec2 p{rng.uniform(0, 400), rng.uniform(0, 400)};
+        const int current = static_cast<int>(rng.uniform(-1, 5));
+        const Observation obs{0, p, {0, 0}, current, {}, targets, &scene, {}, step_values};
+        ASSERT_EQ(ctl.command(obs, {}).target, seq_decision(P, obs)) << trial;
+      }
+    }
+  }
 }

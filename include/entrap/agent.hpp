@@ -120,6 +120,10 @@ class AgentController final : public Controller {
     return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0;
   }
   Command command(const Observation& obs, std::span<double> next_memory) const override;
+  // Per target: the constant part of Seq (count and priority terms) without
+  // and with the agent itself counted.
+  int step_values_per_target() const override { return 2; }
+  void prepare_step(std::span<const TargetView> targets, std::span<double> values) const override;
   const AgentParams& params() const { return params_; }
   // Metres beyond which an obstacle cannot affect the command.
   double obstacle_range() const override { return obstacle_range_; }

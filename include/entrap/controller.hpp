@@ -51,6 +51,9 @@ struct Observation {
   const Scene* scene;
   // This agent's controller memory from the last step (memory_per_agent() values).
   std::span<const double> memory;
+  // What the controller's prepare_step() computed for this step (the same for
+  // every agent: derived from the targets all agents observe).
+  std::span<const double> step_values;
 };
 
 // What a controller answers for one agent.
@@ -74,6 +77,11 @@ class Controller {
   virtual double count_radius() const { return 0.0; }
   // Number of doubles of per-agent memory kept in the state between steps.
   virtual int memory_per_agent() const { return 0; }
+  // Number of doubles per target that prepare_step() fills once per step.
+  virtual int step_values_per_target() const { return 0; }
+  // Computes, once per step and before any command, values that every
+  // agent's command would otherwise recompute from the targets alone.
+  virtual void prepare_step(std::span<const TargetView> /*targets*/, std::span<double> /*values*/) const {}
   // The command for one agent; writes its next memory to `next_memory`.
   virtual Command command(const Observation& obs, std::span<double> next_memory) const = 0;
 };

@@ -107,6 +107,7 @@ struct Simulation::Workspace {
   std::vector<std::int32_t> next_target;  // by slot
   std::vector<double> next_memory;        // by slot
   std::vector<TargetView> targets;
+  std::vector<double> step_values;  // the controller's prepare_step() output
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
   std::vector<std::int64_t> contacts, warnings;        // one counter per thread
   AgentGrid grid;
@@ -130,6 +131,7 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   w.next_target.resize(n);
   w.next_memory.resize(state_.memory.size());
   w.targets.resize(state_.targets.size());
+  w.step_values.resize(state_.targets.size() * static_cast<size_t>(scene_->controller->step_values_per_target()));
   w.neighbours.resize(w.threads);
   for (auto& b : w.neighbours) b.resize(64);
   w.contacts.resize(w.threads);
@@ -200,6 +202,8 @@ void Simulation::step() {
       w.targets[t].nearby = count;
     }
 
+  controller.prepare_step(w.targets, w.step_values);
+
   // Phase 1: commands from the frozen snapshot; each slot writes only its own
   // entries. Neighbours are summed in increasing id order, so the grid and
   // the all-pairs scan give the same bits.
@@ -236,7 +240,7 @@ void Simulation::step() {
         out[b] = cur;
       }
     const Observation obs{self, p, s.velocity(k), s.target[k], std::span<const NeighbourView>(out, m), w.targets, &scene,
-                          std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem)};
+                          std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem), w.step_values};
     const Command cmd =
         controller.command(obs, std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem));
     w.desired[k] = cmd.velocity;

@@ -106,19 +106,31 @@ double factor_priority(const AgentParams&, const Observation&, const TargetView&
 
 }  // namespace
 
-// Seq_n of Eq. 10, given the squared distance r2 (m^2) from the agent to
-// the target; the one formula behind seq_values, seq_decision and the command.
-// The self test uses r2 exactly as the simulation's nearby count does.
-inline double seq_value(const SeqWeights& W, int self_target, const TargetView& t, double r2) {
+// The part of Seq_n (Eq. 10) that does not depend on the agent's distance:
+// b N_itn + c (-P_n), with N_itn the other agents around the target.
+inline double seq_base(const SeqWeights& W, double others, double priority) {
   double s = 0.0;
-  if (W.distance != 0.0) s += W.distance * std::sqrt(r2);
-  if (W.count != 0.0) {
-    // The agent itself is not one of "the agents surrounding the target".
-    const double n = W.committed ? t.committed - (self_target == t.id ? 1 : 0) : t.nearby - (r2 < W.count_radius2 ? 1 : 0);
-    s += W.count * n;
-  }
-  if (W.priority != 0.0) s += W.priority * -t.priority;
+  if (W.count != 0.0) s += W.count * others;
+  if (W.priority != 0.0) s += W.priority * -priority;
   return s;
+}
+
+// The number of agents around target t that the count factor starts from,
+// before the agent removes itself.
+inline double seq_count(const SeqWeights& W, const TargetView& t) { return W.committed ? t.committed : t.nearby; }
+
+// Whether the agent itself is among t's counted agents (r2: its squared
+// distance to t, exactly as the simulation's nearby count computes it).
+inline bool seq_counts_self(const SeqWeights& W, int self_target, const TargetView& t, double r2) {
+  return W.committed ? self_target == t.id : r2 < W.count_radius2;
+}
+
+// Seq_n = a r_itn + (b N_itn + c (-P_n)); the one formula behind seq_values,
+// seq_decision and the command (which takes the base from prepare_step).
+inline double seq_value(const SeqWeights& W, int self_target, const TargetView& t, double r2) {
+  const bool self = seq_counts_self(W, self_target, t, r2);
+  const double base = seq_base(W, seq_count(W, t) - (self ? 1 : 0), t.priority);
+  return (W.distance != 0.0 ? W.distance * std::sqrt(r2) : 0.0) + base;
 }
 
 SeqWeights seq_weights(const AgentParams& P) {
@@ -173,6 +185,14 @@ AgentController::AgentController(AgentParams params)
       wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
       obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
 
+void AgentController::prepare_step(std::span<const TargetView> targets, std::span<double> values) const {
+  for (const TargetView& t : targets) {
+    const double n = seq_count(weights_, t);
+    values[2 * t.id] = seq_base(weights_, n, t.priority);
+    values[2 * t.id + 1] = seq_base(weights_, n - 1, t.priority);
+  }
+}
+
 // Flattened: the per-pair equation functions are inlined into this loop.
 [[gnu::flatten]] Command AgentController::command(const Observation& obs, std::span<double>) const {
   const AgentParams& P = params_;
@@ -181,14 +201,17 @@ AgentController::AgentController(AgentParams params)
   // Eq. 5: repulsion from neighbours (in id order).
   for (const NeighbourView& nb : obs.neighbours) add_term(v, agent_repulsion(P, p, nb.position, obs.id, nb.id));
   // One pass over the targets: Eq. 4 repulsion from every target, and Seq
-  // (Eqs. 9, 10) from the same distance.
+  // (Eqs. 9, 10) from the same distance and this step's precomputed bases.
   SeqChoice choice;
   const SeqWeights W = weights_;
   const double r_trep2 = P.r_trep * P.r_trep;
+  const double* base = obs.step_values.data();
   for (const TargetView& t : obs.targets) {
     const double r2 = norm2(t.position - p);
     if (r2 < r_trep2) add_term(v, target_repulsion(P, p, t.position, obs.id));
-    choice.offer(t.id, seq_value(W, obs.target, t, r2), obs.target);
+    const double s = (W.distance != 0.0 ? W.distance * std::sqrt(r2) : 0.0) +
+                     base[2 * t.id + (seq_counts_self(W, obs.target, t, r2) ? 1 : 0)];
+    choice.offer(t.id, s, obs.target);
   }
   // Eq. 2: approach the chosen target.
   const int chosen = choice.decide(P, obs.target);
