@@ -160,8 +160,11 @@ int main(int argc, char** argv) {
   std::vector<Config> configs;
   for (const auto& s : bench_scenes()) {
     if (!std::regex_search(s.name, only_re)) continue;
-    for (const int t : {1, 2}) configs.push_back({s.name, t, NeighbourSearch::grid, "step/" + s.name + "/grid/threads:" + std::to_string(t)});
-    if (s.reference) configs.push_back({s.name, 1, NeighbourSearch::all_pairs, "step/" + s.name + "/all_pairs/threads:1"});
+    for (const int t : {1, 2}) {
+      configs.push_back({s.name, t, NeighbourSearch::grid, "step/" + s.name + "/grid/threads:" + std::to_string(t)});
+      if (s.reference)
+        configs.push_back({s.name, t, NeighbourSearch::all_pairs, "step/" + s.name + "/all_pairs/threads:" + std::to_string(t)});
+    }
   }
   for (const auto& c : configs)
     benchmark::RegisterBenchmark(c.bench.c_str(), bm_step, c.scene, c.threads, c.search)
@@ -199,7 +202,8 @@ int main(int argc, char** argv) {
     const auto& l = scene_of(c.scene);
     const int n = l.scene->agent_count();
     const double ns = 1e9 * t / n;
-    const double ref = sec("step/" + c.scene + "/all_pairs/threads:1");
+    // The reference at the same thread count.
+    const double ref = sec("step/" + c.scene + "/all_pairs/threads:" + std::to_string(c.threads));
     const double one = sec("step/" + c.scene + "/grid/threads:1");
     const double k1 = sec("step/swarm_1k/grid/threads:" + std::to_string(c.threads));
     const bool grid = c.search == NeighbourSearch::grid;
