@@ -51,6 +51,7 @@ add_library(entrap_core STATIC
   src/sim/simulation.cpp
   src/controllers/registry.cpp
   src/controllers/agent/agent.cpp
+  src/controllers/grn/grn.cpp
   src/io/params.cpp
   src/io/scenario.cpp
   src/io/trace.cpp

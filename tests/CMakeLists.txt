@@ -5,6 +5,7 @@ set(ENTRAP_TESTS_LIST
   test_geometry
   test_random
   test_agent
+  test_grn
   test_params
   test_scenario
   test_state

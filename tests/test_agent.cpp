@@ -187,7 +187,7 @@ TEST(AgentCommand, FarTargetFullSpeedTowardIt) {
   AgentController ctl{AgentParams{}};
   const std::vector<TargetView> targets = {{0, {800, 500}, {}, 0, 0, 0}};
   std::vector<double> step_values(2);
-  ctl.prepare_step(targets, step_values);
+  ctl.prepare_step(scene, targets, step_values);
   const Observation obs{0, {500, 500}, {0, 0}, -1, {}, targets, &scene, {}, step_values};
   const Command c = ctl.command(obs, {});
   EXPECT_EQ(c.target, 0);
@@ -226,7 +226,7 @@ TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
           targets.push_back({t, {rng.uniform(0, 400), rng.uniform(0, 400)}, {}, std::floor(rng.uniform(0, 3)),
                              static_cast<std::int32_t>(rng.uniform(0, 8)), static_cast<std::int32_t>(rng.uniform(0, 8))});
         std::vector<double> step_values(2 * targets.size());
-        ctl.prepare_step(targets, step_values);
+        ctl.prepare_step(scene, targets, step_values);
         const Vec2 p{rng.uniform(0, 400), rng.uniform(0, 400)};
         const int current = static_cast<int>(rng.uniform(-1, 5));
         const Observation obs{0, p, {0, 0}, current, {}, targets, &scene, {}, step_values};

@@ -122,8 +122,8 @@ class AgentController final : public Controller {
   Command command(const Observation& obs, std::span<double> next_memory) const override;
   // Per target: the constant part of Seq (count and priority terms) without
   // and with the agent itself counted.
-  int step_values_per_target() const override { return 2; }
-  void prepare_step(std::span<const TargetView> targets, std::span<double> values) const override;
+  std::size_t step_values_size(int targets) const override { return 2 * static_cast<std::size_t>(targets); }
+  void prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const override;
   const AgentParams& params() const { return params_; }
   // Metres beyond which an obstacle cannot affect the command.
   double obstacle_range() const override { return obstacle_range_; }

@@ -77,11 +77,14 @@ class Controller {
   virtual double count_radius() const { return 0.0; }
   // Number of doubles of per-agent memory kept in the state between steps.
   virtual int memory_per_agent() const { return 0; }
-  // Number of doubles per target that prepare_step() fills once per step.
-  virtual int step_values_per_target() const { return 0; }
+  // Number of doubles that prepare_step() fills once per step, for a scene
+  // with `targets` targets.
+  virtual std::size_t step_values_size(int /*targets*/) const { return 0; }
   // Computes, once per step and before any command, values that every
-  // agent's command would otherwise recompute from the targets alone.
-  virtual void prepare_step(std::span<const TargetView> /*targets*/, std::span<double> /*values*/) const {}
+  // agent's command would otherwise recompute from what all agents observe
+  // alike (the targets, the scene's geometry).
+  virtual void prepare_step(const Scene& /*scene*/, std::span<const TargetView> /*targets*/,
+                            std::span<double> /*values*/) const {}
   // The command for one agent; writes its next memory to `next_memory`.
   virtual Command command(const Observation& obs, std::span<double> next_memory) const = 0;
 };

@@ -131,7 +131,7 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   w.next_target.resize(n);
   w.next_memory.resize(state_.memory.size());
   w.targets.resize(state_.targets.size());
-  w.step_values.resize(state_.targets.size() * static_cast<size_t>(scene_->controller->step_values_per_target()));
+  w.step_values.resize(scene_->controller->step_values_size(static_cast<int>(state_.targets.size())));
   w.neighbours.resize(w.threads);
   for (auto& b : w.neighbours) b.resize(64);
   w.contacts.resize(w.threads);
@@ -202,7 +202,7 @@ void Simulation::step() {
       w.targets[t].nearby = count;
     }
 
-  controller.prepare_step(w.targets, w.step_values);
+  controller.prepare_step(scene, w.targets, w.step_values);
 
   // Phase 1: commands from the frozen snapshot; each slot writes only its own
   // entries. Neighbours are summed in increasing id order, so the grid and

@@ -185,7 +185,7 @@ AgentController::AgentController(AgentParams params)
       wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
       obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
 
-void AgentController::prepare_step(std::span<const TargetView> targets, std::span<double> values) const {
+void AgentController::prepare_step(const Scene&, std::span<const TargetView> targets, std::span<double> values) const {
   for (const TargetView& t : targets) {
     const double n = seq_count(weights_, t);
     values[2 * t.id] = seq_base(weights_, n, t.priority);
