@@ -149,15 +149,20 @@ RingStats ring(const State& s, Vec2 c) {
 const char* grn_base =
     "arena: {width: 250, height: 250}\n"
     "agents: {count: 12, region: {min: [10, 10], max: [90, 90]}, min_spacing: 6, a_max: 8}\n"
-    "controller: {name: grn}\n";
+    "";
 
 }  // namespace
 
 TEST(GrnBehaviour, TwelveAgentsSettleOnTheCurveAroundAStaticTarget) {
   // Over 10 seeds: after 300 steps every agent is within 32 m, their mean
   // distance is within 10 % of R_entrap (20 m), and all 6 sectors are occupied.
-  const auto scene =
-      parse_scenario(std::string(grn_base) + "targets: {positions: [[150, 150]], motion: stationary}\n", "g.yaml").scene;
+  // Twelve agents on one 20 m ring are 10.5 m apart, so the neighbour range
+  // d_n is 10 m here (the default, 25 m, is tuned for 6 agents per target).
+  const auto scene = parse_scenario(std::string(grn_base) +
+                                        "targets: {positions: [[150, 150]], motion: stationary}\n"
+                                        "controller: {name: grn, grn: {dynamics: {d_n: 10}}}\n",
+                                    "g.yaml")
+                         .scene;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     Simulation sim(scene, seed);
     sim.run(300);
@@ -170,7 +175,8 @@ TEST(GrnBehaviour, TwelveAgentsSettleOnTheCurveAroundAStaticTarget) {
 
 TEST(GrnBehaviour, TwoFarTargetsGetTwoGroups) {
   const auto scene = parse_scenario(std::string(grn_base) +
-                                        "targets: {positions: [[60, 180], [190, 70]], motion: stationary}\n",
+                                        "targets: {positions: [[60, 180], [190, 70]], motion: stationary}\n"
+                                        "controller: {name: grn}\n",
                                     "g.yaml")
                          .scene;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
@@ -188,7 +194,8 @@ TEST(GrnBehaviour, TwoFarTargetsGetTwoGroups) {
 TEST(GrnBehaviour, ObstacleNextToTheTargetIsNeverEntered) {
   const auto scene = parse_scenario(std::string(grn_base) +
                                         "obstacles: [{circle: {center: [170, 150], radius: 10}}]\n"
-                                        "targets: {positions: [[150, 150]], motion: stationary}\n",
+                                        "targets: {positions: [[150, 150]], motion: stationary}\n"
+                                        "controller: {name: grn}\n",
                                     "g.yaml")
                          .scene;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""Provisional tuning sweep for the AGENT defaults on paper-two-targets.
+"""Provisional tuning sweep on paper-two-targets, for any controller.
 
 Usage (from the repository root, after scripts/build.sh):
-    python3 tools/tune_agent.py SEEDS [key.path=value ...]
+    python3 tools/tune.py SEEDS [key.path=value ...]
+
+(for GRN: python3 tools/tune.py 8 controller.name=grn agents.a_max=8 ...)
 
 Runs `build/entrap run paper-two-targets` for seeds 1..SEEDS with the given
 --set overrides and prints, over the seeds: how many runs had both targets
