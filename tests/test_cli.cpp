@@ -128,6 +128,27 @@ TEST(Cli, SetBeforeTheScenarioTakesOneValue) {
   EXPECT_EQ(run["scenario"]["agents"]["count"], 5);
 }
 
+TEST(Cli, AgentAndGrnTracesHaveTheSameTargetRows) {
+  const fs::path dir = scratch("targets");
+  ASSERT_EQ(entrap("run paper-two-targets --seed 4 -q --out " + (dir / "agent").string()).status, 0);
+  ASSERT_EQ(entrap("run paper-two-targets --seed 4 -q --set controller.name=grn --set agents.a_max=8 --out " +
+                   (dir / "grn").string())
+                .status,
+            0);
+  auto target_rows = [&](const fs::path& p) {
+    std::istringstream in(read(p / "trace.csv"));
+    std::string rows, line;
+    for (; std::getline(in, line);)
+      if (line.find(",target,") != std::string::npos) rows += line + "\n";
+    return rows;
+  };
+  const std::string a = target_rows(dir / "agent"), g = target_rows(dir / "grn");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 2 * 1001);
+  EXPECT_EQ(a, g);
+  // The agents' rows differ: the controllers do differ.
+  EXPECT_NE(read(dir / "agent" / "trace.csv"), read(dir / "grn" / "trace.csv"));
+}
+
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";
