@@ -39,8 +39,6 @@ class Simulation {
   void set_state(State state);
   const Scene& scene() const { return *scene_; }
   std::shared_ptr<const Scene> scene_ptr() const { return scene_; }
-  // The targets as agents saw them in the last step (with committed/nearby counts).
-  const std::vector<TargetView>& target_views() const;
 
  private:
   struct Workspace;

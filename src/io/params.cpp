@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "entrap/format.hpp"
+
 namespace entrap {
 
 namespace {
@@ -19,11 +21,6 @@ std::string format_error(const std::string& file, int line, int column, const st
   return os.str();
 }
 
-std::string number_text(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 std::string shown(const YAML::Node& n) {
   if (n.IsScalar()) return "'" + n.Scalar() + "'";
@@ -71,9 +68,9 @@ bool Range::contains(double v) const {
 
 std::string Range::describe() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
-  if (has_lo && has_hi) return std::string("in ") + (lo_open ? "(" : "[") + number_text(lo) + ", " + number_text(hi) + (hi_open ? ")" : "]");
-  if (has_lo) return std::string(lo_open ? "> " : ">= ") + number_text(lo);
-  if (has_hi) return std::string(hi_open ? "< " : "<= ") + number_text(hi);
+  if (has_lo && has_hi) return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) + (hi_open ? ")" : "]");
+  if (has_lo) return std::string(lo_open ? "> " : ">= ") + format_number(lo);
+  if (has_hi) return std::string(hi_open ? "< " : "<= ") + format_number(hi);
   return "a finite number";
 }
 

@@ -7,16 +7,12 @@
 #include <sstream>
 
 #include "entrap/controller.hpp"
+#include "entrap/format.hpp"
 
 namespace entrap {
 
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 // Applies one "a.b.c=value" override to the YAML tree; returns the key path.
 std::string apply_override(YAML::Node& root, const std::string& spec) {
@@ -78,7 +74,7 @@ Box read_region(ParamReader& parent, const char* key, const Arena& arena, Box de
   r.finish();
   if (!(lo.x < hi.x && lo.y < hi.y)) r.fail("max", "must be above and to the right of min (the region is empty)");
   if (lo.x < 0 || lo.y < 0 || hi.x > arena.width || hi.y > arena.height)
-    r.fail("", "the region must lie inside the arena [0, " + fmt(arena.width) + "] x [0, " + fmt(arena.height) + "]");
+    r.fail("", "the region must lie inside the arena [0, " + format_number(arena.width) + "] x [0, " + format_number(arena.height) + "]");
   return {lo, hi};
 }
 
@@ -107,8 +103,8 @@ Obstacle read_obstacle(ParamReader& r, const Arena& arena) {
   }
   r.finish();
   if (o.box.lo.x < 0 || o.box.lo.y < 0 || o.box.hi.x > arena.width || o.box.hi.y > arena.height)
-    r.fail(circle ? "circle" : "polygon", "the obstacle reaches outside the arena [0, " + fmt(arena.width) + "] x [0, " +
-                                              fmt(arena.height) + "]");
+    r.fail(circle ? "circle" : "polygon", "the obstacle reaches outside the arena [0, " + format_number(arena.width) + "] x [0, " +
+                                              format_number(arena.height) + "]");
   return o;
 }
 
@@ -145,10 +141,10 @@ void read_targets(ParamReader r, Scene& s, Json& out) {
   m.max_flight = r.number("max_flight", m.max_flight, Range::non_negative());
   m.clearance = r.number("clearance", m.clearance, Range::non_negative());
   if (m.kind == TargetMotionKind::levy && m.clearance < 0.5 * m.speed)
-    r.fail("clearance", "must be at least half of targets.speed (" + fmt(0.5 * m.speed) +
-                            " m) so that no step can cross a thin obstacle, got " + fmt(m.clearance));
+    r.fail("clearance", "must be at least half of targets.speed (" + format_number(0.5 * m.speed) +
+                            " m) so that no step can cross a thin obstacle, got " + format_number(m.clearance));
   if (m.max_flight > 0.0 && m.max_flight < m.speed)
-    r.fail("max_flight", "must be 0 (the arena diagonal) or at least targets.speed (" + fmt(m.speed) + " m), got " + fmt(m.max_flight));
+    r.fail("max_flight", "must be 0 (the arena diagonal) or at least targets.speed (" + format_number(m.speed) + " m), got " + format_number(m.max_flight));
   std::vector<Vec2> positions;
   const bool explicit_positions = r.has("positions");
   int count = 0;

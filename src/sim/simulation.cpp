@@ -150,8 +150,6 @@ Simulation::~Simulation() = default;
 Simulation::Simulation(Simulation&&) noexcept = default;
 Simulation& Simulation::operator=(Simulation&&) noexcept = default;
 
-const std::vector<TargetView>& Simulation::target_views() const { return work_->targets; }
-
 void Simulation::set_state(State state) {
   if (state.agent_count() != state_.agent_count() || state.targets.size() != state_.targets.size() ||
       state.memory.size() != state_.memory.size() || state.id.size() != state_.id.size() ||

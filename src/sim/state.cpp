@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "entrap/controller.hpp"
+#include "entrap/format.hpp"
 
 namespace entrap {
 
@@ -15,11 +16,6 @@ namespace {
 // Coverage at which random sequential placement of disks jams (about 0.547).
 constexpr double jamming_coverage = 0.547;
 
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 // A hash grid of already placed agents, for the spacing test.
 class SpacingGrid {
@@ -64,10 +60,10 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
     for (int i = 0; i < n; ++i) {
       const Vec2 p = pl.positions[i];
       const std::string key = "agents.positions[" + std::to_string(i) + "]";
-      if (!scene.arena.contains(p)) throw PlacementError(key, "point (" + fmt(p.x) + ", " + fmt(p.y) + ") is outside the arena");
-      if (!scene.is_free(p)) throw PlacementError(key, "point (" + fmt(p.x) + ", " + fmt(p.y) + ") is inside an obstacle");
+      if (!scene.arena.contains(p)) throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is outside the arena");
+      if (!scene.is_free(p)) throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is inside an obstacle");
       if (!grid.far_from_all(p, spacing))
-        throw PlacementError(key, "agent overlaps an earlier agent (bodies of radius " + fmt(scene.agent.radius) + " m)");
+        throw PlacementError(key, "agent overlaps an earlier agent (bodies of radius " + format_number(scene.agent.radius) + " m)");
       grid.add(p);
       pos.push_back(p);
     }
@@ -78,7 +74,7 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
     const double holds = std::floor(jamming_coverage * area / std::max(disk, 1e-300));
     if (pl.min_spacing > 0.0 && n > holds)
       throw PlacementError("agents.count", std::to_string(n) + " agents do not fit in the placement region: at min_spacing " +
-                                               fmt(pl.min_spacing) + " m it holds about " + fmt(holds) +
+                                               format_number(pl.min_spacing) + " m it holds about " + format_number(holds) +
                                                " (allowed: fewer agents, a larger region or a smaller min_spacing)");
     Rng rng(stream_seed(seed, stream_agent_placement));
     SpacingGrid grid(std::max(pl.min_spacing, 1e-3));
@@ -87,8 +83,8 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
     while (static_cast<int>(pos.size()) < n) {
       if (++tries > max_tries)
         throw PlacementError("agents.count", "could place only " + std::to_string(pos.size()) + " of " + std::to_string(n) +
-                                                 " agents in the placement region with min_spacing " + fmt(pl.min_spacing) +
-                                                 " m and clearance " + fmt(pl.clearance) +
+                                                 " agents in the placement region with min_spacing " + format_number(pl.min_spacing) +
+                                                 " m and clearance " + format_number(pl.clearance) +
                                                  " m (allowed: fewer agents, a larger or freer region)");
       const Vec2 p{rng.uniform(r.lo.x, r.hi.x), rng.uniform(r.lo.y, r.hi.y)};
       if (!scene.has_clearance(p, pl.clearance)) continue;
@@ -126,7 +122,7 @@ void place_targets(const Scene& scene, std::uint64_t seed, State& s) {
       t.position = *specs[k].position;
       if (!target_may_stand(scene, t.position))
         throw PlacementError("targets.positions[" + std::to_string(k) + "]",
-                             "target must be in the arena and at least " + fmt(scene.target_motion.clearance) +
+                             "target must be in the arena and at least " + format_number(scene.target_motion.clearance) +
                                  " m (targets.clearance) from every wall and obstacle");
     } else {
       bool placed = false;
@@ -138,7 +134,7 @@ void place_targets(const Scene& scene, std::uint64_t seed, State& s) {
         }
       }
       if (!placed)
-        throw PlacementError("targets.region", "no point of the region is " + fmt(scene.target_motion.clearance) +
+        throw PlacementError("targets.region", "no point of the region is " + format_number(scene.target_motion.clearance) +
                                                    " m (targets.clearance) from walls and obstacles");
     }
     s.targets.push_back(t);
