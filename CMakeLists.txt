@@ -52,6 +52,7 @@ add_library(entrap_core STATIC
   src/controllers/registry.cpp
   src/controllers/agent/agent.cpp
   src/controllers/grn/grn.cpp
+  src/metrics/indicators.cpp
   src/io/params.cpp
   src/io/scenario.cpp
   src/io/trace.cpp

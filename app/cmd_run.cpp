@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "entrap/indicators.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/trace.hpp"
@@ -63,6 +64,12 @@ int run(const RunOptions& o) {
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
   const auto t0 = std::chrono::steady_clock::now();
+  // The indicators, online: metrics.csv per step, metrics.json at the end.
+  Indicators indicators(l.indicators, sim->state().agent_count(), static_cast<int>(sim->state().targets.size()));
+  std::ofstream metrics_csv(folder->file("metrics.csv"), std::ios::binary);
+  metrics_csv << indicators.csv_header();
+  indicators.add(sim->state());
+  metrics_csv << indicators.csv_row();
   {
     std::ofstream trace_file;
     std::unique_ptr<TraceWriter> trace;
@@ -77,6 +84,8 @@ int run(const RunOptions& o) {
     for (std::int64_t k = 1; k <= scene.steps; ++k) {
       sim->step();
       if (trace) trace->write(sim->state());
+      indicators.add(sim->state());
+      metrics_csv << indicators.csv_row();
       progress.update(k);
       if (interrupted) {
         progress.finish();
@@ -105,8 +114,13 @@ int run(const RunOptions& o) {
   }();
   run_json["contacts"] = s.contacts;
   run_json["numeric_warnings"] = s.numeric_warnings;
-  run_json["files"] = o.no_trace ? Json::array() : Json::array({"trace.csv"});
+  run_json["files"] = o.no_trace ? Json::array({"metrics.json", "metrics.csv"})
+                                 : Json::array({"trace.csv", "metrics.json", "metrics.csv"});
   run_json["scenario"] = l.resolved;
+  metrics_csv.close();
+  if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
+  const Json metrics = indicators.summary();
+  write_json(folder->file("metrics.json"), metrics);
   write_json(folder->file("run.json"), run_json);
   folder->commit();
 
@@ -123,8 +137,15 @@ int run(const RunOptions& o) {
       }
       std::printf("  target %zu: %d agents committed, %d within 32 m at the last step\n", k, committed, near);
     }
+    auto shown = [&](const char* key) { return metrics[key].is_string() ? metrics[key].get<std::string>() : metrics[key].dump(); };
+    std::printf("  entrapped (all %d sectors of %g m occupied): one target first at step %s, all at once first at step %s\n",
+                l.indicators.sectors, l.indicators.sector_radius, shown("first_step_one_target_entrapped").c_str(),
+                shown("first_step_all_targets_entrapped_at_once").c_str());
+    std::printf("  smallest inter-agent distance %.2f m, mean velocity correlation %.3f\n",
+                metrics["min_inter_agent_distance_m"].is_number() ? metrics["min_inter_agent_distance_m"].get<double>() : 0.0,
+                metrics["mean_velocity_correlation"].is_number() ? metrics["mean_velocity_correlation"].get<double>() : 1.0);
     std::printf("  contacts held back by the integrator: %lld\n", static_cast<long long>(s.contacts));
-    std::printf("wrote %s/ (%srun.json) in %.3f s\n", folder->final_dir().string().c_str(),
+    std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv) in %.3f s\n", folder->final_dir().string().c_str(),
                 o.no_trace ? "" : "trace.csv, ", seconds);
   }
   return ok;

@@ -11,6 +11,7 @@ set(ENTRAP_TESTS_LIST
   test_state
   test_simulation
   test_trace
+  test_indicators
   test_cli)
 foreach(t ${ENTRAP_TESTS_LIST})
   add_executable(${t} ${t}.cpp)

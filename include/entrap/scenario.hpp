@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "entrap/indicators.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
 
@@ -15,6 +16,7 @@ namespace entrap {
 struct LoadedScenario {
   std::shared_ptr<const Scene> scene;
   Json resolved;       // the scenario with every default filled in
+  IndicatorParams indicators;  // the scenario's `metrics` block
   std::string source;  // file path, or "builtin:NAME"
 };
 

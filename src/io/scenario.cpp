@@ -224,6 +224,15 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   record_region(out.resolved["agents"]["region"], s.agent_placement.region);
   read_targets(top.child("targets"), s, out.resolved["targets"]);
   read_controller(top.child("controller"), s);
+  {
+    ParamReader m = top.child("metrics");
+    IndicatorParams& ip = out.indicators;
+    ip.count_radius = m.number("count_radius", ip.count_radius, Range::positive());
+    ip.sectors = static_cast<int>(m.integer("sectors", ip.sectors, 1, 360));
+    ip.sector_radius = m.number("sector_radius", ip.sector_radius, Range::positive());
+    ip.body_radius = s.agent.radius;
+    m.finish();
+  }
   top.finish();
   s.finalize();
   out.scene = scene;

@@ -1,0 +1,207 @@
+#include "entrap/indicators.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <numbers>
+
+#include "entrap/scenario.hpp"
+#include "entrap/simulation.hpp"
+#include "entrap/trace.hpp"
+
+using namespace entrap;
+
+namespace {
+
+// A state with agents at `pos` (velocities `vel`, committed targets `tgt`)
+// and targets at `targets`.
+State make_state(std::int64_t step, const std::vector<Vec2>& pos, const std::vector<Vec2>& targets,
+                 const std::vector<Vec2>& vel = {}, const std::vector<int>& tgt = {}) {
+  State s;
+  s.step = step;
+  for (size_t i = 0; i < pos.size(); ++i) {
+    s.x.push_back(pos[i].x);
+    s.y.push_back(pos[i].y);
+    s.vx.push_back(vel.empty() ? 0.0 : vel[i].x);
+    s.vy.push_back(vel.empty() ? 0.0 : vel[i].y);
+    s.target.push_back(tgt.empty() ? -1 : tgt[i]);
+    s.id.push_back(static_cast<int>(i));
+    s.slot.push_back(static_cast<int>(i));
+  }
+  for (const Vec2 t : targets) {
+    TargetState ts;
+    ts.position = t;
+    s.targets.push_back(ts);
+  }
+  return s;
+}
+
+// n agents at radius r around c, one in the middle of each of n sectors.
+std::vector<Vec2> ring(Vec2 c, double r, int n, int skip = -1) {
+  std::vector<Vec2> p;
+  for (int k = 0; k < n; ++k)
+    if (k != skip) {
+      const double a = 2 * std::numbers::pi * (k + 0.5) / n;
+      p.push_back(c + Vec2{std::cos(a), std::sin(a)} * r);
+    }
+  return p;
+}
+
+}  // namespace
+
+TEST(Indicators, SixAgentsOnePerSectorEntrap) {
+  Indicators ind({}, 6, 1);
+  ind.add(make_state(0, ring({100, 100}, 20, 6), {{100, 100}}, {}, {0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(ind.last().occupied[0], 6);
+  EXPECT_EQ(ind.last().near[0], 6);
+  EXPECT_EQ(ind.last().committed[0], 6);
+  EXPECT_EQ(ind.first_one(), 0);
+  EXPECT_EQ(ind.first_all(), 0);
+  EXPECT_EQ(ind.first_all_each(), 0);
+  EXPECT_EQ(ind.distance_to_entrap(), 0.0);
+  // The ring's chord is 20 m: that is the smallest distance.
+  EXPECT_NEAR(ind.last().min_distance, 20.0, 1e-9);
+  EXPECT_EQ(ind.last().collisions, 0);
+}
+
+TEST(Indicators, OneSectorEmptyNeverEntraps) {
+  Indicators ind({}, 5, 1);
+  for (int k = 0; k < 3; ++k) ind.add(make_state(k, ring({100, 100}, 20, 6, 2), {{100, 100}}));
+  EXPECT_EQ(ind.last().occupied[0], 5);
+  EXPECT_FALSE(ind.first_one());
+  const Json j = ind.summary();
+  EXPECT_EQ(j["first_step_one_target_entrapped"], "never");
+  EXPECT_EQ(j["first_step_all_targets_entrapped_at_once"], "never");
+  EXPECT_EQ(j["mean_distance_to_entrap_all_m"], "never");
+  EXPECT_EQ(j["targets"][0]["first_step_entrapped"], "never");
+  EXPECT_EQ(j["targets"][0]["fraction_of_steps_entrapped"], 0.0);
+  EXPECT_NEAR(j["targets"][0]["mean_sector_occupancy"].get<double>(), 5.0 / 6.0, 1e-12);
+}
+
+TEST(Indicators, OutsideTheCircleDoesNotCountAndSectorCountIsAParameter) {
+  IndicatorParams p;
+  p.sectors = 5;
+  p.sector_radius = 25;
+  Indicators ind(p, 5, 1);
+  std::vector<Vec2> pos = ring({50, 50}, 20, 5);
+  pos[3] = Vec2{50, 50} + (pos[3] - Vec2{50, 50}) * 1.5;  // 30 m out: beyond 25 m
+  ind.add(make_state(0, pos, {{50, 50}}));
+  EXPECT_EQ(ind.last().occupied[0], 4);
+  EXPECT_EQ(ind.last().near[0], 5);  // count_radius is still 32 m
+}
+
+TEST(Indicators, TimesForOneAndAllTargets) {
+  // Target 0 is surrounded from step 1, target 1 only at step 3 (while 0 still is).
+  Indicators ind({}, 12, 2);
+  const Vec2 a{100, 100}, b{300, 100};
+  auto agents = [&](bool around_b) {
+    std::vector<Vec2> p = ring(a, 20, 6);
+    for (const Vec2 q : ring(around_b ? b : Vec2{300, 300}, 20, 6)) p.push_back(q);
+    return p;
+  };
+  std::vector<Vec2> far(12, Vec2{500, 500});
+  for (int i = 0; i < 12; ++i) far[i].x += 3.0 * i;
+  ind.add(make_state(0, far, {a, b}));
+  ind.add(make_state(1, agents(false), {a, b}));
+  ind.add(make_state(2, agents(false), {a, b}));
+  ind.add(make_state(3, agents(true), {a, b}));
+  EXPECT_EQ(ind.first_one(), 1);
+  EXPECT_EQ(ind.first_all(), 3);
+  EXPECT_EQ(ind.first_each()[0], 1);
+  EXPECT_EQ(ind.first_each()[1], 3);
+  EXPECT_EQ(ind.first_all_each(), 3);
+  // Every target at least once, but never together: steps 1 (a) and 2 (b).
+  Indicators apart({}, 6, 2);
+  apart.add(make_state(0, ring(a, 20, 6), {a, b}));
+  apart.add(make_state(1, ring(b, 20, 6), {a, b}));
+  EXPECT_FALSE(apart.first_all());
+  EXPECT_EQ(apart.first_all_each(), 1);
+}
+
+TEST(Indicators, DistanceToEntrapIsTheMeanPathLength) {
+  // Two agents walk 3 + 4 m and 0 + 10 m; all targets entrapped at step 2.
+  IndicatorParams p;
+  p.sectors = 1;  // one sector: entrapped as soon as an agent is within 32 m
+  Indicators ind(p, 2, 1);
+  ind.add(make_state(0, {{0, 0}, {200, 0}}, {{500, 500}}));
+  ind.add(make_state(1, {{3, 0}, {200, 0}}, {{500, 500}}));
+  ind.add(make_state(2, {{3, 4}, {210, 0}}, {{20, 20}}));
+  ASSERT_EQ(ind.first_all(), 2);
+  EXPECT_DOUBLE_EQ(*ind.distance_to_entrap(), (7.0 + 10.0) / 2);
+}
+
+TEST(Indicators, VelocityCorrelation) {
+  // Agent 0 stands still, 1 goes straight, 2 reverses, 3 turns 90 degrees, 4 starts from rest.
+  Indicators ind({}, 5, 1);
+  const std::vector<Vec2> pos = {{0, 0}, {10, 0}, {20, 0}, {30, 0}, {40, 0}};
+  ind.add(make_state(0, pos, {{500, 500}}, {{0, 0}, {1, 0}, {1, 0}, {1, 0}, {0, 0}}));
+  ind.add(make_state(1, pos, {{500, 500}}, {{0, 0}, {2, 0}, {-1, 0}, {0, 3}, {1, 1}}));
+  const auto& c = ind.velocity_correlation();
+  EXPECT_EQ(c[0], 1.0);
+  EXPECT_DOUBLE_EQ(c[1], 1.0);
+  EXPECT_DOUBLE_EQ(c[2], -1.0);
+  EXPECT_NEAR(c[3], 0.0, 1e-15);
+  EXPECT_EQ(c[4], 0.0);
+  EXPECT_NEAR(ind.last().mean_velocity_correlation, (1.0 + 1.0 - 1.0 + 0.0 + 0.0) / 5, 1e-15);
+}
+
+TEST(Indicators, MinimumDistanceCollisionsAndSwitches) {
+  Indicators ind({}, 4, 2);  // body radius 0.5 m: a collision below 1 m
+  ind.add(make_state(0, {{0, 0}, {0.8, 0}, {0.8, 0.9}, {50, 50}}, {{500, 500}, {600, 600}}, {}, {0, 0, 1, 1}));
+  EXPECT_DOUBLE_EQ(ind.last().min_distance, 0.8);
+  EXPECT_EQ(ind.last().collisions, 2);  // 0.8 and 0.9; the third pair is 1.204 m apart
+  ind.add(make_state(1, {{0, 0}, {5, 0}, {10, 0}, {50, 50}}, {{500, 500}, {600, 600}}, {}, {1, 0, 1, 0}));
+  EXPECT_EQ(ind.last().collisions, 0);
+  const Json j = ind.summary();
+  EXPECT_EQ(j["collision_pair_steps"], 2);
+  // Two switches (agents 0 and 3) in one step of 4 agents.
+  EXPECT_DOUBLE_EQ(j["decision_switches_per_agent_per_100_steps"].get<double>(), 100.0 * 2 / 4);
+}
+
+TEST(Indicators, OnlineAndFromTheTraceAgree) {
+  namespace fs = std::filesystem;
+  for (const char* name : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena"}) {
+    const LoadedScenario l = load_scenario(name, {"steps=400"});
+    Simulation sim(l.scene, 3);
+    const int n = sim.state().agent_count(), nt = static_cast<int>(sim.state().targets.size());
+    const fs::path path = fs::path(::testing::TempDir()) / "entrap_indicators_trace.csv";
+    Indicators online(l.indicators, n, nt);
+    std::string online_rows;
+    {
+      std::ofstream out(path, std::ios::binary);
+      TraceWriter w(out);
+      w.write(sim.state());
+      online.add(sim.state());
+      online_rows += online.csv_row();
+      for (int k = 0; k < 400; ++k) {
+        sim.step();
+        w.write(sim.state());
+        online.add(sim.state());
+        online_rows += online.csv_row();
+      }
+    }
+    Indicators from_trace(l.indicators, n, nt);
+    std::string trace_rows;
+    read_trace(path.string(), n, nt, [&](const State& s) {
+      from_trace.add(s);
+      trace_rows += from_trace.csv_row();
+    });
+    EXPECT_EQ(online.summary().dump(), from_trace.summary().dump()) << name;
+    EXPECT_EQ(online_rows, trace_rows) << name;
+  }
+}
+
+TEST(ReadTrace, RejectsMalformedRowsWithTheirLine) {
+  namespace fs = std::filesystem;
+  const fs::path path = fs::path(::testing::TempDir()) / "entrap_bad_trace.csv";
+  std::ofstream(path) << "step,kind,id,x,y,vx,vy,target\n0,agent,0,1,2,0,0,-1\n0,target,0,5,x,0,0,\n";
+  try {
+    read_trace(path.string(), 1, 1, [](const State&) {});
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("entrap_bad_trace.csv:3: not a number: 'x'"), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << "a,b\n";
+  EXPECT_THROW(read_trace(path.string(), 1, 1, [](const State&) {}), std::runtime_error);
+}
