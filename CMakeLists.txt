@@ -53,6 +53,7 @@ add_library(entrap_core STATIC
   src/controllers/agent/agent.cpp
   src/controllers/grn/grn.cpp
   src/metrics/indicators.cpp
+  src/metrics/statistics.cpp
   src/io/params.cpp
   src/io/scenario.cpp
   src/io/trace.cpp

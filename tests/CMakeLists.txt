@@ -12,6 +12,7 @@ set(ENTRAP_TESTS_LIST
   test_simulation
   test_trace
   test_indicators
+  test_statistics
   test_cli)
 foreach(t ${ENTRAP_TESTS_LIST})
   add_executable(${t} ${t}.cpp)

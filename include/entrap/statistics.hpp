@@ -1,0 +1,29 @@
+// Statistics for comparing controllers over many seeds.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace entrap {
+
+double mean(std::span<const double> v);
+// Median (mean of the two middle values for an even count); v non-empty.
+double median(std::span<const double> v);
+
+struct Interval {
+  double lo, hi;
+};
+// 95 % percentile bootstrap interval of the mean, from `resamples` resamples
+// drawn with a generator seeded by `seed` (so it is reproducible).
+Interval bootstrap_mean_ci(std::span<const double> v, int resamples = 2000, std::uint64_t seed = 1);
+
+struct MannWhitney {
+  double u;  // U of the first sample
+  double z;  // normal approximation, with tie and continuity corrections
+  double p;  // two-sided p-value
+};
+// Two-sided Mann-Whitney U test of a against b (normal approximation).
+MannWhitney mann_whitney(std::span<const double> a, std::span<const double> b);
+
+}  // namespace entrap
