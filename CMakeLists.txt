@@ -61,7 +61,7 @@ add_library(entrap_core STATIC
 target_include_directories(entrap_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(entrap_core PUBLIC yaml-cpp nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
-add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/progress.cpp)
+add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/progress.cpp)
 target_link_libraries(entrap PRIVATE entrap_core CLI11::CLI11)
 
 if(ENTRAP_TESTS)

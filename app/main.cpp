@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   const auto run = add_run(app);
   const auto validate = add_validate(app);
   const auto list = add_list(app);
+  const auto compare = add_compare(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -51,5 +52,6 @@ int main(int argc, char** argv) {
   if (app.got_subcommand("run")) return guarded(run);
   if (app.got_subcommand("validate")) return guarded(validate);
   if (app.got_subcommand("list")) return guarded(list);
+  if (app.got_subcommand("compare")) return guarded(compare);
   return bad_input;
 }

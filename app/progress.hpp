@@ -10,8 +10,8 @@ namespace entrap::app {
 
 class Progress {
  public:
-  // `what` labels the line; `total` is the number of units (steps).
-  Progress(std::string what, std::int64_t total);
+  // `what` labels the line; `total` is the number of units (steps, runs).
+  Progress(std::string what, std::int64_t total, std::string unit = "step");
   ~Progress();
   // Reports that `done` units are finished (cheap; redraws at most 10 times a second).
   void update(std::int64_t done);
@@ -20,6 +20,7 @@ class Progress {
 
  private:
   std::string what_;
+  std::string unit_;
   std::int64_t total_;
   bool tty_;
   bool shown_ = false;

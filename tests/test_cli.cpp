@@ -149,12 +149,45 @@ TEST(Cli, AgentAndGrnTracesHaveTheSameTargetRows) {
   EXPECT_NE(read(dir / "agent" / "trace.csv"), read(dir / "grn" / "trace.csv"));
 }
 
+TEST(Cli, CompareWritesRowsAggregatesAndTestsWhateverTheThreads) {
+  const fs::path dir = scratch("compare");
+  const std::string base = "compare paper-two-targets --seeds 3 --steps 200 --set grn:agents.a_max=8 -q";
+  ASSERT_EQ(entrap(base + " --threads 1 --out " + (dir / "one").string()).status, 0);
+  ASSERT_EQ(entrap(base + " --threads 2 --out " + (dir / "two").string()).status, 0);
+  for (const char* f : {"runs.csv", "aggregate.csv", "tests.csv", "compare.json"}) {
+    ASSERT_TRUE(fs::exists(dir / "one" / f)) << f;
+    EXPECT_EQ(read(dir / "one" / f), read(dir / "two" / f)) << f;
+  }
+  const std::string runs = read(dir / "one" / "runs.csv");
+  EXPECT_EQ(std::count(runs.begin(), runs.end(), '\n'), 1 + 2 * 3);
+  EXPECT_EQ(runs.rfind("controller,seed,first_step_one_target_entrapped,", 0), 0u);
+  EXPECT_NE(runs.find("\ngrn,3,"), std::string::npos);
+  const auto summary = nlohmann::json::parse(read(dir / "one" / "compare.json"));
+  EXPECT_EQ(summary["resolved"]["grn"]["agents"]["a_max"], 8.0);
+  EXPECT_EQ(summary["resolved"]["agent"]["agents"]["a_max"], 1.0);
+  EXPECT_TRUE(summary["tests"]["min_inter_agent_distance_m"]["agent vs grn"]["p"].is_number());
+  // A second comparison replaces the first; a run folder is not replaced by one.
+  EXPECT_EQ(entrap("compare paper-two-targets --seeds 2 --steps 50 -q --out " + (dir / "one").string()).status, 0);
+  const std::string again = read(dir / "one" / "runs.csv");
+  EXPECT_EQ(std::count(again.begin(), again.end(), '\n'), 1 + 2 * 2);
+  ASSERT_EQ(entrap("run --steps 3 -q --out " + (dir / "arun").string()).status, 0);
+  EXPECT_EQ(entrap(base + " --out " + (dir / "arun").string()).status, 2);
+  const Result bad = entrap("compare --controllers agent,gnr --seeds 2 --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.output.find("unknown controller 'gnr'; did you mean 'grn'?"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  const Result bad_set = entrap("compare --seeds 2 --set grn:agents.a_max=-1 --out " + (dir / "bad2").string());
+  EXPECT_EQ(bad_set.status, 2);
+  EXPECT_NE(bad_set.output.find("--set: agents.a_max: must be > 0, got -1"), std::string::npos) << bad_set.output;
+  EXPECT_FALSE(fs::exists(dir / "bad2"));
+}
+
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";
   const Result r = entrap("run paper-two-targets --steps 5 --out " + dir.string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("is not an entrap run folder"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("is not an entrap output folder (no run.json)"), std::string::npos) << r.output;
   EXPECT_EQ(read(dir / "notes.txt"), "mine");
 }
 

@@ -80,6 +80,8 @@ class Indicators {
   // Running sums for the summary.
   std::vector<double> sum_near_, sum_committed_, sum_occupancy_;
   std::vector<std::int64_t> steps_entrapped_;
+  std::int64_t steps_all_entrapped_ = 0;
+  double sum_imbalance_ = 0.0;
   double overall_min_distance_;
   std::int64_t total_collisions_ = 0;
   double sum_corr_ = 0.0;

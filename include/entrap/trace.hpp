@@ -35,9 +35,10 @@ void append_number(std::string& out, double v);
 // exception) the temporary folder is removed and `final_dir` is untouched.
 class RunFolder {
  public:
-  // Throws std::runtime_error when `final_dir` exists and is not a run folder
-  // (no run.json in it), so that nothing but an earlier run is replaced.
-  explicit RunFolder(std::filesystem::path final_dir);
+  // Throws std::runtime_error when `final_dir` exists and is neither empty
+  // nor an earlier output of the same kind (no `marker` file in it), so that
+  // nothing but an earlier run is replaced.
+  explicit RunFolder(std::filesystem::path final_dir, const std::string& marker = "run.json");
   ~RunFolder();
   RunFolder(const RunFolder&) = delete;
   RunFolder& operator=(const RunFolder&) = delete;

@@ -52,10 +52,13 @@ void TraceWriter::write(const State& s) {
   out_.write(buf_.data(), static_cast<std::streamsize>(buf_.size()));
 }
 
-RunFolder::RunFolder(std::filesystem::path final_dir) : final_(std::move(final_dir)) {
+RunFolder::RunFolder(std::filesystem::path final_dir, const std::string& marker) : final_(std::move(final_dir)) {
   namespace fs = std::filesystem;
-  if (fs::exists(final_) && !(fs::is_directory(final_) && (fs::exists(final_ / "run.json") || fs::is_empty(final_))))
-    throw std::runtime_error(final_.string() + ": exists and is not an entrap run folder (no run.json); choose another --out");
+  if (fs::exists(final_) && !(fs::is_directory(final_) && (fs::exists(final_ / marker) || fs::is_empty(final_)))) {
+    std::string why = final_.string();
+    why.append(": exists and is not an entrap output folder (no ").append(marker).append("); choose another --out");
+    throw std::runtime_error(why);
+  }
   const fs::path parent = final_.has_parent_path() ? final_.parent_path() : fs::path(".");
   fs::create_directories(parent);
   std::random_device rd;

@@ -117,6 +117,13 @@ void Indicators::add(const State& s) {
     sum_corr_ += corr_sum;
     corr_count_ += agents_;
   }
+  steps_all_entrapped_ += all;
+  // Grouping imbalance: mean |agents near target k - agents / targets|.
+  if (targets_ > 0) {
+    double dev = 0.0;
+    for (int k = 0; k < targets_; ++k) dev += std::abs(r.near[k] - static_cast<double>(agents_) / targets_);
+    sum_imbalance_ += dev / targets_;
+  }
   if (any && !first_one_) first_one_ = s.step;
   if (all && !first_all_) {
     first_all_ = s.step;
@@ -162,8 +169,13 @@ Json Indicators::summary() const {
   j["mean_velocity_correlation"] = corr_count_ > 0 ? Json(sum_corr_ / corr_count_) : Json(nullptr);
   const double agent_steps = static_cast<double>(agents_) * std::max<std::int64_t>(1, steps_seen_ - 1);
   j["decision_switches_per_agent_per_100_steps"] = 100.0 * switches_ / agent_steps;
-  j["targets"] = Json::array();
   const double n = static_cast<double>(std::max<std::int64_t>(1, steps_seen_));
+  j["fraction_of_steps_all_targets_entrapped"] = steps_all_entrapped_ / n;
+  j["mean_grouping_imbalance"] = sum_imbalance_ / n;
+  double occupancy = 0.0;
+  for (int k = 0; k < targets_; ++k) occupancy += sum_occupancy_[k] / n;
+  j["mean_sector_occupancy"] = targets_ > 0 ? occupancy / targets_ : 0.0;
+  j["targets"] = Json::array();
   for (int k = 0; k < targets_; ++k)
     j["targets"].push_back({{"id", k},
                             {"first_step_entrapped", step_or_never(first_each_[k])},

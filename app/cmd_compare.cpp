@@ -1,0 +1,244 @@
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "commands.hpp"
+#include "entrap/indicators.hpp"
+#include "entrap/scenario.hpp"
+#include "entrap/simulation.hpp"
+#include "entrap/statistics.hpp"
+#include "entrap/trace.hpp"
+#include "entrap/version.hpp"
+#include "progress.hpp"
+
+namespace entrap::app {
+
+namespace {
+
+struct CompareOptions {
+  std::string scenario = "paper-two-targets";
+  std::string controllers = "agent,grn";
+  std::vector<std::string> sets;
+  std::int64_t seeds = 20;
+  std::int64_t first_seed = 1;
+  std::int64_t steps = -1;
+  int threads = 0;
+  std::string out;
+  bool quiet = false;
+};
+
+// The indicators compared, as keys of Indicators::summary(), with their units.
+struct Column {
+  const char* key;
+  const char* unit;
+};
+const Column columns[] = {
+    {"first_step_one_target_entrapped", "step"},
+    {"first_step_all_targets_entrapped_at_once", "step"},
+    {"first_step_every_target_entrapped_at_least_once", "step"},
+    {"mean_distance_to_entrap_all_m", "m"},
+    {"fraction_of_steps_all_targets_entrapped", ""},
+    {"mean_sector_occupancy", ""},
+    {"mean_grouping_imbalance", "agents"},
+    {"min_inter_agent_distance_m", "m"},
+    {"collision_pair_steps", "pair-steps"},
+    {"mean_velocity_correlation", ""},
+    {"decision_switches_per_agent_per_100_steps", ""},
+};
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string part; std::getline(ss, part, sep);)
+    if (!part.empty()) out.push_back(part);
+  return out;
+}
+
+int compare(const CompareOptions& o) {
+  const std::vector<std::string> names = split(o.controllers, ',');
+  if (names.empty()) throw ScenarioError("--controllers", 0, 0, "", "name at least one controller (see `entrap list`)");
+  // Every controller's scenario is loaded and checked before anything runs.
+  std::vector<LoadedScenario> scenes;
+  for (const auto& name : names) {
+    if (!find_controller(name)) {
+      std::vector<std::string> all;
+      for (const auto& e : controller_registry()) all.push_back(e.name);
+      const std::string near = closest_word(name, all);
+      throw ScenarioError("--controllers", 0, 0, "", "unknown controller '" + name + "'" +
+                                                         (near.empty() ? "" : "; did you mean '" + near + "'?") + " (see `entrap list`)");
+    }
+    std::vector<std::string> sets;
+    for (const auto& s : o.sets) {
+      // "grn:agents.a_max=8" applies to one controller only.
+      const size_t colon = s.find(':'), eq = s.find('=');
+      if (colon != std::string::npos && colon < eq) {
+        if (s.substr(0, colon) == name) sets.push_back(s.substr(colon + 1));
+      } else {
+        sets.push_back(s);
+      }
+    }
+    sets.push_back("controller.name=" + name);
+    if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));
+    scenes.push_back(load_scenario(o.scenario, sets));
+  }
+  const std::string out = o.out.empty() ? "runs/compare-" + scenes[0].scene->name : o.out;
+  std::unique_ptr<RunFolder> folder;
+  try {
+    folder = std::make_unique<RunFolder>(out, "compare.json");
+  } catch (const std::exception& e) {
+    std::cerr << "entrap: " << e.what() << '\n';
+    return bad_input;
+  }
+
+  // All runs, in parallel; each writes only its own result slot.
+  const int nc = static_cast<int>(names.size());
+  const std::int64_t jobs = nc * o.seeds;
+  std::vector<Json> results(jobs);
+  std::vector<std::string> errors(jobs);
+  int threads = o.threads;
+#ifdef _OPENMP
+  if (threads <= 0) threads = omp_get_num_procs();
+#else
+  threads = 1;
+#endif
+  Progress progress("compare " + scenes[0].scene->name, jobs, "run");
+  std::atomic<std::int64_t> done{0};
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+  for (std::int64_t j = 0; j < jobs; ++j) {
+    const LoadedScenario& l = scenes[j / o.seeds];
+    const std::uint64_t seed = static_cast<std::uint64_t>(o.first_seed + j % o.seeds);
+    try {
+      Simulation sim(l.scene, seed, {1, NeighbourSearch::grid});
+      Indicators ind(l.indicators, sim.state().agent_count(), static_cast<int>(sim.state().targets.size()));
+      ind.add(sim.state());
+      for (std::int64_t k = 0; k < l.scene->steps; ++k) {
+        sim.step();
+        ind.add(sim.state());
+      }
+      results[j] = ind.summary();
+      results[j]["contacts"] = sim.state().contacts;
+    } catch (const std::exception& e) {
+      errors[j] = e.what();
+    }
+    const std::int64_t finished = ++done;
+#pragma omp critical
+    progress.update(finished);
+  }
+  progress.finish();
+  for (std::int64_t j = 0; j < jobs; ++j)
+    if (!errors[j].empty())
+      throw ScenarioError(scenes[j / o.seeds].source, 0, 0, "", "seed " + std::to_string(o.first_seed + j % o.seeds) + ": " + errors[j]);
+
+  // One row per run.
+  {
+    std::ofstream csv(folder->file("runs.csv"), std::ios::binary);
+    csv << "controller,seed";
+    for (const auto& c : columns) csv << ',' << c.key;
+    csv << ",contacts\n";
+    for (std::int64_t j = 0; j < jobs; ++j) {
+      csv << names[j / o.seeds] << ',' << o.first_seed + j % o.seeds;
+      for (const auto& c : columns) {
+        const Json& v = results[j][c.key];
+        std::string cell;
+        if (v.is_number()) append_number(cell, v.get<double>());  // "never" stays an empty cell
+        csv << ',' << cell;
+      }
+      csv << ',' << results[j]["contacts"].get<std::int64_t>() << '\n';
+    }
+  }
+  // Aggregates per controller and indicator, and Mann-Whitney between controllers.
+  std::ofstream agg(folder->file("aggregate.csv"), std::ios::binary);
+  agg << "indicator,controller,runs_with_value,runs,mean,median,ci95_lo,ci95_hi\n";
+  std::ofstream tests(folder->file("tests.csv"), std::ios::binary);
+  tests << "indicator,controller_a,controller_b,u,z,p_two_sided\n";
+  Json summary;
+  summary["entrap_version"] = version;
+  summary["scenario"] = o.scenario;
+  summary["controllers"] = names;
+  summary["seeds"] = {o.first_seed, o.first_seed + o.seeds - 1};
+  if (!o.quiet)
+    std::printf("entrap compare: %s, %lld seeds (%lld to %lld), %lld steps; mean [95%% bootstrap interval] (runs with a value)\n",
+                scenes[0].scene->name.c_str(), static_cast<long long>(o.seeds), static_cast<long long>(o.first_seed),
+                static_cast<long long>(o.first_seed + o.seeds - 1), static_cast<long long>(scenes[0].scene->steps));
+  for (const auto& col : columns) {
+    std::vector<std::vector<double>> values(nc);
+    for (std::int64_t j = 0; j < jobs; ++j)
+      if (results[j][col.key].is_number()) values[j / o.seeds].push_back(results[j][col.key].get<double>());
+    if (!o.quiet) std::printf("  %s%s%s%s\n", col.key, *col.unit ? " (" : "", col.unit, *col.unit ? ")" : "");
+    for (int c = 0; c < nc; ++c) {
+      const auto& v = values[c];
+      std::string line = names[c];
+      agg << col.key << ',' << names[c] << ',' << v.size() << ',' << o.seeds;
+      if (v.empty()) {
+        agg << ",,,,\n";
+        summary["aggregate"][col.key][names[c]] = {{"runs_with_value", 0}};
+        if (!o.quiet) std::printf("    %-8s never (0 of %lld runs)\n", names[c].c_str(), static_cast<long long>(o.seeds));
+        continue;
+      }
+      const Interval ci = bootstrap_mean_ci(v, 2000, 1);
+      const double m = mean(v), med = median(v);
+      std::string cells;
+      for (const double x : {m, med, ci.lo, ci.hi}) {
+        cells += ',';
+        append_number(cells, x);
+      }
+      agg << cells << '\n';
+      summary["aggregate"][col.key][names[c]] = {
+          {"runs_with_value", v.size()}, {"mean", m}, {"median", med}, {"ci95", {ci.lo, ci.hi}}};
+      if (!o.quiet)
+        std::printf("    %-8s %.4g [%.4g, %.4g] (%zu of %lld)\n", names[c].c_str(), m, ci.lo, ci.hi, v.size(),
+                    static_cast<long long>(o.seeds));
+    }
+    for (int a = 0; a < nc; ++a)
+      for (int b = a + 1; b < nc; ++b) {
+        if (values[a].empty() || values[b].empty()) continue;
+        const MannWhitney mw = mann_whitney(values[a], values[b]);
+        std::string cells;
+        for (const double x : {mw.u, mw.z, mw.p}) {
+          cells += ',';
+          append_number(cells, x);
+        }
+        tests << col.key << ',' << names[a] << ',' << names[b] << cells << '\n';
+        summary["tests"][col.key][names[a] + " vs " + names[b]] = {{"u", mw.u}, {"z", mw.z}, {"p", mw.p}};
+        if (!o.quiet) std::printf("    Mann-Whitney %s vs %s: p = %.3g\n", names[a].c_str(), names[b].c_str(), mw.p);
+      }
+  }
+  agg.close();
+  tests.close();
+  for (int c = 0; c < nc; ++c) summary["resolved"][names[c]] = scenes[c].resolved;
+  write_json(folder->file("compare.json"), summary);
+  folder->commit();
+  if (!o.quiet)
+    std::printf("wrote %s/ (runs.csv, aggregate.csv, tests.csv, compare.json)\n", folder->final_dir().string().c_str());
+  return ok;
+}
+
+}  // namespace
+
+std::function<int()> add_compare(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("compare", "Run several controllers over many seeds on one scenario and compare the indicators");
+  auto o = std::make_shared<CompareOptions>();
+  cmd->add_option("scenario", o->scenario, "Scenario file or built-in name")->capture_default_str();
+  cmd->add_option("--controllers", o->controllers, "Comma-separated controller names")->capture_default_str();
+  cmd->add_option("--seeds", o->seeds, "Number of seeds per controller")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--set", o->sets, "Override a field for all controllers (key.path=value), or for one (grn:key.path=value)")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--threads", o->threads, "Runs in parallel (0: all cores); results do not depend on it")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--out", o->out, "Output folder (default: runs/compare-NAME)");
+  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
+  return [o] { return compare(*o); };
+}
+
+}  // namespace entrap::app
