@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Reproduces the paper's AGENT-versus-GRN experiments (section 4.2) on the
+# built-in paper-two-targets scene: 12 agents, 2 Levy targets at 1.8 m/step,
+# GRN at a constant 3.6 m/step (with a_max 8 so it can turn in one step),
+# 100 seeds per controller, targets identical per seed:
+#   runs/paper-compare-1000/  1000-step runs (the paper's Figs. 5 to 10)
+#   runs/paper-compare-240/   240-step runs (the grouping statistics, Fig. 4)
+# Extra arguments go to both `entrap compare` calls (e.g. --seeds 20).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+scripts/build.sh >/dev/null
+build/entrap compare paper-two-targets --seeds 100 --set grn:agents.a_max=8 --out runs/paper-compare-1000 "$@"
+build/entrap compare paper-two-targets --seeds 100 --steps 240 --set grn:agents.a_max=8 --out runs/paper-compare-240 "$@"
