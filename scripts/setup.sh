@@ -11,6 +11,7 @@ packages=(
   libgtest-dev                       # tests
   libbenchmark-dev                   # the benchmark program
   python3                            # tools/ scripts
+  python3-matplotlib                 # figures and report (tools/report.py)
 )
 
 missing=()

@@ -182,6 +182,26 @@ TEST(Cli, CompareWritesRowsAggregatesAndTestsWhateverTheThreads) {
   EXPECT_FALSE(fs::exists(dir / "bad2"));
 }
 
+TEST(Report, FiguresAndReportFromACompareAndTwoRuns) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) GTEST_SKIP() << "python3-matplotlib not installed";
+  const fs::path dir = scratch("report");
+  ASSERT_EQ(entrap("compare --seeds 3 --steps 150 -q --set grn:agents.a_max=8 --out " + (dir / "cmp").string()).status, 0);
+  ASSERT_EQ(entrap("run --steps 150 -q --out " + (dir / "a").string()).status, 0);
+  ASSERT_EQ(entrap("run --steps 150 -q --set controller.name=grn --set agents.a_max=8 --out " + (dir / "g").string()).status, 0);
+  const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "cmp").string() + " " +
+                          (dir / "a").string() + " " + (dir / "g").string() + " --out " + (dir / "rep").string() + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (const char* f : {"fig4_agents_per_target.png", "fig5_sector_occupancy.png", "fig6_7_time_distance.png", "fig8_min_distance.png",
+                        "fig9_10_velocity_correlation.png"}) {
+    const std::string png = read(dir / "rep" / f);
+    ASSERT_GT(png.size(), 1000u) << f;
+    EXPECT_EQ(png.substr(1, 3), "PNG") << f;
+  }
+  const std::string md = read(dir / "rep" / "report.md");
+  EXPECT_NE(md.find("| mean_grouping_imbalance | "), std::string::npos);
+  EXPECT_NE(md.find("![Minimum inter-agent distance"), std::string::npos);
+}
+
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";

@@ -1,0 +1,190 @@
+#!/usr/bin/python3
+"""Figures like the paper's Figs. 4 to 10 and a report, from what runs wrote.
+
+Usage (Debian's python3 with python3-matplotlib):
+    /usr/bin/python3 tools/report.py COMPARE_DIR [RUN_DIR ...] [--out DIR]
+
+COMPARE_DIR is an `entrap compare` folder (runs.csv, aggregate.csv,
+tests.csv); each RUN_DIR an `entrap run` folder (run.json, metrics.csv,
+trace.csv) of one controller, for the time series (Figs. 4, 5, 8 to 10).
+Writes PNG figures and report.md into DIR (default COMPARE_DIR/report).
+Reads only files; runs no simulation.
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+COLOURS = {"agent": "tab:blue", "grn": "tab:orange"}
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def column(rows, controller, key):
+    return [float(r[key]) for r in rows if r["controller"] == controller and r[key] != ""]
+
+
+def boxplot(ax, rows, controllers, key, title, unit):
+    data = [column(rows, c, key) for c in controllers]
+    labels = [f"{c}\n({len(d)} of {sum(1 for r in rows if r['controller'] == c)} runs)" for c, d in zip(controllers, data)]
+    shown = [d if d else [math.nan] for d in data]
+    parts = ax.boxplot(shown, patch_artist=True)
+    ax.set_xticks(range(1, len(labels) + 1), labels)
+    for patch, c in zip(parts["boxes"], controllers):
+        patch.set_facecolor(COLOURS.get(c, "tab:gray"))
+        patch.set_alpha(0.6)
+    ax.set_title(title)
+    ax.set_ylabel(unit)
+
+
+def load_run(run_dir):
+    with open(os.path.join(run_dir, "run.json")) as f:
+        meta = json.load(f)
+    return {
+        "controller": meta["scenario"]["controller"]["name"],
+        "seed": meta["seed"],
+        "metrics": read_csv(os.path.join(run_dir, "metrics.csv")),
+        "trace": os.path.join(run_dir, "trace.csv"),
+        "targets": len([k for k in read_csv(os.path.join(run_dir, "metrics.csv"))[0] if k.startswith("near_") and not k.startswith("near_committed")]),
+    }
+
+
+def velocity_correlation(trace_path):
+    """Per agent per step: cos of the angle between v(t) and v(t-1) (1 if both are zero, 0 if one is)."""
+    prev, series = {}, {}
+    with open(trace_path, newline="") as f:
+        for r in csv.DictReader(f):
+            if r["kind"] != "agent":
+                continue
+            i, v = int(r["id"]), (float(r["vx"]), float(r["vy"]))
+            if i in prev:
+                u = prev[i]
+                a, b = math.hypot(*v), math.hypot(*u)
+                c = 1.0 if a == 0 and b == 0 else 0.0 if a == 0 or b == 0 else max(-1.0, min(1.0, (v[0] * u[0] + v[1] * u[1]) / (a * b)))
+                series.setdefault(i, []).append(c)
+            prev[i] = v
+    return [series[i] for i in sorted(series)]
+
+
+def main(argv):
+    args = [a for a in argv[1:]]
+    out = None
+    if "--out" in args:
+        k = args.index("--out")
+        out = args[k + 1]
+        del args[k : k + 2]
+    if not args:
+        print(__doc__, file=sys.stderr)
+        return 2
+    compare_dir, run_dirs = args[0], args[1:]
+    out = out or os.path.join(compare_dir, "report")
+    os.makedirs(out, exist_ok=True)
+    rows = read_csv(os.path.join(compare_dir, "runs.csv"))
+    aggregate = read_csv(os.path.join(compare_dir, "aggregate.csv"))
+    tests = read_csv(os.path.join(compare_dir, "tests.csv"))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    runs = [load_run(d) for d in run_dirs]
+    figures = []
+
+    def save(fig, name, caption):
+        fig.tight_layout()
+        path = os.path.join(out, name)
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        figures.append((name, caption))
+
+    # Fig. 4: agents near each target.
+    fig, axes = plt.subplots(1, 1 + len(runs), figsize=(5 + 5 * len(runs), 4))
+    axes = axes if len(runs) else [axes]
+    boxplot(axes[0], rows, controllers, "mean_grouping_imbalance", "Grouping imbalance per run", "agents (0: even split)")
+    for ax, run in zip(axes[1:], runs):
+        steps = [int(m["step"]) for m in run["metrics"]]
+        for k in range(run["targets"]):
+            ax.plot(steps, [int(m[f"near_{k}"]) for m in run["metrics"]], label=f"target {k}")
+        ax.set_title(f"Agents within 32 m, {run['controller']} (seed {run['seed']})")
+        ax.set_xlabel("step")
+        ax.legend()
+    save(fig, "fig4_agents_per_target.png", "Agents near each target (the paper's Fig. 4).")
+
+    # Fig. 5: sector occupancy.
+    fig, axes = plt.subplots(1, 1 + len(runs), figsize=(5 + 5 * len(runs), 4))
+    axes = axes if len(runs) else [axes]
+    boxplot(axes[0], rows, controllers, "mean_sector_occupancy", "Mean sector occupancy per run", "fraction of sectors")
+    for ax, run in zip(axes[1:], runs):
+        steps = [int(m["step"]) for m in run["metrics"]]
+        for k in range(run["targets"]):
+            ax.plot(steps, [int(m[f"occupied_{k}"]) for m in run["metrics"]], label=f"target {k}", lw=0.8)
+        ax.set_title(f"Occupied sectors, {run['controller']} (seed {run['seed']})")
+        ax.set_xlabel("step")
+        ax.legend()
+    save(fig, "fig5_sector_occupancy.png", "Sector occupancy around the targets (the paper's Fig. 5).")
+
+    # Figs. 6 and 7: time and distance to entrap.
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    boxplot(axes[0], rows, controllers, "first_step_one_target_entrapped", "First step one target entrapped", "step")
+    boxplot(axes[1], rows, controllers, "first_step_all_targets_entrapped_at_once", "First step all targets at once", "step")
+    boxplot(axes[2], rows, controllers, "mean_distance_to_entrap_all_m", "Mean distance to entrap all", "m")
+    save(fig, "fig6_7_time_distance.png", "Time to entrap one and all targets, and distance travelled until then (the paper's Figs. 6, 7). Runs that never entrap are counted under each box.")
+
+    # Fig. 8: minimum inter-agent distance.
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    boxplot(axes[0], rows, controllers, "min_inter_agent_distance_m", "Smallest inter-agent distance per run", "m")
+    for run in runs:
+        steps = [int(m["step"]) for m in run["metrics"]]
+        axes[1].plot(steps, [float(m["min_distance"]) for m in run["metrics"]], label=f"{run['controller']} (seed {run['seed']})",
+                     color=COLOURS.get(run["controller"]), lw=0.8)
+    axes[1].set_title("Smallest inter-agent distance per step")
+    axes[1].set_xlabel("step")
+    axes[1].set_ylabel("m")
+    if runs:
+        axes[1].legend()
+    save(fig, "fig8_min_distance.png", "Minimum inter-agent distance (the paper's Fig. 8).")
+
+    # Figs. 9 and 10: velocity correlation per agent per step.
+    if runs:
+        fig, axes = plt.subplots(len(runs), 1, figsize=(12, 2.6 * len(runs)), squeeze=False)
+        for ax, run in zip(axes[:, 0], runs):
+            corr = velocity_correlation(run["trace"])
+            im = ax.imshow(corr, aspect="auto", cmap="RdBu", vmin=-1, vmax=1, interpolation="nearest")
+            ax.set_title(f"Velocity correlation per agent, {run['controller']} (seed {run['seed']})")
+            ax.set_ylabel("agent")
+            ax.set_xlabel("step")
+            fig.colorbar(im, ax=ax)
+        save(fig, "fig9_10_velocity_correlation.png", "Velocity correlation of each agent at each step (the paper's Figs. 9, 10).")
+
+    # The report.
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write(f"# AGENT against GRN: {os.path.basename(os.path.normpath(compare_dir))}\n\n")
+        f.write(f"From `{compare_dir}` ({len(rows)} runs) and {len(runs)} single runs. Mean [95 % bootstrap interval] "
+                "over the runs with a value; p: two-sided Mann-Whitney.\n\n")
+        f.write("| indicator | " + " | ".join(controllers) + " | p |\n|---|" + "---|" * (len(controllers) + 1) + "\n")
+        by = {(a["indicator"], a["controller"]): a for a in aggregate}
+        pvals = {t["indicator"]: t["p_two_sided"] for t in tests}
+        for ind in dict.fromkeys(a["indicator"] for a in aggregate):
+            cells = []
+            for c in controllers:
+                a = by.get((ind, c))
+                if not a or a["mean"] == "":
+                    cells.append(f"never (0 of {a['runs'] if a else '?'})")
+                else:
+                    cells.append(f"{float(a['mean']):.4g} [{float(a['ci95_lo']):.4g}, {float(a['ci95_hi']):.4g}] ({a['runs_with_value']} of {a['runs']})")
+            p = pvals.get(ind, "")
+            f.write(f"| {ind} | " + " | ".join(cells) + f" | {float(p):.2g} |\n" if p != "" else f"| {ind} | " + " | ".join(cells) + " | |\n")
+        f.write("\n")
+        for name, caption in figures:
+            f.write(f"![{caption}]({name})\n\n{caption}\n\n")
+    print(f"wrote {out}/ (report.md and {len(figures)} figures)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
