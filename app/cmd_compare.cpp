@@ -108,10 +108,12 @@ int compare(const CompareOptions& o) {
 #else
   threads = 1;
 #endif
+  catch_interrupts();
   Progress progress("compare " + scenes[0].scene->name, jobs, "run");
   std::atomic<std::int64_t> done{0};
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
   for (std::int64_t j = 0; j < jobs; ++j) {
+    if (interrupted()) continue;  // stop starting runs; nothing is written
     const LoadedScenario& l = scenes[j / o.seeds];
     const std::uint64_t seed = static_cast<std::uint64_t>(o.first_seed + j % o.seeds);
     try {
@@ -132,6 +134,10 @@ int compare(const CompareOptions& o) {
     progress.update(finished);
   }
   progress.finish();
+  if (interrupted()) {
+    std::cerr << "entrap: interrupted after " << done << " of " << jobs << " runs; nothing was written\n";
+    return 130;
+  }
   for (std::int64_t j = 0; j < jobs; ++j)
     if (!errors[j].empty())
       throw ScenarioError(scenes[j / o.seeds].source, 0, 0, "", "seed " + std::to_string(o.first_seed + j % o.seeds) + ": " + errors[j]);

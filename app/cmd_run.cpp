@@ -1,6 +1,4 @@
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -17,9 +15,6 @@
 namespace entrap::app {
 
 namespace {
-
-std::atomic<bool> interrupted{false};
-extern "C" void on_interrupt(int) { interrupted = true; }
 
 struct RunOptions {
   std::string scenario = "paper-two-targets";
@@ -61,8 +56,7 @@ int run(const RunOptions& o) {
     return bad_input;
   }
 
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+  catch_interrupts();
   const auto t0 = std::chrono::steady_clock::now();
   // The indicators, online: metrics.csv per step, metrics.json at the end.
   Indicators indicators(l.indicators, sim->state().agent_count(), static_cast<int>(sim->state().targets.size()));
@@ -87,7 +81,7 @@ int run(const RunOptions& o) {
       indicators.add(sim->state());
       metrics_csv << indicators.csv_row();
       progress.update(k);
-      if (interrupted) {
+      if (interrupted()) {
         progress.finish();
         std::cerr << "entrap: interrupted at step " << k << "; nothing was written\n";
         return 130;

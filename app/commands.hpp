@@ -21,4 +21,9 @@ std::function<int()> add_compare(CLI::App& app);
 // Runs `body`, turning bad-input exceptions into one line on stderr and exit 2.
 int guarded(const std::function<int()>& body);
 
+// Ctrl-C, SIGTERM and SIGHUP set a flag instead of killing the process, so a
+// long command can stop cleanly (its temporary output folder is removed).
+void catch_interrupts();
+bool interrupted();
+
 }  // namespace entrap::app

@@ -1,4 +1,6 @@
 // entrap: simulate swarms that group themselves and entrap moving targets.
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
@@ -8,6 +10,19 @@
 #include "entrap/version.hpp"
 
 namespace entrap::app {
+
+namespace {
+std::atomic<bool> interrupt_flag{false};
+extern "C" void on_interrupt(int) { interrupt_flag = true; }
+}  // namespace
+
+void catch_interrupts() {
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  std::signal(SIGHUP, on_interrupt);
+}
+
+bool interrupted() { return interrupt_flag; }
 
 int guarded(const std::function<int()>& body) {
   try {

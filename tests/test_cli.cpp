@@ -202,6 +202,25 @@ TEST(Report, FiguresAndReportFromACompareAndTwoRuns) {
   EXPECT_NE(md.find("![Minimum inter-agent distance"), std::string::npos);
 }
 
+TEST(Cli, InterruptedCommandsLeaveNothing) {
+  // A run and a comparison stopped by SIGTERM/SIGHUP exit 130 and leave no
+  // output folder and no temporary folder.
+  const fs::path dir = scratch("interrupt");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"run open-arena --steps 1000000 --set agents.count=100 -q", "TERM"},
+      {"compare --seeds 5000 -q", "HUP"},
+  };
+  for (const auto& [args, signal] : cases) {
+    const fs::path out = dir / ("out_" + signal);
+    const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " --out " + out.string() + " > /dev/null 2>&1 & pid=$!; sleep 1; kill -" +
+                            signal + " $pid; wait $pid; exit $?";
+    const int st = std::system(("bash -c '" + cmd + "'").c_str());
+    EXPECT_EQ(WEXITSTATUS(st), 130) << args;
+    EXPECT_FALSE(fs::exists(out)) << args;
+  }
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";
