@@ -12,8 +12,9 @@ entrapped at the same step (all 6 sectors of radius 32 m occupied), the
 median first such step, the mean number of such steps, decision switches per
 agent per 100 steps, the smallest inter-agent distance, the mean sector
 occupancy, and the fraction of steps (after step 200) with a 6/6 split.
-These indicators are computed here from the trace until `entrap compare`
-(issue 5) computes them in the library.
+It produced the tuning tables in docs/agent.md and docs/grn.md and is kept
+to reproduce them. For new comparisons use `entrap compare`, whose
+indicators (docs/indicators.md) are the maintained ones.
 """
 import csv, sys, math, collections, subprocess, statistics, itertools
 def analyse(path, R=32.0, S=6):
