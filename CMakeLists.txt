@@ -18,6 +18,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 # Results must not depend on fused multiply-add contraction. sqrt never sets
 # errno here (no negative arguments), so it can be a single instruction;
@@ -61,8 +63,12 @@ add_library(entrap_core STATIC
 target_include_directories(entrap_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(entrap_core PUBLIC yaml-cpp nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
-add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/progress.cpp)
-target_link_libraries(entrap PRIVATE entrap_core CLI11::CLI11)
+# Pictures of runs (reads run folders only); the simulation library knows nothing of it.
+add_library(entrap_render STATIC src/render/render.cpp)
+target_link_libraries(entrap_render PUBLIC entrap_core PkgConfig::CAIRO)
+
+add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp app/progress.cpp)
+target_link_libraries(entrap PRIVATE entrap_core entrap_render CLI11::CLI11)
 
 if(ENTRAP_TESTS)
   enable_testing()

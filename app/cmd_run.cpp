@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
+#include "entrap/render.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/trace.hpp"
@@ -25,6 +26,7 @@ struct RunOptions {
   int threads = 1;
   std::string search = "grid";
   bool no_trace = false;
+  bool no_render = false;
   bool quiet = false;
 };
 
@@ -109,13 +111,21 @@ int run(const RunOptions& o) {
   run_json["contacts"] = s.contacts;
   run_json["numeric_warnings"] = s.numeric_warnings;
   run_json["files"] = o.no_trace ? Json::array({"metrics.json", "metrics.csv"})
-                                 : Json::array({"trace.csv", "metrics.json", "metrics.csv"});
+                     : o.no_render ? Json::array({"trace.csv", "metrics.json", "metrics.csv"})
+                                   : Json::array({"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg"});
   run_json["scenario"] = l.resolved;
   metrics_csv.close();
   if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
   const Json metrics = indicators.summary();
   write_json(folder->file("metrics.json"), metrics);
   write_json(folder->file("run.json"), run_json);
+  // A snapshot of the last step, drawn from what was just written.
+  const bool snapshot = !o.no_trace && !o.no_render;
+  if (snapshot) {
+    const RunRecord record = load_run(folder->file("run.json").parent_path());
+    render_png(record, {}, folder->file("snapshot.png"));
+    render_svg(record, {}, folder->file("snapshot.svg"));
+  }
   folder->commit();
 
   if (!o.quiet) {
@@ -139,8 +149,8 @@ int run(const RunOptions& o) {
                 metrics["min_inter_agent_distance_m"].is_number() ? metrics["min_inter_agent_distance_m"].get<double>() : 0.0,
                 metrics["mean_velocity_correlation"].is_number() ? metrics["mean_velocity_correlation"].get<double>() : 1.0);
     std::printf("  contacts held back by the integrator: %lld\n", static_cast<long long>(s.contacts));
-    std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv) in %.3f s\n", folder->final_dir().string().c_str(),
-                o.no_trace ? "" : "trace.csv, ", seconds);
+    std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv%s) in %.3f s\n", folder->final_dir().string().c_str(),
+                o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg" : "", seconds);
   }
   return ok;
 }
@@ -164,7 +174,8 @@ std::function<int()> add_run(CLI::App& app) {
   cmd->add_option("--search", o->search, "Neighbour search: grid, or all_pairs (the reference)")
       ->capture_default_str()
       ->check(CLI::IsMember({"grid", "all_pairs"}));
-  cmd->add_flag("--no-trace", o->no_trace, "Do not write trace.csv");
+  cmd->add_flag("--no-trace", o->no_trace, "Do not write trace.csv (nor the snapshot, which is drawn from it)");
+  cmd->add_flag("--no-render", o->no_render, "Do not draw snapshot.png and snapshot.svg");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   return [o] { return run(*o); };
 }

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   const auto validate = add_validate(app);
   const auto list = add_list(app);
   const auto compare = add_compare(app);
+  const auto render = add_render(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -68,5 +69,6 @@ int main(int argc, char** argv) {
   if (app.got_subcommand("validate")) return guarded(validate);
   if (app.got_subcommand("list")) return guarded(list);
   if (app.got_subcommand("compare")) return guarded(compare);
+  if (app.got_subcommand("render")) return guarded(render);
   return bad_input;
 }

@@ -8,6 +8,7 @@ packages=(
   libyaml-cpp-dev                    # scenario files
   libcli11-dev                       # the command line
   nlohmann-json3-dev                 # run.json
+  libcairo2-dev                      # snapshots (PNG)
   libgtest-dev                       # tests
   libbenchmark-dev                   # the benchmark program
   python3                            # tools/ scripts

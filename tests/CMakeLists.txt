@@ -13,10 +13,11 @@ set(ENTRAP_TESTS_LIST
   test_trace
   test_indicators
   test_statistics
+  test_render
   test_cli)
 foreach(t ${ENTRAP_TESTS_LIST})
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE entrap_core GTest::gtest_main)
+  target_link_libraries(${t} PRIVATE entrap_core entrap_render GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE
     ENTRAP_BIN="$<TARGET_FILE:entrap>"
     ENTRAP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

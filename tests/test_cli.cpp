@@ -108,6 +108,16 @@ TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   EXPECT_EQ(read(dir / "a" / "run.json"), read(dir / "b" / "run.json"));
   // 201 steps (0..200) of 12 agents and 2 targets, plus the header.
   EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 1 + 201 * 14);
+  // The snapshot of the last step is in the folder.
+  EXPECT_EQ(read(dir / "a" / "snapshot.png").substr(1, 3), "PNG");
+  EXPECT_NE(read(dir / "a" / "snapshot.svg").find("<svg"), std::string::npos);
+  const Result multi = entrap("render " + (dir / "a").string() + " --steps 0,14,200");
+  EXPECT_EQ(multi.status, 0) << multi.output;
+  EXPECT_TRUE(fs::exists(dir / "a" / "snapshots-0-14-200.png"));
+  const Result beyond = entrap("render " + (dir / "a").string() + " --steps 0,500");
+  EXPECT_EQ(beyond.status, 2);
+  EXPECT_NE(beyond.output.find("--steps: step 500 is not in the run (steps 0 to 200)"), std::string::npos) << beyond.output;
+  EXPECT_EQ(entrap("render " + (dir / "nothing-here").string()).status, 2);
   EXPECT_EQ(trace.substr(0, 30), "step,kind,id,x,y,vx,vy,target\n");
   const auto run = nlohmann::json::parse(read(dir / "a" / "run.json"));
   EXPECT_EQ(run["seed"], 1);
