@@ -64,7 +64,7 @@ target_include_directories(entrap_core PUBLIC include ${CMAKE_BINARY_DIR}/genera
 target_link_libraries(entrap_core PUBLIC yaml-cpp nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # Pictures of runs (reads run folders only); the simulation library knows nothing of it.
-add_library(entrap_render STATIC src/render/render.cpp)
+add_library(entrap_render STATIC src/render/render.cpp src/render/replay.cpp)
 target_link_libraries(entrap_render PUBLIC entrap_core PkgConfig::CAIRO)
 
 add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp app/progress.cpp)

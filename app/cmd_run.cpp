@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/render.hpp"
+#include "entrap/replay.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/trace.hpp"
@@ -112,7 +113,8 @@ int run(const RunOptions& o) {
   run_json["numeric_warnings"] = s.numeric_warnings;
   run_json["files"] = o.no_trace ? Json::array({"metrics.json", "metrics.csv"})
                      : o.no_render ? Json::array({"trace.csv", "metrics.json", "metrics.csv"})
-                                   : Json::array({"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg"});
+                                   : Json::array({"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg",
+                                                  "replay.html"});
   run_json["scenario"] = l.resolved;
   metrics_csv.close();
   if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
@@ -125,6 +127,7 @@ int run(const RunOptions& o) {
     const RunRecord record = load_run(folder->file("run.json").parent_path());
     render_png(record, {}, folder->file("snapshot.png"));
     render_svg(record, {}, folder->file("snapshot.svg"));
+    write_replay(record, folder->file("replay.html"));
   }
   folder->commit();
 
@@ -150,7 +153,7 @@ int run(const RunOptions& o) {
                 metrics["mean_velocity_correlation"].is_number() ? metrics["mean_velocity_correlation"].get<double>() : 1.0);
     std::printf("  contacts held back by the integrator: %lld\n", static_cast<long long>(s.contacts));
     std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv%s) in %.3f s\n", folder->final_dir().string().c_str(),
-                o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg" : "", seconds);
+                o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg, replay.html" : "", seconds);
   }
   return ok;
 }
@@ -175,7 +178,7 @@ std::function<int()> add_run(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"grid", "all_pairs"}));
   cmd->add_flag("--no-trace", o->no_trace, "Do not write trace.csv (nor the snapshot, which is drawn from it)");
-  cmd->add_flag("--no-render", o->no_render, "Do not draw snapshot.png and snapshot.svg");
+  cmd->add_flag("--no-render", o->no_render, "Do not draw snapshot.png, snapshot.svg and replay.html");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   return [o] { return run(*o); };
 }

@@ -13,13 +13,28 @@ packages=(
   libbenchmark-dev                   # the benchmark program
   python3                            # tools/ scripts
   python3-matplotlib                 # figures and report (tools/report.py)
+  chromium                           # the replay page's browser test (headless)
 )
+
+# The browser test's node package (no browser download: it uses /usr/bin/chromium).
+install_node_packages() {
+  local here
+  here="$(cd "$(dirname "$0")/.." && pwd)/tests/browser"
+  if [ ! -d "$here/node_modules/playwright-core" ] && command -v npm >/dev/null 2>&1; then
+    echo "setup: installing playwright-core for the browser test" >&2
+    (cd "$here" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+  fi
+}
+
+# node and npm run the browser test; this machine kind has them, else Debian's.
+command -v node >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
+  install_node_packages
   exit 0
 fi
 echo "setup: installing ${missing[*]}" >&2
@@ -28,3 +43,4 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+install_node_packages

@@ -24,3 +24,9 @@ foreach(t ${ENTRAP_TESTS_LIST})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 add_dependencies(test_cli entrap)
+
+# The replay page in headless Chromium (node's test runner, playwright-core
+# from tests/browser, the system's /usr/bin/chromium; scripts/setup.sh installs both).
+find_program(NODE node REQUIRED)
+add_test(NAME browser_replay COMMAND ${NODE} --test ${CMAKE_SOURCE_DIR}/tests/browser/replay.test.mjs)
+set_tests_properties(browser_replay PROPERTIES ENVIRONMENT "ENTRAP_BIN=$<TARGET_FILE:entrap>" TIMEOUT 300)

@@ -1,0 +1,17 @@
+// The replay page: one self-contained HTML file per run (no network, opens
+// from disk) with the run's data embedded; play, pause, step, scrub, speed;
+// toggles for trails, sectors and agent ids; hover for an agent's id, target
+// and speed; a timeline of sector occupancy per target with the entrapment
+// moments marked.
+#pragma once
+
+#include <filesystem>
+
+#include "entrap/render.hpp"
+
+namespace entrap {
+
+// Writes the replay page of `run` to `out`.
+void write_replay(const RunRecord& run, const std::filesystem::path& out);
+
+}  // namespace entrap

@@ -1,0 +1,257 @@
+#include "entrap/replay.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+#include "entrap/trace.hpp"
+
+namespace entrap {
+
+namespace {
+
+// Positions rounded to centimetres and speeds to cm/step keep the page small.
+void append_rounded(std::string& out, double v) { append_number(out, std::round(v * 100.0) / 100.0); }
+
+const char* page_head = R"HTML(<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>entrap replay</title>
+<style>
+ body { font-family: sans-serif; margin: 12px; background: #f4f4f4; }
+ #controls { margin: 6px 0; display: flex; gap: 8px; align-items: center; flex-wrap: wrap; }
+ #controls input[type=range] { width: 420px; }
+ canvas { background: #fff; border: 1px solid #999; display: block; }
+ #tip { position: absolute; background: #ffe; border: 1px solid #aaa; padding: 2px 5px; font-size: 12px; display: none; pointer-events: none; }
+</style></head><body>
+<div id="controls">
+ <button id="play">play</button><button id="back">&lt;</button><button id="fwd">&gt;</button>
+ <input id="scrub" type="range" min="0" value="0">
+ <span id="label">step 0</span>
+ speed <select id="speed"><option>1</option><option selected>5</option><option>20</option><option>60</option></select> steps/s
+ <label><input id="trails" type="checkbox" checked> trails</label>
+ <label><input id="sectors" type="checkbox" checked> sectors</label>
+ <label><input id="ids" type="checkbox"> ids</label>
+</div>
+<canvas id="arena"></canvas>
+<canvas id="timeline"></canvas>
+<div id="tip"></div>
+<script>
+const D = )HTML";
+
+const char* page_tail = R"HTML(;
+const palette = ["#d92626", "#1a9933", "#2659d9", "#e68c1a", "#8c33b3", "#1aa6b3", "#bf734d", "#d94d99"];
+const colour = (k) => k < 0 ? "#8c8c8c" : palette[k % palette.length];
+const arena = document.getElementById("arena"), ctx = arena.getContext("2d");
+const timeline = document.getElementById("timeline"), tctx = timeline.getContext("2d");
+const scrub = document.getElementById("scrub"), label = document.getElementById("label"), tip = document.getElementById("tip");
+const W = 700, margin = 10, scale = (W - 2 * margin) / D.width;
+arena.width = W; arena.height = Math.ceil(2 * margin + D.height * scale);
+timeline.width = W; timeline.height = 16 * D.targets + 10;
+scrub.max = D.steps - 1;
+const px = (x, y) => [margin + x * scale, margin + (D.height - y) * scale];
+let step = 0, playing = false, last = 0;
+const at = (k, i) => (k * D.agents + i) * 2;
+
+function draw() {
+  ctx.clearRect(0, 0, arena.width, arena.height);
+  ctx.strokeStyle = "#000"; ctx.lineWidth = 2;
+  const [x0, y0] = px(0, D.height); ctx.strokeRect(x0, y0, D.width * scale, D.height * scale);
+  ctx.fillStyle = "#999"; ctx.strokeStyle = "#595959"; ctx.lineWidth = 1;
+  for (const o of D.obstacles) {
+    ctx.beginPath();
+    if (o.circle) { const [cx, cy] = px(o.circle[0], o.circle[1]); ctx.arc(cx, cy, o.circle[2] * scale, 0, 2 * Math.PI); }
+    else o.polygon.forEach(([x, y], j) => { const [a, b] = px(x, y); j ? ctx.lineTo(a, b) : ctx.moveTo(a, b); });
+    ctx.closePath(); ctx.fill(); ctx.stroke();
+  }
+  if (document.getElementById("sectors").checked)
+    for (let t = 0; t < D.targets; ++t) {
+      const [cx, cy] = px(D.tx[step * D.targets + t], D.ty[step * D.targets + t]);
+      ctx.strokeStyle = colour(t); ctx.setLineDash([4, 3]); ctx.beginPath(); ctx.arc(cx, cy, D.sector_radius * scale, 0, 2 * Math.PI); ctx.stroke();
+      ctx.setLineDash([]); ctx.globalAlpha = 0.5;
+      for (let j = 0; j < D.sectors; ++j) {
+        const a = 2 * Math.PI * j / D.sectors;
+        ctx.beginPath(); ctx.moveTo(cx, cy); ctx.lineTo(cx + Math.cos(a) * D.sector_radius * scale, cy - Math.sin(a) * D.sector_radius * scale); ctx.stroke();
+      }
+      ctx.globalAlpha = 1;
+    }
+  if (document.getElementById("trails").checked) {
+    ctx.globalAlpha = 0.45; ctx.lineWidth = 1.2;
+    for (let i = 0; i < D.agents; ++i) {
+      ctx.strokeStyle = colour(D.target[step * D.agents + i]); ctx.beginPath();
+      for (let k = Math.max(0, step - 30); k <= step; ++k) { const [a, b] = px(D.pos[at(k, i)], D.pos[at(k, i) + 1]); k > Math.max(0, step - 30) ? ctx.lineTo(a, b) : ctx.moveTo(a, b); }
+      ctx.stroke();
+    }
+    ctx.globalAlpha = 1;
+  }
+  const r = Math.max(3, Math.max(D.agent_radius, 1.5) * scale), ids = document.getElementById("ids").checked;
+  ctx.lineWidth = 0.6; ctx.strokeStyle = "#000"; ctx.font = "10px sans-serif";
+  for (let i = 0; i < D.agents; ++i) {
+    const [a, b] = px(D.pos[at(step, i)], D.pos[at(step, i) + 1]);
+    ctx.fillStyle = colour(D.target[step * D.agents + i]); ctx.beginPath(); ctx.arc(a, b, r, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+    if (ids) { ctx.fillStyle = "#000"; ctx.fillText(String(i), a + r + 1, b - r); }
+  }
+  ctx.lineWidth = 1.5;
+  for (let t = 0; t < D.targets; ++t) {
+    const [a, b] = px(D.tx[step * D.targets + t], D.ty[step * D.targets + t]);
+    ctx.fillStyle = colour(t); ctx.beginPath(); ctx.arc(a, b, r * 1.6, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+  }
+  label.textContent = "step " + step + " / " + (D.steps - 1);
+  scrub.value = step;
+  drawTimeline();
+}
+
+function drawTimeline() {
+  tctx.clearRect(0, 0, timeline.width, timeline.height);
+  const w = (timeline.width - 2 * margin) / Math.max(1, D.steps - 1);
+  for (let t = 0; t < D.targets; ++t) {
+    const y = 5 + 16 * t;
+    for (let k = 0; k < D.steps; ++k) {
+      const occ = D.occupied[k * D.targets + t] / D.sectors;
+      tctx.globalAlpha = 0.15 + 0.85 * occ; tctx.fillStyle = colour(t);
+      tctx.fillRect(margin + k * w, y, Math.max(1, w), 12);
+      if (occ === 1) { tctx.globalAlpha = 1; tctx.fillStyle = "#000"; tctx.fillRect(margin + k * w, y + 10, Math.max(1, w), 2); }
+    }
+  }
+  tctx.globalAlpha = 1; tctx.fillStyle = "#000";
+  tctx.fillRect(margin + step * w - 1, 0, 2, timeline.height);
+}
+
+function setStep(k) { step = Math.max(0, Math.min(D.steps - 1, Math.round(k))); draw(); }
+function frame(t) {
+  if (!playing) return;
+  const rate = Number(document.getElementById("speed").value);
+  if (t - last >= 1000 / rate) { last = t; if (step >= D.steps - 1) { pause(); return; } setStep(step + 1); }
+  requestAnimationFrame(frame);
+}
+function play() { if (playing) return; playing = true; document.getElementById("play").textContent = "pause"; last = 0; requestAnimationFrame(frame); }
+function pause() { playing = false; document.getElementById("play").textContent = "play"; }
+document.getElementById("play").onclick = () => playing ? pause() : play();
+document.getElementById("back").onclick = () => { pause(); setStep(step - 1); };
+document.getElementById("fwd").onclick = () => { pause(); setStep(step + 1); };
+scrub.oninput = () => { pause(); setStep(Number(scrub.value)); };
+for (const id of ["trails", "sectors", "ids"]) document.getElementById(id).onchange = draw;
+timeline.onclick = (e) => { pause(); setStep((e.offsetX - margin) / ((timeline.width - 2 * margin) / Math.max(1, D.steps - 1))); };
+arena.onmousemove = (e) => {
+  let best = -1, bd = 64;
+  for (let i = 0; i < D.agents; ++i) {
+    const [a, b] = px(D.pos[at(step, i)], D.pos[at(step, i) + 1]);
+    const d = (a - e.offsetX) ** 2 + (b - e.offsetY) ** 2;
+    if (d < bd) { bd = d; best = i; }
+  }
+  if (best < 0) { tip.style.display = "none"; return; }
+  const t = D.target[step * D.agents + best];
+  tip.textContent = "agent " + best + ", target " + (t < 0 ? "none" : t) + ", speed " + D.speed[step * D.agents + best] + " m/step";
+  tip.style.left = (e.pageX + 12) + "px"; tip.style.top = (e.pageY + 12) + "px"; tip.style.display = "block";
+};
+arena.onmouseleave = () => { tip.style.display = "none"; };
+window.entrap = { data: D, get step() { return step; }, setStep, play, pause, toPixel: px, colour };
+draw();
+</script></body></html>
+)HTML";
+
+}  // namespace
+
+void write_replay(const RunRecord& run, const std::filesystem::path& out) {
+  const Scene& scene = *run.scene;
+  const int n = scene.agent_count(), nt = scene.target_count();
+  std::string d = "{";
+  auto key = [&](const char* k) { d.append("\"").append(k).append("\":"); };
+  auto num = [&](const char* k, double v) {
+    key(k);
+    append_number(d, v);
+    d += ',';
+  };
+  num("width", scene.arena.width);
+  num("height", scene.arena.height);
+  num("agents", n);
+  num("targets", nt);
+  num("steps", static_cast<double>(run.states.size()));
+  num("sectors", run.indicators.sectors);
+  num("sector_radius", run.indicators.sector_radius);
+  num("agent_radius", scene.agent.radius);
+  key("obstacles");
+  d += '[';
+  for (size_t k = 0; k < scene.obstacles.size(); ++k) {
+    if (k) d += ',';
+    if (const auto* c = std::get_if<Circle>(&scene.obstacles[k].shape)) {
+      d += "{\"circle\":[";
+      append_number(d, c->center.x);
+      d += ',';
+      append_number(d, c->center.y);
+      d += ',';
+      append_number(d, c->radius);
+      d += "]}";
+    } else {
+      d += "{\"polygon\":[";
+      const auto& v = std::get<Polygon>(scene.obstacles[k].shape).vertices;
+      for (size_t j = 0; j < v.size(); ++j) {
+        d += j ? ",[" : "[";
+        append_number(d, v[j].x);
+        d += ',';
+        append_number(d, v[j].y);
+        d += ']';
+      }
+      d += "]}";
+    }
+  }
+  d += "],";
+  // Per step: agents' positions, committed targets and speeds; targets'
+  // positions; occupied sectors per target (as the indicators count them).
+  auto series = [&](const char* k, auto&& each) {
+    key(k);
+    d += '[';
+    bool first = true;
+    for (const State& s : run.states) each(s, first);
+    d += "],";
+  };
+  auto sep = [&](bool& first) {
+    if (!first) d += ',';
+    first = false;
+  };
+  series("pos", [&](const State& s, bool& first) {
+    for (int i = 0; i < n; ++i) {
+      sep(first);
+      append_rounded(d, s.position_of(i).x);
+      d += ',';
+      append_rounded(d, s.position_of(i).y);
+    }
+  });
+  series("target", [&](const State& s, bool& first) {
+    for (int i = 0; i < n; ++i) {
+      sep(first);
+      d += std::to_string(s.target_of(i));
+    }
+  });
+  series("speed", [&](const State& s, bool& first) {
+    for (int i = 0; i < n; ++i) {
+      sep(first);
+      append_rounded(d, norm(s.velocity_of(i)));
+    }
+  });
+  series("tx", [&](const State& s, bool& first) {
+    for (const auto& t : s.targets) {
+      sep(first);
+      append_rounded(d, t.position.x);
+    }
+  });
+  series("ty", [&](const State& s, bool& first) {
+    for (const auto& t : s.targets) {
+      sep(first);
+      append_rounded(d, t.position.y);
+    }
+  });
+  // Occupied sectors per target, exactly as the indicators count them.
+  Indicators ind(run.indicators, n, nt);
+  series("occupied", [&](const State& s, bool& first) {
+    ind.add(s);
+    for (int t = 0; t < nt; ++t) {
+      sep(first);
+      d += std::to_string(ind.last().occupied[t]);
+    }
+  });
+  d.back() = '}';
+  std::ofstream f(out, std::ios::binary);
+  f << page_head << d << page_tail;
+  if (!f) throw std::runtime_error(out.string() + ": cannot write the replay page");
+}
+
+}  // namespace entrap
