@@ -116,10 +116,18 @@ function drawTimeline() {
 }
 
 function setStep(k) { step = Math.max(0, Math.min(D.steps - 1, Math.round(k))); draw(); }
+// Advance by the time elapsed (not one step per frame), so the speed holds
+// whatever the display's frame rate.
 function frame(t) {
   if (!playing) return;
   const rate = Number(document.getElementById("speed").value);
-  if (t - last >= 1000 / rate) { last = t; if (step >= D.steps - 1) { pause(); return; } setStep(step + 1); }
+  if (last === 0) last = t;
+  const due = Math.floor((t - last) * rate / 1000);
+  if (due > 0) {
+    last += due * 1000 / rate;
+    if (step >= D.steps - 1) { pause(); return; }
+    setStep(step + due);
+  }
   requestAnimationFrame(frame);
 }
 function play() { if (playing) return; playing = true; document.getElementById("play").textContent = "pause"; last = 0; requestAnimationFrame(frame); }
