@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
+#include "entrap/replay.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/statistics.hpp"
@@ -32,6 +33,7 @@ struct CompareOptions {
   int threads = 0;
   std::string out;
   bool quiet = false;
+  bool no_replay = false;
 };
 
 // The indicators compared, as keys of Indicators::summary(), with their units.
@@ -220,9 +222,29 @@ int compare(const CompareOptions& o) {
   tests.close();
   for (int c = 0; c < nc; ++c) summary["resolved"][names[c]] = scenes[c].resolved;
   write_json(folder->file("compare.json"), summary);
+  // The first seed once more per controller, kept in memory, shown side by side.
+  std::string replay_name;
+  if (!o.no_replay) {
+    std::vector<RunRecord> records(nc);
+    for (int c = 0; c < nc; ++c) {
+      Simulation sim(scenes[c].scene, static_cast<std::uint64_t>(o.first_seed), {1, NeighbourSearch::grid});
+      records[c] = {scenes[c].scene, scenes[c].indicators, {sim.state()}};
+      for (std::int64_t k = 0; k < scenes[c].scene->steps; ++k) {
+        sim.step();
+        records[c].states.push_back(sim.state());
+      }
+    }
+    std::vector<const RunRecord*> ptrs;
+    for (const auto& r : records) ptrs.push_back(&r);
+    std::vector<std::string> titles;
+    for (const auto& n : names) titles.push_back(n + ", seed " + std::to_string(o.first_seed));
+    replay_name = "replay-seed" + std::to_string(o.first_seed) + ".html";
+    write_replay(ptrs, titles, folder->file(replay_name));
+  }
   folder->commit();
   if (!o.quiet)
-    std::printf("wrote %s/ (runs.csv, aggregate.csv, tests.csv, compare.json)\n", folder->final_dir().string().c_str());
+    std::printf("wrote %s/ (runs.csv, aggregate.csv, tests.csv, compare.json%s%s)\n", folder->final_dir().string().c_str(),
+                replay_name.empty() ? "" : ", ", replay_name.c_str());
   return ok;
 }
 
@@ -244,6 +266,7 @@ std::function<int()> add_compare(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", o->out, "Output folder (default: runs/compare-NAME)");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
+  cmd->add_flag("--no-replay", o->no_replay, "Do not write the side-by-side replay page of the first seed");
   return [o] { return compare(*o); };
 }
 

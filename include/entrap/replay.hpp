@@ -6,6 +6,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "entrap/render.hpp"
 
@@ -13,5 +15,9 @@ namespace entrap {
 
 // Writes the replay page of `run` to `out`.
 void write_replay(const RunRecord& run, const std::filesystem::path& out);
+// Writes one page showing several runs side by side on the same step (for
+// example AGENT and GRN on one seed), each with its title.
+void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<std::string>& titles,
+                  const std::filesystem::path& out);
 
 }  // namespace entrap

@@ -2,6 +2,10 @@
 
 #include <cmath>
 #include <fstream>
+#include <string>
+#include <vector>
+
+#include "entrap/params.hpp"
 #include <stdexcept>
 
 #include "entrap/trace.hpp"
@@ -31,27 +35,38 @@ const char* page_head = R"HTML(<!DOCTYPE html>
  <label><input id="sectors" type="checkbox" checked> sectors</label>
  <label><input id="ids" type="checkbox"> ids</label>
 </div>
-<canvas id="arena"></canvas>
-<canvas id="timeline"></canvas>
+<div id="views"></div>
 <div id="tip"></div>
 <script>
-const D = )HTML";
+const RUNS = )HTML";
 
 const char* page_tail = R"HTML(;
 const palette = ["#d92626", "#1a9933", "#2659d9", "#e68c1a", "#8c33b3", "#1aa6b3", "#bf734d", "#d94d99"];
 const colour = (k) => k < 0 ? "#8c8c8c" : palette[k % palette.length];
-const arena = document.getElementById("arena"), ctx = arena.getContext("2d");
-const timeline = document.getElementById("timeline"), tctx = timeline.getContext("2d");
 const scrub = document.getElementById("scrub"), label = document.getElementById("label"), tip = document.getElementById("tip");
-const W = 700, margin = 10, scale = (W - 2 * margin) / D.width;
-arena.width = W; arena.height = Math.ceil(2 * margin + D.height * scale);
-timeline.width = W; timeline.height = 16 * D.targets + 10;
-scrub.max = D.steps - 1;
-const px = (x, y) => [margin + x * scale, margin + (D.height - y) * scale];
+const margin = 10, W = RUNS.length > 1 ? 560 : 700;
+const steps = Math.min(...RUNS.map((D) => D.steps));
+scrub.max = steps - 1;
+// One view (arena and timeline canvases) per run, all on the same step.
+const views = RUNS.map((D, r) => {
+  const box = document.createElement("div");
+  box.style.display = "inline-block"; box.style.marginRight = "12px"; box.style.verticalAlign = "top";
+  if (D.title) { const h = document.createElement("div"); h.textContent = D.title; h.style.fontWeight = "bold"; box.appendChild(h); }
+  const arena = document.createElement("canvas"), timeline = document.createElement("canvas");
+  arena.id = r ? "arena" + r : "arena"; timeline.id = r ? "timeline" + r : "timeline";
+  const scale = (W - 2 * margin) / D.width;
+  arena.width = W; arena.height = Math.ceil(2 * margin + D.height * scale);
+  timeline.width = W; timeline.height = 16 * D.targets + 10;
+  box.appendChild(arena); box.appendChild(timeline);
+  document.getElementById("views").appendChild(box);
+  const px = (x, y) => [margin + x * scale, margin + (D.height - y) * scale];
+  return { D, arena, timeline, ctx: arena.getContext("2d"), tctx: timeline.getContext("2d"), scale, px };
+});
 let step = 0, playing = false, last = 0;
-const at = (k, i) => (k * D.agents + i) * 2;
 
-function draw() {
+function drawView(v) {
+  const { D, ctx, px, scale, arena } = v;
+  const at = (k, i) => (k * D.agents + i) * 2;
   ctx.clearRect(0, 0, arena.width, arena.height);
   ctx.strokeStyle = "#000"; ctx.lineWidth = 2;
   const [x0, y0] = px(0, D.height); ctx.strokeRect(x0, y0, D.width * scale, D.height * scale);
@@ -94,17 +109,16 @@ function draw() {
     const [a, b] = px(D.tx[step * D.targets + t], D.ty[step * D.targets + t]);
     ctx.fillStyle = colour(t); ctx.beginPath(); ctx.arc(a, b, r * 1.6, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
   }
-  label.textContent = "step " + step + " / " + (D.steps - 1);
-  scrub.value = step;
-  drawTimeline();
+  drawTimeline(v);
 }
 
-function drawTimeline() {
+function drawTimeline(v) {
+  const { D, tctx, timeline } = v;
   tctx.clearRect(0, 0, timeline.width, timeline.height);
-  const w = (timeline.width - 2 * margin) / Math.max(1, D.steps - 1);
+  const w = (timeline.width - 2 * margin) / Math.max(1, steps - 1);
   for (let t = 0; t < D.targets; ++t) {
     const y = 5 + 16 * t;
-    for (let k = 0; k < D.steps; ++k) {
+    for (let k = 0; k < steps; ++k) {
       const occ = D.occupied[k * D.targets + t] / D.sectors;
       tctx.globalAlpha = 0.15 + 0.85 * occ; tctx.fillStyle = colour(t);
       tctx.fillRect(margin + k * w, y, Math.max(1, w), 12);
@@ -115,7 +129,12 @@ function drawTimeline() {
   tctx.fillRect(margin + step * w - 1, 0, 2, timeline.height);
 }
 
-function setStep(k) { step = Math.max(0, Math.min(D.steps - 1, Math.round(k))); draw(); }
+function draw() {
+  views.forEach(drawView);
+  label.textContent = "step " + step + " / " + (steps - 1);
+  scrub.value = step;
+}
+function setStep(k) { step = Math.max(0, Math.min(steps - 1, Math.round(k))); draw(); }
 // Advance by the time elapsed (not one step per frame), so the speed holds
 // whatever the display's frame rate.
 function frame(t) {
@@ -125,7 +144,7 @@ function frame(t) {
   const due = Math.floor((t - last) * rate / 1000);
   if (due > 0) {
     last += due * 1000 / rate;
-    if (step >= D.steps - 1) { pause(); return; }
+    if (step >= steps - 1) { pause(); return; }
     setStep(step + due);
   }
   requestAnimationFrame(frame);
@@ -137,28 +156,35 @@ document.getElementById("back").onclick = () => { pause(); setStep(step - 1); };
 document.getElementById("fwd").onclick = () => { pause(); setStep(step + 1); };
 scrub.oninput = () => { pause(); setStep(Number(scrub.value)); };
 for (const id of ["trails", "sectors", "ids"]) document.getElementById(id).onchange = draw;
-timeline.onclick = (e) => { pause(); setStep((e.offsetX - margin) / ((timeline.width - 2 * margin) / Math.max(1, D.steps - 1))); };
-arena.onmousemove = (e) => {
-  let best = -1, bd = 64;
-  for (let i = 0; i < D.agents; ++i) {
-    const [a, b] = px(D.pos[at(step, i)], D.pos[at(step, i) + 1]);
-    const d = (a - e.offsetX) ** 2 + (b - e.offsetY) ** 2;
-    if (d < bd) { bd = d; best = i; }
-  }
-  if (best < 0) { tip.style.display = "none"; return; }
-  const t = D.target[step * D.agents + best];
-  tip.textContent = "agent " + best + ", target " + (t < 0 ? "none" : t) + ", speed " + D.speed[step * D.agents + best] + " m/step";
-  tip.style.left = (e.pageX + 12) + "px"; tip.style.top = (e.pageY + 12) + "px"; tip.style.display = "block";
-};
-arena.onmouseleave = () => { tip.style.display = "none"; };
-window.entrap = { data: D, get step() { return step; }, setStep, play, pause, toPixel: px, colour };
+for (const v of views) {
+  v.timeline.onclick = (e) => { pause(); setStep((e.offsetX - margin) / ((v.timeline.width - 2 * margin) / Math.max(1, steps - 1))); };
+  v.arena.onmousemove = (e) => {
+    const D = v.D;
+    let best = -1, bd = 64;
+    for (let i = 0; i < D.agents; ++i) {
+      const [a, b] = v.px(D.pos[(step * D.agents + i) * 2], D.pos[(step * D.agents + i) * 2 + 1]);
+      const d = (a - e.offsetX) ** 2 + (b - e.offsetY) ** 2;
+      if (d < bd) { bd = d; best = i; }
+    }
+    if (best < 0) { tip.style.display = "none"; return; }
+    const t = D.target[step * D.agents + best];
+    tip.textContent = "agent " + best + ", target " + (t < 0 ? "none" : t) + ", speed " + D.speed[step * D.agents + best] + " m/step";
+    tip.style.left = (e.pageX + 12) + "px"; tip.style.top = (e.pageY + 12) + "px"; tip.style.display = "block";
+  };
+  v.arena.onmouseleave = () => { tip.style.display = "none"; };
+}
+window.entrap = { runs: RUNS, data: RUNS[0], get step() { return step; }, setStep, play, pause,
+                  toPixel: views[0].px, toPixelIn: (r, x, y) => views[r].px(x, y), colour };
 draw();
 </script></body></html>
 )HTML";
 
 }  // namespace
 
-void write_replay(const RunRecord& run, const std::filesystem::path& out) {
+namespace {
+
+// The embedded data of one run (JSON text).
+std::string run_data(const RunRecord& run, const std::string& title) {
   const Scene& scene = *run.scene;
   const int n = scene.agent_count(), nt = scene.target_count();
   std::string d = "{";
@@ -256,10 +282,28 @@ void write_replay(const RunRecord& run, const std::filesystem::path& out) {
       d += std::to_string(ind.last().occupied[t]);
     }
   });
-  d.back() = '}';
+  key("title");
+  d.append(Json(title).dump());
+  d += '}';
+  return d;
+}
+
+}  // namespace
+
+void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<std::string>& titles,
+                  const std::filesystem::path& out) {
+  if (runs.empty()) throw std::invalid_argument("write_replay: no run");
+  std::string all = "[";
+  for (size_t k = 0; k < runs.size(); ++k) {
+    if (k) all += ',';
+    all += run_data(*runs[k], k < titles.size() ? titles[k] : "");
+  }
+  all += ']';
   std::ofstream f(out, std::ios::binary);
-  f << page_head << d << page_tail;
+  f << page_head << all << page_tail;
   if (!f) throw std::runtime_error(out.string() + ": cannot write the replay page");
 }
+
+void write_replay(const RunRecord& run, const std::filesystem::path& out) { write_replay({&run}, {""}, out); }
 
 }  // namespace entrap

@@ -76,3 +76,49 @@ test("the replay page loads, shows the trace, plays and scrubs", async () => {
     await browser.close();
   }
 });
+
+test("the compare page shows two runs side by side on one step", async () => {
+  const dir = mkdtempSync(join(tmpdir(), "entrap-pair-"));
+  execFileSync(entrap, ["compare", "paper-two-targets", "--seeds", "2", "--steps", "60", "-q",
+                        "--set", "grn:agents.a_max=8", "--out", join(dir, "cmp")]);
+  execFileSync(entrap, ["run", "paper-two-targets", "--seed", "1", "--steps", "60", "-q", "--out", join(dir, "run")]);
+  const browser = await launch();
+  try {
+    const page = await browser.newPage();
+    const errors = [];
+    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto("file://" + join(dir, "cmp", "replay-seed1.html"));
+    await page.waitForFunction(() => window.entrap !== undefined);
+    assert.deepEqual(errors, []);
+    assert.equal(await page.evaluate(() => entrap.runs.length), 2);
+    assert.deepEqual(await page.evaluate(() => entrap.runs.map((r) => r.title)), ["agent, seed 1", "grn, seed 1"]);
+    // The AGENT view is the same run as `entrap run --seed 1` (positions to the centimetre).
+    const trace = agentsAt(join(dir, "run", "trace.csv"), 40);
+    const embedded = await page.evaluate(() => { const D = entrap.runs[0]; return Array.from({ length: 12 }, (_, i) => [D.pos[(40 * 12 + i) * 2], D.pos[(40 * 12 + i) * 2 + 1]]); });
+    trace.forEach(([x, y], i) => { assert.ok(Math.abs(embedded[i][0] - x) < 0.006 && Math.abs(embedded[i][1] - y) < 0.006, `agent ${i}`); });
+    // One step drives both views: after setStep, each canvas shows its run's agents of that step.
+    const ok = await page.evaluate(() => {
+      entrap.setStep(40);
+      return entrap.runs.every((D, r) => {
+        const ctx = document.getElementById(r ? "arena" + r : "arena").getContext("2d");
+        let good = 0;
+        for (let i = 0; i < D.agents; ++i) {
+          const [px, py] = entrap.toPixelIn(r, D.pos[(40 * D.agents + i) * 2], D.pos[(40 * D.agents + i) * 2 + 1]);
+          const d = ctx.getImageData(Math.round(px), Math.round(py), 1, 1).data;
+          const w = entrap.colour(D.target[40 * D.agents + i]);
+          const want = [1, 3, 5].map((j) => parseInt(w.slice(j, j + 2), 16));
+          if ([0, 1, 2].every((c) => Math.abs(d[c] - want[c]) <= 12)) ++good;
+        }
+        return good >= D.agents - 2;  // at most two hidden under a target marker or another agent
+      });
+    });
+    assert.ok(ok, "a view does not show its agents at the shared step");
+    await page.click("#play");
+    await page.waitForTimeout(500);
+    assert.ok((await page.evaluate(() => entrap.step)) > 40);
+    assert.deepEqual(errors, []);
+  } finally {
+    await browser.close();
+  }
+});
