@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -16,7 +17,61 @@ struct RenderCommand {
   int trail = 30;
   int width = 600;
   std::string name;
+  std::string video;  // .mp4 or .gif
+  int fps = 20;
+  int every = 1;
 };
+
+// A path quoted for the shell.
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Every `every`-th step drawn by the snapshot renderer, encoded by ffmpeg.
+int render_video(const RunRecord& run, const RenderCommand& o) {
+  namespace fs = std::filesystem;
+  const fs::path out = o.video;
+  const std::string ext = out.extension().string();
+  if (ext != ".mp4" && ext != ".gif")
+    throw ScenarioError("--video", 0, 0, "", "the file must end in .mp4 or .gif, got '" + out.string() + "'");
+  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
+    std::fprintf(stderr, "entrap: --video needs ffmpeg on the PATH (Debian package ffmpeg; scripts/setup.sh installs it)\n");
+    return internal_error;
+  }
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  const fs::path frames = parent / ("." + out.filename().string() + ".frames");
+  fs::remove_all(frames);
+  fs::create_directories(frames);
+  RenderOptions ro;
+  ro.trail = o.trail;
+  ro.panel_width = o.width;
+  int n = 0;
+  for (std::int64_t k = 0; k <= run.states.back().step; k += o.every) {
+    ro.steps = {k};
+    char name[32];
+    std::snprintf(name, sizeof name, "frame%06d.png", n++);
+    render_png(run, ro, frames / name);
+  }
+  // Even sizes for H.264; a palette for GIF.
+  const std::string filter = ext == ".gif" ? "fps=" + std::to_string(o.fps) + ",split[a][b];[a]palettegen[p];[b][p]paletteuse"
+                                           : "scale=trunc(iw/2)*2:trunc(ih/2)*2";
+  const fs::path tmp = parent / ("." + out.filename().string() + ".tmp" + ext);
+  const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(o.fps) + " -i " +
+                          quoted((frames / "frame%06d.png").string()) + " -vf " + quoted(filter) +
+                          (ext == ".mp4" ? " -pix_fmt yuv420p -c:v libx264" : "") + " " + quoted(tmp.string());
+  const int rc = std::system(cmd.c_str());
+  fs::remove_all(frames);
+  if (rc != 0) {
+    fs::remove(tmp);
+    std::fprintf(stderr, "entrap: ffmpeg failed (status %d) encoding %s\n", rc, out.string().c_str());
+    return internal_error;
+  }
+  fs::rename(tmp, out);
+  std::printf("wrote %s (%d frames at %d per second)\n", out.string().c_str(), n, o.fps);
+  return ok;
+}
 
 int render(const RenderCommand& o) {
   namespace fs = std::filesystem;
@@ -38,6 +93,7 @@ int render(const RenderCommand& o) {
     std::fprintf(stderr, "entrap: %s\n", e.what());
     return bad_input;
   }
+  if (!o.video.empty()) return render_video(run, o);
   for (const auto k : ro.steps)
     if (k > run.states.back().step)
       throw ScenarioError("--steps", 0, 0, "", "step " + std::to_string(k) + " is not in the run (steps 0 to " +
@@ -69,6 +125,9 @@ std::function<int()> add_render(CLI::App& app) {
   cmd->add_option("--trail", o->trail, "Steps of trail behind each agent")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--width", o->width, "Pixels per panel")->capture_default_str()->check(CLI::Range(100, 10000));
   cmd->add_option("--name", o->name, "File name without extension (default: snapshot or snapshots-STEPS)");
+  cmd->add_option("--video", o->video, "Instead, write an animation of the whole run: FILE.mp4 or FILE.gif (needs ffmpeg)");
+  cmd->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str()->check(CLI::Range(1, 120));
+  cmd->add_option("--every", o->every, "Draw every N-th step in the animation")->capture_default_str()->check(CLI::Range(1, 1000000));
   return [o] { return render(*o); };
 }
 

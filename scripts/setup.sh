@@ -14,6 +14,7 @@ packages=(
   python3                            # tools/ scripts
   python3-matplotlib                 # figures and report (tools/report.py)
   chromium                           # the replay page's browser test (headless)
+  ffmpeg                             # animations (entrap render --video)
 )
 
 # The browser test's node package (no browser download: it uses /usr/bin/chromium).

@@ -231,6 +231,24 @@ TEST(Cli, InterruptedCommandsLeaveNothing) {
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
 }
 
+TEST(Cli, AnimationThroughFfmpeg) {
+  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg not installed";
+  const fs::path dir = scratch("video");
+  ASSERT_EQ(entrap("run --steps 30 -q --out " + (dir / "r").string()).status, 0);
+  Result r = entrap("render " + (dir / "r").string() + " --video " + (dir / "a.mp4").string() + " --width 300");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("(31 frames at 20 per second)"), std::string::npos) << r.output;
+  EXPECT_EQ(read(dir / "a.mp4").substr(4, 4), "ftyp");
+  r = entrap("render " + (dir / "r").string() + " --video " + (dir / "a.gif").string() + " --width 200 --every 3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(read(dir / "a.gif").substr(0, 6), "GIF89a");
+  r = entrap("render " + (dir / "r").string() + " --video " + (dir / "a.avi").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--video: the file must end in .mp4 or .gif"), std::string::npos) << r.output;
+  // No frame folders or temporary files are left.
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+}
+
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";
