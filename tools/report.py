@@ -102,31 +102,24 @@ def main(argv):
         plt.close(fig)
         figures.append((name, caption))
 
-    # Fig. 4: agents near each target.
-    fig, axes = plt.subplots(1, 1 + len(runs), figsize=(5 + 5 * len(runs), 4))
-    axes = axes if len(runs) else [axes]
-    boxplot(axes[0], rows, controllers, "mean_grouping_imbalance", "Grouping imbalance per run", "agents (0: even split)")
-    for ax, run in zip(axes[1:], runs):
-        steps = [int(m["step"]) for m in run["metrics"]]
-        for k in range(run["targets"]):
-            ax.plot(steps, [int(m[f"near_{k}"]) for m in run["metrics"]], label=f"target {k}")
-        ax.set_title(f"Agents within 32 m, {run['controller']} (seed {run['seed']})")
-        ax.set_xlabel("step")
-        ax.legend()
-    save(fig, "fig4_agents_per_target.png", "Agents near each target (the paper's Fig. 4).")
+    # Figs. 4 and 5: a per-run summary, then each single run's per-target series.
+    def summary_and_series(key, title, unit, column_fmt, series_title, name, caption, width=1.5):
+        fig, axes = plt.subplots(1, 1 + len(runs), figsize=(5 + 5 * len(runs), 4))
+        axes = axes if len(runs) else [axes]
+        boxplot(axes[0], rows, controllers, key, title, unit)
+        for ax, run in zip(axes[1:], runs):
+            steps = [int(m["step"]) for m in run["metrics"]]
+            for k in range(run["targets"]):
+                ax.plot(steps, [int(m[column_fmt.format(k)]) for m in run["metrics"]], label=f"target {k}", lw=width)
+            ax.set_title(f"{series_title}, {run['controller']} (seed {run['seed']})")
+            ax.set_xlabel("step")
+            ax.legend()
+        save(fig, name, caption)
 
-    # Fig. 5: sector occupancy.
-    fig, axes = plt.subplots(1, 1 + len(runs), figsize=(5 + 5 * len(runs), 4))
-    axes = axes if len(runs) else [axes]
-    boxplot(axes[0], rows, controllers, "mean_sector_occupancy", "Mean sector occupancy per run", "fraction of sectors")
-    for ax, run in zip(axes[1:], runs):
-        steps = [int(m["step"]) for m in run["metrics"]]
-        for k in range(run["targets"]):
-            ax.plot(steps, [int(m[f"occupied_{k}"]) for m in run["metrics"]], label=f"target {k}", lw=0.8)
-        ax.set_title(f"Occupied sectors, {run['controller']} (seed {run['seed']})")
-        ax.set_xlabel("step")
-        ax.legend()
-    save(fig, "fig5_sector_occupancy.png", "Sector occupancy around the targets (the paper's Fig. 5).")
+    summary_and_series("mean_grouping_imbalance", "Grouping imbalance per run", "agents (0: even split)", "near_{}",
+                       "Agents within 32 m", "fig4_agents_per_target.png", "Agents near each target (the paper's Fig. 4).")
+    summary_and_series("mean_sector_occupancy", "Mean sector occupancy per run", "fraction of sectors", "occupied_{}",
+                       "Occupied sectors", "fig5_sector_occupancy.png", "Sector occupancy around the targets (the paper's Fig. 5).", 0.8)
 
     # Figs. 6 and 7: time and distance to entrap.
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))

@@ -17,6 +17,17 @@ const launch = () =>
            "--disable-component-update", "--disable-sync"],
   });
 
+// A page on `url`, collecting console errors and uncaught exceptions.
+async function open(browser, url) {
+  const page = await browser.newPage();
+  const errors = [];
+  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(url);
+  await page.waitForFunction(() => window.entrap !== undefined);
+  return { page, errors };
+}
+
 // Agent rows of the trace for one step: [x, y, target] by id.
 function agentsAt(tracePath, step) {
   return readFileSync(tracePath, "utf8").split("\n").slice(1).map((l) => l.split(","))
@@ -29,12 +40,7 @@ test("the replay page loads, shows the trace, plays and scrubs", async () => {
   execFileSync(entrap, ["run", "paper-two-targets", "--steps", "80", "-q", "--out", join(dir, "run")]);
   const browser = await launch();
   try {
-    const page = await browser.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(String(e)));
-    await page.goto("file://" + join(dir, "run", "replay.html"));
-    await page.waitForFunction(() => window.entrap !== undefined);
+    const { page, errors } = await open(browser, "file://" + join(dir, "run", "replay.html"));
     assert.deepEqual(errors, []);
 
     // Step k: the pixel at every agent's trace position has its target's colour.
@@ -84,12 +90,7 @@ test("the compare page shows two runs side by side on one step", async () => {
   execFileSync(entrap, ["run", "paper-two-targets", "--seed", "1", "--steps", "60", "-q", "--out", join(dir, "run")]);
   const browser = await launch();
   try {
-    const page = await browser.newPage();
-    const errors = [];
-    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
-    page.on("pageerror", (e) => errors.push(String(e)));
-    await page.goto("file://" + join(dir, "cmp", "replay-seed1.html"));
-    await page.waitForFunction(() => window.entrap !== undefined);
+    const { page, errors } = await open(browser, "file://" + join(dir, "cmp", "replay-seed1.html"));
     assert.deepEqual(errors, []);
     assert.equal(await page.evaluate(() => entrap.runs.length), 2);
     assert.deepEqual(await page.evaluate(() => entrap.runs.map((r) => r.title)), ["agent, seed 1", "grn, seed 1"]);
