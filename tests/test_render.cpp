@@ -17,8 +17,9 @@ namespace {
 
 // A hand-built run folder: a 100 m arena with a square obstacle, one target
 // at (30, 30), agent 0 committed to it at (50, 20), agent 1 uncommitted.
-fs::path hand_built_run() {
-  const fs::path dir = fs::path(::testing::TempDir()) / "entrap_render_run";
+// Each test gets its own folder: ctest runs tests in parallel.
+fs::path hand_built_run(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("entrap_render_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   const LoadedScenario l = parse_scenario(
@@ -60,7 +61,7 @@ void expect_colour(Rgb got, Rgb want, const char* what) {
 }  // namespace
 
 TEST(Render, PixelsAtKnownPlaces) {
-  const fs::path dir = hand_built_run();
+  const fs::path dir = hand_built_run("pixels");
   const RunRecord run = load_run(dir);
   ASSERT_EQ(run.states.size(), 2u);
   const RenderOptions o;  // the last step, 600 px
@@ -81,7 +82,7 @@ TEST(Render, PixelsAtKnownPlaces) {
 }
 
 TEST(Render, SvgIsValidXmlWithOneShapePerAgentAndPanel) {
-  const fs::path dir = hand_built_run();
+  const fs::path dir = hand_built_run("svg");
   const RunRecord run = load_run(dir);
   RenderOptions o;
   o.steps = {0, 1};
@@ -101,7 +102,7 @@ TEST(Render, SvgIsValidXmlWithOneShapePerAgentAndPanel) {
 }
 
 TEST(Render, ErrorsNameTheProblem) {
-  const fs::path dir = hand_built_run();
+  const fs::path dir = hand_built_run("errors");
   const RunRecord run = load_run(dir);
   RenderOptions o;
   o.steps = {5};
