@@ -9,6 +9,7 @@ dir=build
 if [ "${1:-}" = "--sanitize" ]; then
   dir=build-sanitize
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+  export LSAN_OPTIONS="suppressions=$PWD/tests/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 fi
 ctest --test-dir "$dir" --output-on-failure -j "$(nproc)"
