@@ -135,16 +135,10 @@ int run(const RunOptions& o) {
     std::printf("entrap %s: %s, seed %llu, %lld steps, %d agents, %zu targets, controller %s\n", version,
                 scene.name.c_str(), static_cast<unsigned long long>(seed), static_cast<long long>(scene.steps),
                 s.agent_count(), s.targets.size(), l.resolved["controller"]["name"].get<std::string>().c_str());
-    // Final grouping: committed agents, and agents within the count radius, per target.
-    for (size_t k = 0; k < s.targets.size(); ++k) {
-      int committed = 0, near = 0;
-      for (int i = 0; i < s.agent_count(); ++i) {
-        committed += s.target[i] == static_cast<int>(k);
-        near += norm(s.position(i) - s.targets[k].position) < l.indicators.count_radius;
-      }
-      std::printf("  target %zu: %d agents committed, %d within %g m at the last step\n", k, committed, near,
-                  l.indicators.count_radius);
-    }
+    // Final grouping, from the indicators of the last step.
+    for (size_t k = 0; k < s.targets.size(); ++k)
+      std::printf("  target %zu: %d agents committed, %d within %g m at the last step\n", k, indicators.last().committed[k],
+                  indicators.last().near[k], l.indicators.count_radius);
     auto shown = [&](const char* key) { return metrics[key].is_string() ? metrics[key].get<std::string>() : metrics[key].dump(); };
     std::printf("  entrapped (all %d sectors of %g m occupied): one target first at step %s, all at once first at step %s\n",
                 l.indicators.sectors, l.indicators.sector_radius, shown("first_step_one_target_entrapped").c_str(),

@@ -96,12 +96,6 @@ double factor_distance(const AgentParams&, const Observation& obs, const TargetV
   return norm(t.position - obs.position);
 }
 
-double factor_count(const AgentParams& P, const Observation& obs, const TargetView& t) {
-  // The agent itself is not one of "the agents surrounding the target".
-  if (P.count_mode == CountMode::committed) return t.committed - (obs.target == t.id ? 1 : 0);
-  return t.nearby - (norm2(t.position - obs.position) < P.count_radius * P.count_radius ? 1 : 0);
-}
-
 double factor_priority(const AgentParams&, const Observation&, const TargetView& t) { return -t.priority; }
 
 }  // namespace
@@ -138,6 +132,11 @@ SeqWeights seq_weights(const AgentParams& P) {
 }
 
 namespace {
+
+double factor_count(const AgentParams& P, const Observation& obs, const TargetView& t) {
+  const SeqWeights W = seq_weights(P);
+  return seq_count(W, t) - (seq_counts_self(W, obs.target, t, norm2(t.position - obs.position)) ? 1 : 0);
+}
 
 double seq_one(const AgentParams& P, const Observation& obs, const TargetView& t) {
   return seq_value(seq_weights(P), obs.target, t, norm2(t.position - obs.position));

@@ -163,16 +163,14 @@ std::vector<FeaturePoint> grn_feature_points(const GrnParams& P, const Scene& sc
       if (norm2(q.c - c) < 1e-6) return;  // a repeated point would make the system singular
     pts.push_back({c, h});
   };
-  // Inside a group's capsules (discs of radius R swept along its links).
+  // Inside a group's capsules (discs of radius R swept along its links; every
+  // linked target is an end of a link, so its disc is covered too), not
+  // counting the link (own_a, own_b) itself.
   auto in_capsules = [&](Vec2 q, int own_a, int own_b) {
     for (const auto& [i, j] : links) {
       if ((i == own_a && j == own_b) || (i == own_b && j == own_a)) continue;
       if (segment_distance(targets[i].position, targets[j].position, q) < R * (1 - 1e-9)) return true;
     }
-    for (size_t t = 0; t < targets.size(); ++t)
-      if (static_cast<int>(t) != own_a && static_cast<int>(t) != own_b && norm(q - targets[t].position) < R * (1 - 1e-9) &&
-          std::any_of(links.begin(), links.end(), [&](const auto& l) { return l.first == static_cast<int>(t) || l.second == static_cast<int>(t); }))
-        return true;
     return false;
   };
   // A boundary point must lie in free space with some room.
@@ -183,11 +181,7 @@ std::vector<FeaturePoint> grn_feature_points(const GrnParams& P, const Scene& sc
     for (int k = 0; k < P.n_boundary; ++k) {
       const double th = 2.0 * std::numbers::pi * k / P.n_boundary;
       const Vec2 q = t.position + Vec2{std::cos(th), std::sin(th)} * R;
-      bool inside_group = false;
-      for (const auto& [i, j] : links)
-        if ((i == t.id || j == t.id) && segment_distance(targets[i].position, targets[j].position, q) < R * (1 - 1e-9))
-          inside_group = true;
-      if (!inside_group && !in_capsules(q, t.id, t.id) && usable(q)) add(q, 0.0);
+      if (!in_capsules(q, t.id, t.id) && usable(q)) add(q, 0.0);
     }
   // Outer points (h = outer_h) anchor the function below zero around the
   // pattern, except inside another target's outer circle.
