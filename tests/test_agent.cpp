@@ -1,5 +1,6 @@
 #include "entrap/agent.hpp"
 
+#include <array>
 #include <cmath>
 #include <gtest/gtest.h>
 
@@ -186,7 +187,7 @@ TEST(AgentCommand, FarTargetFullSpeedTowardIt) {
   scene.arena = {1000, 1000};
   AgentController ctl{AgentParams{}};
   const std::vector<TargetView> targets = {{0, {800, 500}, {}, 0, 0, 0}};
-  std::vector<double> step_values(2);
+  std::vector<double> step_values(ctl.step_values_size(1));
   ctl.prepare_step(scene, targets, step_values);
   const Observation obs{0, {500, 500}, {0, 0}, -1, {}, targets, &scene, {}, step_values};
   const Command c = ctl.command(obs, {});
@@ -221,14 +222,16 @@ TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
       P.hysteresis = hysteresis;
       AgentController ctl{P};
       for (int trial = 0; trial < 500; ++trial) {
+        // Counts below, at and across the command's blocks of 16 targets.
+        const int nt = std::array{1, 5, 16, 17, 40}[trial % 5];
         std::vector<TargetView> targets;
-        for (int t = 0; t < 5; ++t)
+        for (int t = 0; t < nt; ++t)
           targets.push_back({t, {rng.uniform(0, 400), rng.uniform(0, 400)}, {}, std::floor(rng.uniform(0, 3)),
                              static_cast<std::int32_t>(rng.uniform(0, 8)), static_cast<std::int32_t>(rng.uniform(0, 8))});
-        std::vector<double> step_values(2 * targets.size());
+        std::vector<double> step_values(ctl.step_values_size(static_cast<int>(targets.size())));
         ctl.prepare_step(scene, targets, step_values);
         const Vec2 p{rng.uniform(0, 400), rng.uniform(0, 400)};
-        const int current = static_cast<int>(rng.uniform(-1, 5));
+        const int current = static_cast<int>(rng.uniform(-1, nt));
         const Observation obs{0, p, {0, 0}, current, {}, targets, &scene, {}, step_values};
         ASSERT_EQ(ctl.command(obs, {}).target, seq_decision(P, obs)) << trial;
       }

@@ -3,6 +3,7 @@
 // Units: metres, steps; speeds in m/step, accelerations in m/step^2.
 #pragma once
 
+#include <cmath>
 #include <span>
 #include <string>
 #include <vector>
@@ -19,6 +20,28 @@ double braking_curve(double r, double a, double p);
 
 // The smallest distance r (metres) at which braking_curve(r, a, p) reaches v.
 double braking_distance(double v, double a, double p);
+
+// Eq. 1 for one pair (a, p), with the constants of its branches computed
+// once (the same results as braking_curve and braking_distance, bit for bit).
+struct BrakingCurve {
+  double a = 1.0, p = 1.0;
+  double knee = 1.0;    // a / p, m/step: where the linear part ends
+  double offset = 1.0;  // a^2 / p^2
+  BrakingCurve() = default;
+  BrakingCurve(double a_, double p_) : a(a_), p(p_), knee(a_ / p_), offset(a_ * a_ / (p_ * p_)) {}
+  // D(r), m/step, for r metres.
+  double operator()(double r) const {
+    if (r <= 0.0) return 0.0;
+    if (r * p <= knee) return r * p;
+    return std::sqrt(2.0 * a * r - offset);
+  }
+  // The distance in metres at which D reaches v (m/step).
+  double distance(double v) const {
+    if (v <= 0.0) return 0.0;
+    if (v <= knee) return v / p;
+    return (v * v + offset) / (2.0 * a);
+  }
+};
 
 // How the virtual-agent term of Eq. 6 is switched on.
 enum class WallForm {
@@ -120,9 +143,11 @@ class AgentController final : public Controller {
     return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0;
   }
   Command command(const Observation& obs, std::span<double> next_memory) const override;
-  // Per target: the constant part of Seq (count and priority terms) without
-  // and with the agent itself counted.
-  std::size_t step_values_size(int targets) const override { return 2 * static_cast<std::size_t>(targets); }
+  void commands(std::span<const Observation> batch, std::span<double> next_memory, std::span<Command> out) const override;
+  // Per target (four arrays indexed by target id, padded to whole blocks):
+  // its x and y, and the constant part of Seq (count and priority terms)
+  // without and with the agent itself counted.
+  std::size_t step_values_size(int targets) const override;
   void prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const override;
   const AgentParams& params() const { return params_; }
   // Metres beyond which an obstacle cannot affect the command.
@@ -131,6 +156,7 @@ class AgentController final : public Controller {
  private:
   AgentParams params_;
   SeqWeights weights_;
+  BrakingCurve approach_curve_, wall_curve_, obstacle_curve_;
   double wall_range_;
   double obstacle_range_;
 };

@@ -89,6 +89,15 @@ class Controller {
                             std::span<double> /*values*/) const {}
   // The command for one agent; writes its next memory to `next_memory`.
   virtual Command command(const Observation& obs, std::span<double> next_memory) const = 0;
+  // The commands of several agents at once: out[i] is command(batch[i]),
+  // with the agents' next memories one after another in `next_memory`
+  // (memory_per_agent() values each). A controller may override it to
+  // overlap the agents' work (long chains of roots and divisions); the
+  // results must be command()'s, bit for bit.
+  virtual void commands(std::span<const Observation> batch, std::span<double> next_memory, std::span<Command> out) const {
+    const std::size_t mem = static_cast<std::size_t>(memory_per_agent());
+    for (std::size_t i = 0; i < batch.size(); ++i) out[i] = command(batch[i], next_memory.subspan(i * mem, mem));
+  }
 };
 
 // A controller factory: reads its parameters (rejecting bad ones through the

@@ -15,6 +15,9 @@ namespace {
 // Below this many agents the grid costs more than it saves.
 constexpr int small_swarm = 64;
 
+// Agents whose commands are asked of the controller at once.
+constexpr int command_batch = 16;
+
 // A uniform grid over the arena. Every step the state's slots are re-sorted
 // by cell (a stable counting sort), so a cell's agents occupy consecutive
 // slots; since agents move little between steps, the permutation is close to
@@ -55,12 +58,13 @@ struct Reorder {
   std::vector<std::int32_t> target, id;
 };
 
-// Runs body(k, thread) for k in [0, n): on the calling thread when threads is
-// 1 or the swarm is small (under 256 agents per thread a parallel region costs
-// more than it saves), else on `threads` threads.
+// Runs body(k, thread) for k in [0, n), each k standing for `agents_per_k`
+// agents: on the calling thread when threads is 1 or the swarm is small
+// (under 256 agents per thread a parallel region costs more than it saves),
+// else on `threads` threads.
 template <class Body>
-void parallel_for(int threads, int n, Body&& body) {
-  if (threads <= 1 || n < 256 * threads) {
+void parallel_for(int threads, int n, int agents_per_k, Body&& body) {
+  if (threads <= 1 || static_cast<std::int64_t>(n) * agents_per_k < 256 * threads) {
     for (int k = 0; k < n; ++k) body(k, 0);
     return;
   }
@@ -75,15 +79,16 @@ void parallel_for(int threads, int n, Body&& body) {
   }
 }
 
-// Sorts the slots of `s` by grid cell, and by id within a cell, and fills
-// g.cell_start. Agents seldom change cells, so the counting sort's
+// Sorts the slots of `s` by grid cell, and by id within a cell, fills
+// g.cell_start, and writes every slot's NeighbourView to `views` (what the
+// neighbour scan copies, one contiguous record per candidate). Agents seldom change cells, so the counting sort's
 // permutation is near the identity and the per-cell id sorts are near no-ops.
-void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
+void sort_slots(State& s, AgentGrid& g, Reorder& r, std::vector<NeighbourView>& views, int mem, int threads) {
   const int n = s.agent_count();
   std::fill(g.cell_start.begin(), g.cell_start.end(), 0);
   // The cells in parallel; the counting, the prefix sum and the scatter of
   // the permutation are integer work, done serially.
-  parallel_for(threads, n, [&](int k, int) { g.cell_of[k] = g.cy(s.y[k]) * g.nx + g.cx(s.x[k]); });
+  parallel_for(threads, n, 1, [&](int k, int) { g.cell_of[k] = g.cy(s.y[k]) * g.nx + g.cx(s.x[k]); });
   for (int k = 0; k < n; ++k) ++g.cell_start[g.cell_of[k] + 1];
   for (size_t c = 1; c < g.cell_start.size(); ++c) g.cell_start[c] += g.cell_start[c - 1];
   std::copy(g.cell_start.begin(), g.cell_start.end() - 1, g.fill.begin());
@@ -99,7 +104,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
       g.perm[b] = k;
     }
   // Moving the data is the bulk of the work: in parallel, each slot its own.
-  parallel_for(threads, n, [&](int to, int) {
+  parallel_for(threads, n, 1, [&](int to, int) {
     const int k = g.perm[to];
     r.x[to] = s.x[k];
     r.y[to] = s.y[k];
@@ -107,6 +112,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
     r.vy[to] = s.vy[k];
     r.target[to] = s.target[k];
     r.id[to] = s.id[k];
+    views[to] = {{s.x[k], s.y[k]}, {s.vx[k], s.vy[k]}, s.id[k], s.target[k]};
     if (!s.heading.empty()) r.heading[to] = s.heading[k];
     for (int j = 0; j < mem; ++j) r.memory[static_cast<size_t>(to) * mem + j] = s.memory[static_cast<size_t>(k) * mem + j];
   });
@@ -118,7 +124,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
   s.id.swap(r.id);
   s.memory.swap(r.memory);
   if (!s.heading.empty()) s.heading.swap(r.heading);
-  parallel_for(threads, n, [&](int k, int) { s.slot[s.id[k]] = k; });
+  parallel_for(threads, n, 1, [&](int k, int) { s.slot[s.id[k]] = k; });
 }
 
 // The sensing model's packet of this step: every pose as the tracker
@@ -149,6 +155,78 @@ void record_packet(const Scene& scene, State& s) {
     p.targets[t] = {t, c, s.targets[t].velocity, scene.target_placement.targets[t].priority, 0, 0};
   }
   complete_packet(scene, p);
+}
+
+// Writes agent k's neighbours (the agents closer than `range2`'s root, in
+// the canonical order) to buffer[offset...], growing the buffer as needed
+// (it never shrinks: no allocation once warm), and returns their number.
+// Three searches: the grid's 3 x 3 cells; every slot of a small swarm (slots
+// in id order); the all-pairs reference of a gridded swarm.
+size_t gather_neighbours(const State& s, const AgentGrid& g, const std::vector<NeighbourView>& views,
+                         std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed, double range2,
+                         std::vector<NeighbourView>& buffer, size_t offset) {
+  const int n = s.agent_count();
+  const Vec2 p = s.position(k);
+  // The slot ranges to scan: three rows of three cells, or everything.
+  int ranges[3][2] = {{0, n}, {0, 0}, {0, 0}};
+  int rows = 1;
+  if (use_grid) {
+    const int cx = g.cx(p.x), cy = g.cy(p.y);
+    const int x0 = std::max(0, cx - 1), x1 = std::min(g.nx - 1, cx + 1);
+    rows = 0;
+    for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy, ++rows) {
+      ranges[rows][0] = g.cell_start[yy * g.nx + x0];
+      ranges[rows][1] = g.cell_start[yy * g.nx + x1 + 1];
+    }
+  }
+  size_t candidates = 0;
+  for (int r = 0; r < rows; ++r) candidates += ranges[r][1] - ranges[r][0];
+  if (buffer.size() < offset + candidates + 1) buffer.resize(2 * (offset + candidates) + 1);
+  NeighbourView* out = buffer.data() + offset;
+  size_t m = 0;
+  if (use_grid) {
+    // The grid's slots run by cell and by id within a cell, and the scan
+    // visits cells in row-major order: the canonical order as it comes.
+    // Branch-free: every candidate is copied, and kept when in range
+    // (about a third are; a branch on it would mispredict often).
+    for (int r = 0; r < rows; ++r)
+      for (int q = ranges[r][0]; q < ranges[r][1]; ++q) {
+        const NeighbourView& c = views[q];
+        const double dx = c.position.x - p.x, dy = c.position.y - p.y;
+        out[m] = c;
+        m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
+      }
+  } else if (!keyed) {
+    // Small swarms keep their slots in id order: a scan of them all.
+    for (int q = 0; q < n; ++q) {
+      const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+      out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
+      m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
+    }
+  } else {
+    // The all-pairs reference of a gridded swarm: a tight scan for the
+    // neighbours, then insertion by (cell, id) among them.
+    if (keys.size() < static_cast<size_t>(n) + 1) keys.resize(static_cast<size_t>(n) + 1);
+    std::uint64_t* ks = keys.data();
+    for (int q = 0; q < n; ++q) {
+      const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+      ks[m] = static_cast<std::uint64_t>(q);
+      m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
+    }
+    for (size_t j = 0; j < m; ++j) {
+      const int q = static_cast<int>(ks[j]);
+      const std::uint64_t key = g.order_key({s.x[q], s.y[q]}, s.id[q]);
+      const NeighbourView cur{{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
+      size_t b = j;
+      for (; b > 0 && ks[b - 1] > key; --b) {
+        out[b] = out[b - 1];
+        ks[b] = ks[b - 1];
+      }
+      out[b] = cur;
+      ks[b] = key;
+    }
+  }
+  return m;
 }
 
 }  // namespace
@@ -199,6 +277,7 @@ struct Simulation::Workspace {
   std::vector<std::int32_t> next_age;     // by id: packet ages (sensing model)
   std::vector<TargetView> targets;
   std::vector<double> step_values;  // the controller's prepare_step() output
+  std::vector<NeighbourView> views;       // by slot: the agents as neighbours see them (grid search)
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
   std::vector<std::vector<std::uint64_t>> keys;         // per thread: order keys of the all-pairs reference
   std::vector<std::int64_t> contacts, warnings;        // one counter per thread
@@ -244,6 +323,7 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
     r.id.resize(n);
     r.memory.resize(state_.memory.size());
     r.heading.resize(state_.heading.size());
+    if (options_.search == NeighbourSearch::grid) w.views.resize(n);
   }
 }
 
@@ -274,7 +354,7 @@ void Simulation::step() {
   // and both searches give the same neighbours in the same order.
   const bool use_grid = options_.search == NeighbourSearch::grid && n > small_swarm;
   const bool keyed = n > small_swarm;  // neighbours in (cell, id) order; else id order
-  if (use_grid) sort_slots(s, w.grid, w.reorder, mem, w.threads);
+  if (use_grid) sort_slots(s, w.grid, w.reorder, w.views, mem, w.threads);
   const AgentGrid& g = w.grid;
 
   // The step's per-target reductions: committed agents, and agents within
@@ -315,7 +395,7 @@ void Simulation::step() {
     // step's arrived, one step older than last step's when it was lost.
     const SensingModel& sm = scene.sensing;
     const int ring = static_cast<int>(s.sensed.size());
-    parallel_for(w.threads, n, [&](int k, int tid) {
+    parallel_for(w.threads, n, 1, [&](int k, int tid) {
       const int self = s.id[k];
       const bool received = !(sm.loss > 0.0) || event_rng(s.seed, stream_packet_loss, self, s.step).uniform() >= sm.loss;
       const int age = received ? sm.latency : std::min(s.pose_age[self] + 1, ring - 1);
@@ -329,72 +409,37 @@ void Simulation::step() {
       w.next_target[k] = cmd.target;
       if (!w.seen_heading.empty()) w.seen_heading[k] = pk.heading[self];
     });
-  } else
-  parallel_for(w.threads, n, [&](int k, int tid) {
-    const int self = s.id[k];
-    const Vec2 p = s.position(k);
-    // The slot ranges to scan: three rows of three cells, or everything.
-    int ranges[3][2] = {{0, n}, {0, 0}, {0, 0}};
-    int rows = 1;
-    if (use_grid) {
-      const int cx = g.cx(p.x), cy = g.cy(p.y);
-      const int x0 = std::max(0, cx - 1), x1 = std::min(g.nx - 1, cx + 1);
-      rows = 0;
-      for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy, ++rows) {
-        ranges[rows][0] = g.cell_start[yy * g.nx + x0];
-        ranges[rows][1] = g.cell_start[yy * g.nx + x1 + 1];
+  } else {
+    // Agents go to the controller in batches of consecutive slots (fixed,
+    // whatever the thread count), so that it can overlap their work.
+    const int batches = (n + command_batch - 1) / command_batch;
+    parallel_for(w.threads, batches, command_batch, [&](int bi, int tid) {
+      const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
+      std::vector<NeighbourView>& buffer = w.neighbours[tid];
+      size_t used = 0;
+      size_t begin[command_batch + 1];
+      for (int k = k0; k < k1; ++k) {
+        begin[k - k0] = used;
+        used += gather_neighbours(s, g, w.views, w.keys[tid], k, use_grid, keyed, range2, buffer, used);
       }
-    }
-    size_t candidates = 0;
-    for (int r = 0; r < rows; ++r) candidates += ranges[r][1] - ranges[r][0];
-    // A buffer that only grows (no zeroing, no allocation once warm).
-    std::vector<NeighbourView>& buffer = w.neighbours[tid];
-    if (buffer.size() < candidates + 1) buffer.resize(2 * candidates + 1);
-    NeighbourView* out = buffer.data();
-    size_t m = 0;
-    if (use_grid || !keyed) {
-      // The grid's slots run by cell and by id within a cell, and the scan
-      // visits cells in row-major order: the canonical order as it comes.
-      // (Small swarms and the all-pairs reference keep slots in id order.)
-      // Branch-free: every candidate is written, and kept when in range
-      // (about a third are; a branch on it would mispredict often).
-      for (int r = 0; r < rows; ++r)
-        for (int q = ranges[r][0]; q < ranges[r][1]; ++q) {
-          const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
-          out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
-          m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
-        }
-    } else {
-      // The all-pairs reference of a gridded swarm: a tight scan for the
-      // neighbours, then insertion by (cell, id) among them.
-      std::vector<std::uint64_t>& keys = w.keys[tid];
-      if (keys.size() < static_cast<size_t>(n) + 1) keys.resize(static_cast<size_t>(n) + 1);
-      std::uint64_t* ks = keys.data();
-      for (int q = 0; q < n; ++q) {
-        const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
-        ks[m] = static_cast<std::uint64_t>(q);
-        m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
+      begin[k1 - k0] = used;
+      Observation obs[command_batch];
+      for (int k = k0; k < k1; ++k)
+        obs[k - k0] = {s.id[k], s.position(k), s.velocity(k), s.target[k],
+                       std::span<const NeighbourView>(buffer.data() + begin[k - k0], begin[k - k0 + 1] - begin[k - k0]),
+                       w.targets, &scene, std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
+                       w.step_values};
+      Command cmds[command_batch];
+      controller.commands(std::span<const Observation>(obs, k1 - k0),
+                          std::span<double>(w.next_memory.data() + static_cast<size_t>(k0) * mem, static_cast<size_t>(k1 - k0) * mem),
+                          std::span<Command>(cmds, k1 - k0));
+      for (int k = k0; k < k1; ++k) {
+        const Command& cmd = cmds[k - k0];
+        w.desired[k] = cmd.velocity;
+        w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
       }
-      for (size_t j = 0; j < m; ++j) {
-        const int q = static_cast<int>(ks[j]);
-        const std::uint64_t key = g.order_key({s.x[q], s.y[q]}, s.id[q]);
-        const NeighbourView cur{{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
-        size_t b = j;
-        for (; b > 0 && ks[b - 1] > key; --b) {
-          out[b] = out[b - 1];
-          ks[b] = ks[b - 1];
-        }
-        out[b] = cur;
-        ks[b] = key;
-      }
-    }
-    const Observation obs{self, p, s.velocity(k), s.target[k], std::span<const NeighbourView>(out, m), w.targets, &scene,
-                          std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem), w.step_values};
-    const Command cmd =
-        controller.command(obs, std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem));
-    w.desired[k] = cmd.velocity;
-    w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
-  });
+    });
+  }
 
   // Phase 2: limits and motion. Each slot again touches only its own entries.
   const double v_limit = scene.agent.v_limit;
@@ -404,7 +449,7 @@ void Simulation::step() {
   const double dt = scene.control_period;
   std::fill(w.contacts.begin(), w.contacts.end(), 0);
   std::fill(w.warnings.begin(), w.warnings.end(), 0);
-  parallel_for(w.threads, n, [&](int k, int tid) {
+  parallel_for(w.threads, n, 1, [&](int k, int tid) {
     Vec2 want = w.desired[k];
     if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
       want = {};

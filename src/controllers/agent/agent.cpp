@@ -27,23 +27,41 @@ inline void add_term(Vec2& sum, Vec2 term) {
 
 }  // namespace
 
-double braking_curve(double r, double a, double p) {
-  if (r <= 0.0) return 0.0;
-  if (r * p <= a / p) return r * p;
-  return std::sqrt(2.0 * a * r - a * a / (p * p));
-}
+double braking_curve(double r, double a, double p) { return BrakingCurve(a, p)(r); }
 
-double braking_distance(double v, double a, double p) {
-  if (v <= 0.0) return 0.0;
-  if (v <= a / p) return v / p;
-  return (v * v + a * a / (p * p)) / (2.0 * a);
-}
+double braking_distance(double v, double a, double p) { return BrakingCurve(a, p).distance(v); }
 
-Vec2 target_approach(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) {
+namespace {
+
+// Eq. 2 with the braking curve's constants at hand.
+inline Vec2 approach_with(const AgentParams& P, const BrakingCurve& D, Vec2 pos, Vec2 target, int agent_id) {
   const Vec2 d = target - pos;
   const double r = norm(d);
   const Vec2 dir = r > 0.0 ? d / r : tie_direction(agent_id, -1);
-  return dir * (P.v_f + P.C_t * braking_curve(r - P.R_entrap, P.a_t, P.p_t));
+  return dir * (P.v_f + P.C_t * D(r - P.R_entrap));
+}
+
+// Eq. 6 with the braking curve's constants at hand.
+inline Vec2 virtual_term_with(const VirtualAgentParams& V, const BrakingCurve& curve, WallForm form, const BoundaryPoint& b,
+                              Vec2 v) {
+  // The virtual agent moves away from the boundary at v_shill.
+  const Vec2 v_d = b.outward * V.v_shill;
+  const Vec2 diff = v_d - v;
+  const double v_id = norm(diff);
+  const Vec2 u = v_id > 0.0 ? diff / v_id : b.outward;
+  if (form == WallForm::literal) {
+    if (b.distance >= V.r_wall) return {};
+    return u * (V.C * v_id);  // D(r_id - r_wall) is 0 here
+  }
+  const double D = curve(b.distance - V.r_wall);
+  if (v_id <= D) return {};
+  return u * (V.C * (v_id - D));
+}
+
+}  // namespace
+
+Vec2 target_approach(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) {
+  return approach_with(P, BrakingCurve(P.a_t, P.p_t), pos, target, agent_id);
 }
 
 Vec2 agent_repulsion(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) {
@@ -70,18 +88,7 @@ Vec2 target_repulsion(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id)
 }
 
 Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const BoundaryPoint& b, Vec2 v) {
-  // The virtual agent moves away from the boundary at v_shill.
-  const Vec2 v_d = b.outward * V.v_shill;
-  const Vec2 diff = v_d - v;
-  const double v_id = norm(diff);
-  const Vec2 u = v_id > 0.0 ? diff / v_id : b.outward;
-  if (form == WallForm::literal) {
-    if (b.distance >= V.r_wall) return {};
-    return u * (V.C * v_id);  // D(r_id - r_wall) is 0 here
-  }
-  const double D = braking_curve(b.distance - V.r_wall, V.a, V.p);
-  if (v_id <= D) return {};
-  return u * (V.C * (v_id - D));
+  return virtual_term_with(V, BrakingCurve(V.a, V.p), form, b, v);
 }
 
 double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit) {
@@ -181,60 +188,158 @@ int seq_decision(const AgentParams& P, const Observation& obs) {
 AgentController::AgentController(AgentParams params)
     : params_(params),
       weights_(seq_weights(params)),
+      approach_curve_(params.a_t, params.p_t),
+      wall_curve_(params.wall.a, params.wall.p),
+      obstacle_curve_(params.obstacle.a, params.obstacle.p),
       wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
       obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
 
+// Targets are processed in blocks of this many (fixed-length loops the
+// compiler vectorises); the step values' arrays are padded to a whole block.
+constexpr int target_block = 4;
+
+namespace {
+
+int padded_targets(std::size_t targets) {
+  return static_cast<int>((targets + target_block - 1) / target_block * target_block);
+}
+
+}  // namespace
+
+std::size_t AgentController::step_values_size(int targets) const { return 4 * static_cast<std::size_t>(padded_targets(targets)); }
+
+// The step values: four arrays indexed by target id, each padded to a whole
+// block with infinities: x, y, Seq's base without the agent, and with it
+// counted.
 void AgentController::prepare_step(const Scene&, std::span<const TargetView> targets, std::span<double> values) const {
+  const size_t stride = static_cast<size_t>(padded_targets(targets.size()));
+  std::fill(values.begin(), values.end(), std::numeric_limits<double>::infinity());
   for (const TargetView& t : targets) {
     const double n = seq_count(weights_, t);
-    values[2 * t.id] = seq_base(weights_, n, t.priority);
-    values[2 * t.id + 1] = seq_base(weights_, n - 1, t.priority);
+    values[t.id] = t.position.x;
+    values[stride + t.id] = t.position.y;
+    values[2 * stride + t.id] = seq_base(weights_, n, t.priority);
+    values[3 * stride + t.id] = seq_base(weights_, n - 1, t.priority);
   }
 }
 
-// Flattened: the per-pair equation functions are inlined into this loop.
-[[gnu::flatten]] Command AgentController::command(const Observation& obs, std::span<double>) const {
-  const AgentParams& P = params_;
+namespace {
+
+// The Seq decision in the command, in blocks of targets: Seq (Eqs. 9, 10)
+// from the squared distances and this step's precomputed bases
+// (fixed-length, branch-free loops, the roots two at a time), the smallest
+// kept (lowest id on ties). The padding's infinite positions and bases never
+// win.
+template <bool Committed, bool Distance>
+SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride) {
+  SeqChoice c;
+  const int nt = static_cast<int>(obs.targets.size());
+  if (nt == 0) return c;
   const Vec2 p = obs.position;
-  Vec2 v{};
-  // Eq. 5: repulsion from neighbours (in id order).
-  for (const NeighbourView& nb : obs.neighbours) add_term(v, agent_repulsion(P, p, nb.position, obs.id, nb.id));
-  // One pass over the targets: Eq. 4 repulsion from every target, and Seq
-  // (Eqs. 9, 10) from the same distance and this step's precomputed bases.
-  SeqChoice choice;
-  const SeqWeights W = weights_;
+  const double* values = obs.step_values.data();
+  double r2[target_block], seq[target_block];
+  for (int first = 0; first < nt; first += target_block) {
+    const double *tx = values + first, *ty = tx + stride, *base = ty + stride;
+    for (int j = 0; j < target_block; ++j) {
+      const double dx = tx[j] - p.x, dy = ty[j] - p.y;
+      r2[j] = dx * dx + dy * dy;
+    }
+    for (int j = 0; j < target_block; ++j) seq[j] = Distance ? W.distance * std::sqrt(r2[j]) : 0.0;
+    for (int j = 0; j < target_block; ++j) {
+      const bool self_in = Committed ? obs.target == first + j : r2[j] < W.count_radius2;
+      seq[j] += base[j + stride * static_cast<int>(self_in)];
+    }
+    if (first == 0) {
+      c.best = 0;
+      c.best_seq = seq[0];
+    }
+    for (int j = 0; j < target_block; ++j) {
+      const int better = -static_cast<int>(seq[j] < c.best_seq);
+      c.best ^= (c.best ^ (first + j)) & better;
+      c.best_seq = seq[j] < c.best_seq ? seq[j] : c.best_seq;
+    }
+    const int own = obs.target - first;
+    if (own >= 0 && own < target_block) c.current_seq = seq[own];
+  }
+  return c;
+}
+
+}  // namespace
+
+Command AgentController::command(const Observation& obs, std::span<double> next_memory) const {
+  Command c;
+  commands(std::span<const Observation>(&obs, 1), next_memory, std::span<Command>(&c, 1));
+  return c;
+}
+
+// The agents of a batch go through each stage together, so that the long
+// chains of roots and divisions of one agent (the decision, the approach,
+// the final clip) overlap those of the next. The terms of each agent are
+// summed in the order of the paper's equations: neighbours (Eq. 5), targets'
+// repulsion (Eq. 4), approach (Eq. 2), walls and obstacles (Eq. 6); then
+// clipped (Eq. 8). Flattened: the per-term functions are inlined.
+[[gnu::flatten]] void AgentController::commands(std::span<const Observation> batch, std::span<double>,
+                                                std::span<Command> out) const {
+  const AgentParams& P = params_;
+  const SeqWeights& W = weights_;
   const double r_trep2 = P.r_trep * P.r_trep;
-  const double* base = obs.step_values.data();
-  for (const TargetView& t : obs.targets) {
-    const double r2 = norm2(t.position - p);
-    if (r2 < r_trep2) add_term(v, target_repulsion(P, p, t.position, obs.id));
-    const double s = (W.distance != 0.0 ? W.distance * std::sqrt(r2) : 0.0) +
-                     base[2 * t.id + (seq_counts_self(W, obs.target, t, r2) ? 1 : 0)];
-    choice.offer(t.id, s, obs.target);
+  constexpr int chunk = 16;
+  Vec2 approach[chunk];
+  double reach[chunk];
+  int chosen[chunk];
+  for (size_t first = 0; first < batch.size(); first += chunk) {
+    const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
+    const Observation* obs = batch.data() + first;
+    // Eqs. 9, 10: the Seq decisions.
+    for (int i = 0; i < count; ++i) {
+      const int stride = padded_targets(obs[i].targets.size());
+      const SeqChoice choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], stride)
+                                                                : scan_targets<true, false>(W, obs[i], stride))
+                                           : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], stride)
+                                                                : scan_targets<false, false>(W, obs[i], stride));
+      chosen[i] = choice.decide(P, obs[i].target);
+    }
+    // Eq. 2: the approaches to the chosen targets.
+    for (int i = 0; i < count; ++i) {
+      approach[i] = {};
+      if (chosen[i] < 0) continue;
+      approach[i] = approach_with(P, approach_curve_, obs[i].position, obs[i].targets[chosen[i]].position, obs[i].id);
+      if (P.clip_approach) approach[i] = clip_norm(approach[i], P.v_limit);
+    }
+    // An obstacle acts only within r_wall + braking_distance(|v_i| + v_shill)
+    // (|v_i - v_d| cannot exceed that speed): farther ones are skipped exactly.
+    for (int i = 0; i < count; ++i)
+      reach[i] = P.wall_form == WallForm::literal
+                     ? obstacle_range_
+                     : P.obstacle.r_wall + obstacle_curve_.distance(norm(obs[i].velocity) + P.obstacle.v_shill);
+    // The sums.
+    for (int i = 0; i < count; ++i) {
+      const Observation& o = obs[i];
+      const Vec2 p = o.position;
+      Vec2 v{};
+      for (const NeighbourView& nb : o.neighbours) add_term(v, agent_repulsion(P, p, nb.position, o.id, nb.id));
+      const int stride = padded_targets(o.targets.size());
+      const double* tx = o.step_values.data();
+      for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
+        const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
+        if (dx * dx + dy * dy < r_trep2) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
+      }
+      add_term(v, approach[i]);
+      const Arena& arena = o.scene->arena;
+      if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < wall_range_)
+        for (const BoundaryPoint& b : arena.wall_points(p))
+          if (b.distance < wall_range_) add_term(v, virtual_term_with(P.wall, wall_curve_, P.wall_form, b, o.velocity));
+      o.scene->for_each_obstacle_near(p, [&](const Obstacle& ob) {
+        if (ob.box.distance(p) >= reach[i]) return;
+        const BoundaryPoint b = closest_boundary_point(ob, p);
+        if (b.distance < reach[i]) add_term(v, virtual_term_with(P.obstacle, obstacle_curve_, P.wall_form, b, o.velocity));
+      });
+      out[first + i].velocity = v;
+      out[first + i].target = chosen[i];
+    }
+    // Eq. 8: clip the speed, keep the direction.
+    for (int i = 0; i < count; ++i) out[first + i].velocity = clip_norm(out[first + i].velocity, P.v_limit);
   }
-  // Eq. 2: approach the chosen target.
-  const int chosen = choice.decide(P, obs.target);
-  if (chosen >= 0) {
-    const Vec2 approach = target_approach(P, p, obs.targets[chosen].position, obs.id);
-    add_term(v, P.clip_approach ? clip_norm(approach, P.v_limit) : approach);
-  }
-  // Eq. 6: one virtual agent per wall and per obstacle within range.
-  const Arena& arena = obs.scene->arena;
-  if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < wall_range_)
-    for (const BoundaryPoint& b : arena.wall_points(p))
-      if (b.distance < wall_range_) add_term(v, virtual_agent_term(P.wall, P.wall_form, b, obs.velocity));
-  // An obstacle acts only within r_wall + braking_distance(|v_i| + v_shill)
-  // (|v_i - v_d| cannot exceed that speed): farther ones are skipped exactly.
-  const double reach = P.wall_form == WallForm::literal
-                           ? obstacle_range_
-                           : P.obstacle.r_wall + braking_distance(norm(obs.velocity) + P.obstacle.v_shill, P.obstacle.a, P.obstacle.p);
-  obs.scene->for_each_obstacle_near(p, [&](const Obstacle& o) {
-    if (o.box.distance(p) >= reach) return;
-    const BoundaryPoint b = closest_boundary_point(o, p);
-    if (b.distance < reach) add_term(v, virtual_agent_term(P.obstacle, P.wall_form, b, obs.velocity));
-  });
-  // Eq. 8: clip the speed, keep the direction.
-  return {clip_norm(v, P.v_limit), chosen};
 }
 
 namespace {
