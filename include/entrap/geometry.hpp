@@ -2,6 +2,7 @@
 // closest-boundary-point and inside tests. Lengths in metres.
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <variant>
@@ -18,6 +19,12 @@ struct Box {
   bool contains(Vec2 p) const { return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y; }
   // Distance in metres from p to the box (0 inside).
   double distance(Vec2 p) const;
+  // Its square, m^2 (no root: a cheap first test).
+  double distance2(Vec2 p) const {
+    const double dx = std::max({lo.x - p.x, 0.0, p.x - hi.x});
+    const double dy = std::max({lo.y - p.y, 0.0, p.y - hi.y});
+    return dx * dx + dy * dy;
+  }
 };
 
 struct Circle {

@@ -6,11 +6,7 @@
 
 namespace entrap {
 
-double Box::distance(Vec2 p) const {
-  const double dx = std::max({lo.x - p.x, 0.0, p.x - hi.x});
-  const double dy = std::max({lo.y - p.y, 0.0, p.y - hi.y});
-  return std::sqrt(dx * dx + dy * dy);
-}
+double Box::distance(Vec2 p) const { return std::sqrt(distance2(p)); }
 
 BoundaryPoint closest_boundary_point(const Circle& c, Vec2 p) {
   const Vec2 d = p - c.center;

@@ -308,7 +308,7 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
   const double r_trep2 = P.r_trep * P.r_trep;
   constexpr int chunk = 16;
   Vec2 approach[chunk];
-  double reach[chunk];
+  double reach[chunk], far2[chunk];
   int chosen[chunk];
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
@@ -335,6 +335,7 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
       reach[i] = P.wall_form == WallForm::literal
                      ? obstacle_range_
                      : P.obstacle.r_wall + obstacle_curve_.distance(norm(obs[i].velocity) + P.obstacle.v_shill);
+    for (int i = 0; i < count; ++i) far2[i] = reach[i] * reach[i] * (1.0 + 1e-9);
     // The sums.
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
@@ -353,7 +354,8 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
         for (const BoundaryPoint& b : arena.wall_points(p))
           if (b.distance < wall_range_) add_term(v, virtual_term_with(P.wall, wall_curve_, P.wall_form, b, o.velocity));
       o.scene->for_each_obstacle_near(p, [&](const Obstacle& ob) {
-        if (ob.box.distance(p) >= reach[i]) return;
+        // Far boxes first without a root (the margin keeps the test exact).
+        if (ob.box.distance2(p) > far2[i] || ob.box.distance(p) >= reach[i]) return;
         const BoundaryPoint b = closest_boundary_point(ob, p);
         if (b.distance < reach[i]) add_term(v, virtual_term_with(P.obstacle, obstacle_curve_, P.wall_form, b, o.velocity));
       });
