@@ -22,9 +22,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 # Results must not depend on fused multiply-add contraction. sqrt never sets
-# errno here (no negative arguments), so it can be a single instruction;
-# this changes no result.
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off -fno-math-errno)
+# errno here (no negative arguments), so it can be a single instruction; and
+# nothing reads floating-point exception flags, so the compiler may compute
+# both sides of a select (-fno-trapping-math). Neither changes a result (the
+# recorded hashes of the tests hold).
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off -fno-math-errno -fno-trapping-math)
 if(ENTRAP_WERROR)
   add_compile_options(-Werror)
 endif()
