@@ -1,10 +1,13 @@
 #include "entrap/agent.hpp"
 
+#include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <gtest/gtest.h>
 
 #include "entrap/random.hpp"
+#include "entrap/scenario.hpp"
 #include "entrap/scene.hpp"
 
 using namespace entrap;
@@ -236,5 +239,111 @@ TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
         ASSERT_EQ(ctl.command(obs, {}).target, seq_decision(P, obs)) << trial;
       }
     }
+  }
+}
+
+// Random observations of a scene with walls and obstacles: agents anywhere
+// (some near a wall or an obstacle), neighbours in range (one pair on the
+// same point), `targets` targets with the controller's step values.
+struct RandomObservations {
+  std::vector<TargetView> targets;
+  std::vector<double> step_values;
+  std::vector<std::vector<NeighbourView>> neighbours;
+  std::vector<std::vector<double>> memory;
+  std::vector<Observation> obs;
+  RandomObservations(const Scene& scene, const Controller& ctl, int count, int nt, std::uint64_t seed) {
+    Rng rng(seed);
+    const double w = scene.arena.width, h = scene.arena.height, range = ctl.sensing_range();
+    for (int t = 0; t < nt; ++t)
+      targets.push_back({t, {rng.uniform(0, w), rng.uniform(0, h)}, {}, std::floor(rng.uniform(0, 3)),
+                         static_cast<std::int32_t>(rng.uniform(0, 6)), static_cast<std::int32_t>(rng.uniform(0, 6))});
+    step_values.resize(ctl.step_values_size(nt));
+    ctl.prepare_step(scene, targets, step_values);
+    neighbours.resize(count);
+    memory.assign(count, std::vector<double>(ctl.memory_per_agent(), 0.5));
+    for (int i = 0; i < count; ++i) {
+      const Vec2 p{rng.uniform(0, w), rng.uniform(0, h)};
+      const int m = static_cast<int>(rng.uniform(0, 9));
+      for (int j = 0; j < m; ++j) {
+        const double a = rng.uniform(0, 6.283185307179586), r = j == 0 && i % 7 == 0 ? 0.0 : rng.uniform(0, range);
+        neighbours[i].push_back({p + Vec2{r * std::cos(a), r * std::sin(a)}, {rng.uniform(-2, 2), rng.uniform(-2, 2)},
+                                 count + j, static_cast<std::int32_t>(rng.uniform(-1, nt))});
+      }
+      obs.push_back({i, p, {rng.uniform(-4, 4), rng.uniform(-4, 4)}, static_cast<std::int32_t>(rng.uniform(-1, nt)),
+                     neighbours[i], targets, &scene, memory[i], step_values});
+    }
+  }
+};
+
+TEST(AgentCommand, BatchEqualsOneAtATime) {
+  // commands() overlaps the agents of a batch; every agent's command must
+  // be command()'s, bit for bit, for batches across its chunks of 16.
+  const LoadedScenario loaded = load_scenario("scene1-obstacles");
+  const Scene& scene = *loaded.scene;
+  const Controller& ctl = *scene.controller;
+  for (const int nt : {0, 1, 2, 3, 10}) {
+    const RandomObservations r(scene, ctl, 300, nt, 17 + nt);
+    for (const size_t batch : {1u, 5u, 16u, 17u, 40u}) {
+      for (size_t first = 0; first + batch <= r.obs.size(); first += batch) {
+        std::vector<Command> out(batch);
+        ctl.commands(std::span<const Observation>(r.obs.data() + first, batch), {}, out);
+        for (size_t i = 0; i < batch; ++i) {
+          const Command one = ctl.command(r.obs[first + i], {});
+          ASSERT_EQ(out[i].target, one.target) << nt << " " << first + i;
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(out[i].velocity.x), std::bit_cast<std::uint64_t>(one.velocity.x));
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(out[i].velocity.y), std::bit_cast<std::uint64_t>(one.velocity.y));
+        }
+      }
+    }
+  }
+}
+
+TEST(AgentCommand, RepulsionSumIsTheEquationsInOrder) {
+  // The command's sum against the equation functions of agent.hpp added in
+  // the paper's order, where no wall or obstacle is in range: the batched,
+  // lane-wise code must add the same terms in the same order.
+  Scene scene;
+  scene.arena = {400, 400};
+  AgentParams P;
+  AgentController ctl{P};
+  const RandomObservations r(scene, ctl, 400, 7, 5);
+  int near_target = 0;
+  for (const Observation& o : r.obs) {
+    if (std::min({o.position.x, o.position.y, 400 - o.position.x, 400 - o.position.y}) < 60) continue;
+    for (const TargetView& t : o.targets) near_target += norm(t.position - o.position) < P.r_trep;
+    Vec2 v{};
+    auto add = [&](Vec2 t) {
+      if (t.x != 0.0 || t.y != 0.0) v += t;
+    };
+    for (const NeighbourView& nb : o.neighbours) add(agent_repulsion(P, o.position, nb.position, o.id, nb.id));
+    for (const TargetView& t : o.targets) add(target_repulsion(P, o.position, t.position, o.id));
+    const int chosen = seq_decision(P, o);
+    ASSERT_GE(chosen, 0);
+    add(clip_norm(target_approach(P, o.position, o.targets[chosen].position, o.id), P.v_limit));
+    const Command c = ctl.command(o, {});
+    EXPECT_EQ(c.target, chosen);
+    EXPECT_EQ(c.velocity, clip_norm(v, P.v_limit));
+  }
+  EXPECT_GT(near_target, 5);  // the targets' repulsion is among the terms
+}
+
+TEST(Controller, DefaultBatchIsOneAtATimeWithEachAgentsMemory) {
+  // The GRN controller keeps the interface's commands(): each agent's next
+  // memory lands in its own place.
+  const LoadedScenario loaded = load_scenario("paper-two-targets", {"controller.name=grn"});
+  const Scene& scene = *loaded.scene;
+  const Controller& ctl = *scene.controller;
+  const int mem = ctl.memory_per_agent();
+  ASSERT_GT(mem, 0);
+  const RandomObservations r(scene, ctl, 20, 2, 9);
+  std::vector<double> batch_memory(20 * mem, -1.0);
+  std::vector<Command> out(20);
+  ctl.commands(r.obs, batch_memory, out);
+  for (int i = 0; i < 20; ++i) {
+    std::vector<double> next(mem, -1.0);
+    const Command one = ctl.command(r.obs[i], next);
+    EXPECT_EQ(out[i].target, one.target);
+    EXPECT_EQ(out[i].velocity, one.velocity);
+    for (int j = 0; j < mem; ++j) EXPECT_EQ(batch_memory[i * mem + j], next[j]);
   }
 }

@@ -118,4 +118,9 @@ TEST(Polygon, AreaAndBox) {
   EXPECT_DOUBLE_EQ(b.hi.x, 10);
   EXPECT_DOUBLE_EQ(b.distance({13, 14}), 5);
   EXPECT_DOUBLE_EQ(b.distance({5, 5}), 0);
+  // The squared distance (the command's rootless first test): each side.
+  EXPECT_EQ(b.distance2({13, 14}), 25);
+  EXPECT_EQ(b.distance2({-2, 5}), 4);
+  EXPECT_EQ(b.distance2({5, -3}), 9);
+  EXPECT_EQ(b.distance2({5, 5}), 0);
 }
