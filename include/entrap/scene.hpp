@@ -181,7 +181,8 @@ struct Scene {
   bool is_free(Vec2 p) const {
     if (!arena.contains(p)) return false;
     bool free = true;
-    for_each_obstacle_near(p, [&](const Obstacle& o) { free = free && !inside(o, p); });
+    // The bounding box first, inline: most listed obstacles are not near.
+    for_each_obstacle_near(p, [&](const Obstacle& o) { free = free && !(o.box.contains(p) && inside(o, p)); });
     return free;
   }
   // p is in the arena and at least `c` metres from every wall and obstacle.
