@@ -449,37 +449,10 @@ void Simulation::step() {
   const double dt = scene.control_period;
   std::fill(w.contacts.begin(), w.contacts.end(), 0);
   std::fill(w.warnings.begin(), w.warnings.end(), 0);
-  parallel_for(w.threads, n, 1, [&](int k, int tid) {
-    Vec2 want = w.desired[k];
-    if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
-      want = {};
-      ++w.warnings[tid];
-    }
-    want = clip_norm(want, v_limit);
-    const Vec2 v = s.velocity(k);
-    const Vec2 p = s.position(k);
-    Vec2 v_new, p_new;
-    if (differential) {
-      // Wheels from the heading the robot knows (measured, with sensing);
-      // the true pose moves.
-      const double known = sensing ? w.seen_heading[k] : s.heading[k];
-      const WheelSpeeds ws = wheels_for(drive, twist_for(drive, want, known, dt));
-      double left = ws.left, right = ws.right;
-      if (drive.wheel_noise > 0.0) {
-        Rng rng = event_rng(s.seed, stream_wheel_noise, s.id[k], s.step);
-        left *= 1.0 + drive.wheel_noise * rng.normal();
-        right *= 1.0 + drive.wheel_noise * rng.normal();
-      }
-      const Pose next = integrate({p, s.heading[k]}, twist_of(drive, left, right), dt);
-      s.heading[k] = next.heading;
-      p_new = next.position;
-      v_new = p_new - p;
-    } else {
-      v_new = clip_norm(v + clip_norm(want - v, a_max), v_limit);
-      p_new = p + v_new;
-    }
+  // The safety net, then the new pose: a move that ends outside the free
+  // space slides to the nearest free boundary point, else the agent holds.
+  auto settle = [&](int k, int tid, Vec2 p, Vec2 p_new, Vec2 v_new) __attribute__((always_inline)) {
     if (!scene.is_free(p_new)) {
-      // Safety net: slide to the nearest free boundary point, else hold.
       ++w.contacts[tid];
       Vec2 q{std::clamp(p_new.x, 0.0, scene.arena.width), std::clamp(p_new.y, 0.0, scene.arena.height)};
       scene.for_each_obstacle_near(q, [&](const Obstacle& o) {
@@ -495,7 +468,47 @@ void Simulation::step() {
     s.y[k] = p_new.y;
     s.vx[k] = v_new.x;
     s.vy[k] = v_new.y;
-  });
+  };
+  // The wish, finite (else zero, and counted) and within the speed limit.
+  auto wish = [&](int k, int tid) __attribute__((always_inline)) {
+    Vec2 want = w.desired[k];
+    if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
+      want = {};
+      ++w.warnings[tid];
+    }
+    return clip_norm(want, v_limit);
+  };
+  if (differential) {
+    parallel_for(w.threads, n, 1, [&](int k, int tid) {
+      const Vec2 want = wish(k, tid);
+      const Vec2 p = s.position(k);
+      // Wheels from the heading the robot knows (measured, with sensing);
+      // the true pose moves.
+      const double known = sensing ? w.seen_heading[k] : s.heading[k];
+      const WheelSpeeds ws = wheels_for(drive, twist_for(drive, want, known, dt));
+      double left = ws.left, right = ws.right;
+      if (drive.wheel_noise > 0.0) {
+        Rng rng = event_rng(s.seed, stream_wheel_noise, s.id[k], s.step);
+        left *= 1.0 + drive.wheel_noise * rng.normal();
+        right *= 1.0 + drive.wheel_noise * rng.normal();
+      }
+      const Pose next = integrate({p, s.heading[k]}, twist_of(drive, left, right), dt);
+      s.heading[k] = next.heading;
+      settle(k, tid, p, next.position, next.position - p);
+    });
+  } else {
+    // Two passes: the new velocities (a chain of three roots and divisions
+    // per agent; a short loop body lets the processor overlap several
+    // agents' chains), then the moves.
+    parallel_for(w.threads, n, 1, [&](int k, int tid) {
+      const Vec2 v = s.velocity(k);
+      w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);
+    });
+    parallel_for(w.threads, n, 1, [&](int k, int tid) {
+      const Vec2 p = s.position(k);
+      settle(k, tid, p, p + w.desired[k], w.desired[k]);
+    });
+  }
   for (int t = 0; t < w.threads; ++t) {
     s.contacts += w.contacts[t];
     s.numeric_warnings += w.warnings[t];
