@@ -57,7 +57,9 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
   if (name == "swarm_100k") return parse_scenario(swarm_yaml(100000, 1000), name, overrides);
   if (name == "swarm_1m") return parse_scenario(swarm_yaml(1000000, 10000), name, overrides);
   if (name == "obstacles_1k") return parse_scenario(swarm_yaml(1000, 1000), name, overrides);
-  throw std::runtime_error("unknown bench scene " + name);
+  std::string allowed;
+  for (const BenchScene& b : bench_scenes()) allowed.append(allowed.empty() ? "" : ", ").append(b.name);
+  throw std::runtime_error(std::string("unknown bench scene '").append(name).append("' (allowed: ").append(allowed).append(")"));
 }
 
 }  // namespace entrap::bench
