@@ -281,7 +281,7 @@ TEST(AgentCommand, BatchEqualsOneAtATime) {
   const LoadedScenario loaded = load_scenario("scene1-obstacles");
   const Scene& scene = *loaded.scene;
   const Controller& ctl = *scene.controller;
-  for (const int nt : {0, 1, 2, 3, 10}) {
+  for (const int nt : {0, 1, 2, 3, 10, 70}) {
     const RandomObservations r(scene, ctl, 300, nt, 17 + nt);
     for (const size_t batch : {1u, 5u, 16u, 17u, 40u}) {
       for (size_t first = 0; first + batch <= r.obs.size(); first += batch) {
@@ -306,25 +306,32 @@ TEST(AgentCommand, RepulsionSumIsTheEquationsInOrder) {
   scene.arena = {400, 400};
   AgentParams P;
   AgentController ctl{P};
-  const RandomObservations r(scene, ctl, 400, 7, 5);
-  int near_target = 0;
-  for (const Observation& o : r.obs) {
-    if (std::min({o.position.x, o.position.y, 400 - o.position.x, 400 - o.position.y}) < 60) continue;
-    for (const TargetView& t : o.targets) near_target += norm(t.position - o.position) < P.r_trep;
-    Vec2 v{};
-    auto add = [&](Vec2 t) {
-      if (t.x != 0.0 || t.y != 0.0) v += t;
-    };
-    for (const NeighbourView& nb : o.neighbours) add(agent_repulsion(P, o.position, nb.position, o.id, nb.id));
-    for (const TargetView& t : o.targets) add(target_repulsion(P, o.position, t.position, o.id));
-    const int chosen = seq_decision(P, o);
-    ASSERT_GE(chosen, 0);
-    add(clip_norm(target_approach(P, o.position, o.targets[chosen].position, o.id), P.v_limit));
-    const Command c = ctl.command(o, {});
-    EXPECT_EQ(c.target, chosen);
-    EXPECT_EQ(c.velocity, clip_norm(v, P.v_limit));
+  int near_target = 0, near_late_target = 0;
+  // 7 targets, and 70 (the command's bit set of close targets holds 64).
+  for (const int nt : {7, 70}) {
+    const RandomObservations r(scene, ctl, 400, nt, 5);
+    for (const Observation& o : r.obs) {
+      if (std::min({o.position.x, o.position.y, 400 - o.position.x, 400 - o.position.y}) < 60) continue;
+      for (const TargetView& t : o.targets) {
+        near_target += norm(t.position - o.position) < P.r_trep;
+        near_late_target += t.id >= 64 && norm(t.position - o.position) < P.r_trep;
+      }
+      Vec2 v{};
+      auto add = [&](Vec2 t) {
+        if (t.x != 0.0 || t.y != 0.0) v += t;
+      };
+      for (const NeighbourView& nb : o.neighbours) add(agent_repulsion(P, o.position, nb.position, o.id, nb.id));
+      for (const TargetView& t : o.targets) add(target_repulsion(P, o.position, t.position, o.id));
+      const int chosen = seq_decision(P, o);
+      ASSERT_GE(chosen, 0);
+      add(clip_norm(target_approach(P, o.position, o.targets[chosen].position, o.id), P.v_limit));
+      const Command c = ctl.command(o, {});
+      EXPECT_EQ(c.target, chosen);
+      EXPECT_EQ(c.velocity, clip_norm(v, P.v_limit));
+    }
   }
   EXPECT_GT(near_target, 5);  // the targets' repulsion is among the terms
+  EXPECT_GT(near_late_target, 0);
 }
 
 TEST(Controller, DefaultBatchIsOneAtATimeWithEachAgentsMemory) {
