@@ -307,7 +307,7 @@ TEST(AgentCommand, RepulsionSumIsTheEquationsInOrder) {
   AgentParams P;
   AgentController ctl{P};
   int near_target = 0, near_late_target = 0;
-  // 7 targets, and 70 (the command's bit set of close targets holds 64).
+  // 7 targets, and 70 (ids past 64, over many pairs of the Seq scan).
   for (const int nt : {7, 70}) {
     const RandomObservations r(scene, ctl, 400, nt, 5);
     for (const Observation& o : r.obs) {

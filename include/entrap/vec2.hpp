@@ -2,7 +2,6 @@
 #pragma once
 
 #include <cmath>
-#include <type_traits>
 
 namespace entrap {
 
@@ -14,18 +13,7 @@ struct Vec2 {
   constexpr Vec2 operator-(Vec2 o) const { return {x - o.x, y - o.y}; }
   constexpr Vec2 operator-() const { return {-x, -y}; }
   constexpr Vec2 operator*(double s) const { return {x * s, y * s}; }
-  // Both quotients in one packed division where the compiler has vector
-  // types (the same correctly rounded results, half the divider's time).
-  constexpr Vec2 operator/(double s) const {
-#if defined(__GNUC__) && defined(__SSE2__)
-    if (!std::is_constant_evaluated()) {
-      using Pair = double __attribute__((vector_size(16)));
-      const Pair q = Pair{x, y} / Pair{s, s};
-      return {q[0], q[1]};
-    }
-#endif
-    return {x / s, y / s};
-  }
+  constexpr Vec2 operator/(double s) const { return {x / s, y / s}; }
   constexpr Vec2& operator+=(Vec2 o) {
     x += o.x;
     y += o.y;

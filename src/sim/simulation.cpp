@@ -79,11 +79,10 @@ void parallel_for(int threads, int n, int agents_per_k, Body&& body) {
   }
 }
 
-// Sorts the slots of `s` by grid cell, and by id within a cell, fills
-// g.cell_start, and writes every slot's NeighbourView to `views` (what the
-// neighbour scan copies, one contiguous record per candidate). Agents seldom change cells, so the counting sort's
+// Sorts the slots of `s` by grid cell, and by id within a cell, and fills
+// g.cell_start. Agents seldom change cells, so the counting sort's
 // permutation is near the identity and the per-cell id sorts are near no-ops.
-void sort_slots(State& s, AgentGrid& g, Reorder& r, std::vector<NeighbourView>& views, int mem, int threads) {
+void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
   const int n = s.agent_count();
   std::fill(g.cell_start.begin(), g.cell_start.end(), 0);
   // The cells in parallel; the counting, the prefix sum and the scatter of
@@ -112,7 +111,6 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, std::vector<NeighbourView>& 
     r.vy[to] = s.vy[k];
     r.target[to] = s.target[k];
     r.id[to] = s.id[k];
-    views[to] = {{s.x[k], s.y[k]}, {s.vx[k], s.vy[k]}, s.id[k], s.target[k]};
     if (!s.heading.empty()) r.heading[to] = s.heading[k];
     for (int j = 0; j < mem; ++j) r.memory[static_cast<size_t>(to) * mem + j] = s.memory[static_cast<size_t>(k) * mem + j];
   });
@@ -162,8 +160,7 @@ void record_packet(const Scene& scene, State& s) {
 // (it never shrinks: no allocation once warm), and returns their number.
 // Three searches: the grid's 3 x 3 cells; every slot of a small swarm (slots
 // in id order); the all-pairs reference of a gridded swarm.
-size_t gather_neighbours(const State& s, const AgentGrid& g, const std::vector<NeighbourView>& views,
-                         std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed, double range2,
+size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed, double range2,
                          std::vector<NeighbourView>& buffer, size_t offset) {
   const int n = s.agent_count();
   const Vec2 p = s.position(k);
@@ -191,9 +188,8 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, const std::vector<N
     // (about a third are; a branch on it would mispredict often).
     for (int r = 0; r < rows; ++r)
       for (int q = ranges[r][0]; q < ranges[r][1]; ++q) {
-        const NeighbourView& c = views[q];
-        const double dx = c.position.x - p.x, dy = c.position.y - p.y;
-        out[m] = c;
+        const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+        out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
         m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
       }
   } else if (!keyed) {
@@ -277,7 +273,6 @@ struct Simulation::Workspace {
   std::vector<std::int32_t> next_age;     // by id: packet ages (sensing model)
   std::vector<TargetView> targets;
   std::vector<double> step_values;  // the controller's prepare_step() output
-  std::vector<NeighbourView> views;       // by slot: the agents as neighbours see them (grid search)
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
   std::vector<std::vector<std::uint64_t>> keys;         // per thread: order keys of the all-pairs reference
   std::vector<std::int64_t> contacts, warnings;        // one counter per thread
@@ -323,7 +318,6 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
     r.id.resize(n);
     r.memory.resize(state_.memory.size());
     r.heading.resize(state_.heading.size());
-    if (options_.search == NeighbourSearch::grid) w.views.resize(n);
   }
 }
 
@@ -354,7 +348,7 @@ void Simulation::step() {
   // and both searches give the same neighbours in the same order.
   const bool use_grid = options_.search == NeighbourSearch::grid && n > small_swarm;
   const bool keyed = n > small_swarm;  // neighbours in (cell, id) order; else id order
-  if (use_grid) sort_slots(s, w.grid, w.reorder, w.views, mem, w.threads);
+  if (use_grid) sort_slots(s, w.grid, w.reorder, mem, w.threads);
   const AgentGrid& g = w.grid;
 
   // The step's per-target reductions: committed agents, and agents within
@@ -420,7 +414,7 @@ void Simulation::step() {
       size_t begin[command_batch + 1];
       for (int k = k0; k < k1; ++k) {
         begin[k - k0] = used;
-        used += gather_neighbours(s, g, w.views, w.keys[tid], k, use_grid, keyed, range2, buffer, used);
+        used += gather_neighbours(s, g, w.keys[tid], k, use_grid, keyed, range2, buffer, used);
       }
       begin[k1 - k0] = used;
       Observation obs[command_batch];
@@ -499,7 +493,8 @@ void Simulation::step() {
   } else {
     // Two passes: the new velocities (a chain of three roots and divisions
     // per agent; a short loop body lets the processor overlap several
-    // agents' chains), then the moves.
+    // agents' chains), written over the wishes they came from, then the
+    // moves.
     parallel_for(w.threads, n, 1, [&](int k, int tid) {
       const Vec2 v = s.velocity(k);
       w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);

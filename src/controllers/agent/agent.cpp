@@ -1,7 +1,6 @@
 #include "entrap/agent.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -263,12 +262,10 @@ inline void seq_pair(const SeqWeights& W, const double* values, int stride, int 
 
 // The Seq decision in the command: Seq (Eqs. 9, 10) for every target, the
 // smallest kept (lowest id on ties). The padding's infinite positions and
-// bases never win. Also sets bit t of `repel` for each of the first 64
-// targets closer than r_trep (the padding is infinitely far).
+// bases never win.
 template <bool Committed, bool Distance>
-SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride, double r_trep2, std::uint64_t& repel) {
+SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride) {
   SeqChoice c;
-  repel = 0;
   const int nt = static_cast<int>(obs.targets.size());
   if (nt == 0) return c;
   const double* values = obs.step_values.data();
@@ -286,8 +283,6 @@ SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride, 
     }
     const int own = obs.target - first;
     if (own >= 0 && own < target_block) c.current_seq = seq[own];
-    for (int j = 0; j < target_block; ++j)
-      if (first + j < 64) repel |= static_cast<std::uint64_t>(r2[j] < r_trep2) << (first + j);
   }
   return c;
 }
@@ -314,7 +309,6 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
   constexpr int chunk = 16;
   Vec2 approach[chunk];
   double reach[chunk], far2[chunk];
-  std::uint64_t repel[chunk];
   int chosen[chunk];
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
@@ -322,12 +316,10 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
     // Eqs. 9, 10: the Seq decisions.
     for (int i = 0; i < count; ++i) {
       const int stride = padded_targets(obs[i].targets.size());
-      std::uint64_t& r = repel[i];
-      const SeqChoice choice =
-          W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], stride, r_trep2, r)
-                                           : scan_targets<true, false>(W, obs[i], stride, r_trep2, r))
-                      : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], stride, r_trep2, r)
-                                           : scan_targets<false, false>(W, obs[i], stride, r_trep2, r));
+      const SeqChoice choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], stride)
+                                                                : scan_targets<true, false>(W, obs[i], stride))
+                                           : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], stride)
+                                                                : scan_targets<false, false>(W, obs[i], stride));
       chosen[i] = choice.decide(P, obs[i].target);
     }
     // Eq. 2: the approaches to the chosen targets.
@@ -339,24 +331,23 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
     }
     // An obstacle acts only within r_wall + braking_distance(|v_i| + v_shill)
     // (|v_i - v_d| cannot exceed that speed): farther ones are skipped exactly.
-    for (int i = 0; i < count; ++i)
+    // far2: a squared reach with a margin, for a rootless first test.
+    for (int i = 0; i < count; ++i) {
       reach[i] = P.wall_form == WallForm::literal
                      ? obstacle_range_
                      : P.obstacle.r_wall + obstacle_curve_.distance(norm(obs[i].velocity) + P.obstacle.v_shill);
-    for (int i = 0; i < count; ++i) far2[i] = reach[i] * reach[i] * (1.0 + 1e-9);
+      far2[i] = reach[i] * reach[i] * (1.0 + 1e-9);
+    }
     // The sums.
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
       const Vec2 p = o.position;
       Vec2 v{};
       for (const NeighbourView& nb : o.neighbours) add_term(v, agent_repulsion(P, p, nb.position, o.id, nb.id));
-      // Eq. 4 for the targets the decision found within r_trep, in id
-      // order (the same squared distances), then for any beyond the 64th.
-      for (std::uint64_t bits = repel[i]; bits != 0; bits &= bits - 1)
-        add_term(v, target_repulsion(P, p, o.targets[std::countr_zero(bits)].position, o.id));
+      // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
-      for (int t = 64; t < static_cast<int>(o.targets.size()); ++t) {
+      for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
         const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
         if (dx * dx + dy * dy < r_trep2) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
       }
