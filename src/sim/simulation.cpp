@@ -27,8 +27,10 @@ struct AgentGrid {
   int nx = 1, ny = 1;
   std::vector<std::int32_t> cell_start;  // nx*ny + 1 slot offsets
   std::vector<std::int32_t> cell_of;     // cell of each (old) slot
-  std::vector<std::int32_t> fill;        // counting-sort cursors
+  std::vector<std::vector<std::int32_t>> fill;  // per thread: counts, then cursors, per cell
   std::vector<std::int32_t> perm;        // new slot -> old slot
+  std::vector<std::uint64_t> key;        // (cell, id) of each new slot
+  bool cells_known = false;              // cell_of holds the current positions' cells
 
   void configure(const Arena& arena, double range, int agents) {
     // Cells no smaller than the range, and not many more cells than agents.
@@ -39,13 +41,15 @@ struct AgentGrid {
     nx = std::max(1, static_cast<int>(std::ceil(arena.width * inv_cell)));
     ny = std::max(1, static_cast<int>(std::ceil(arena.height * inv_cell)));
     cell_start.assign(static_cast<size_t>(nx) * ny + 1, 0);
-    fill.resize(static_cast<size_t>(nx) * ny);
     cell_of.resize(agents);
     perm.resize(agents);
+    key.resize(agents);
+    cells_known = false;
   }
 
   int cx(double px) const { return std::clamp(static_cast<int>(px * inv_cell), 0, nx - 1); }
   int cy(double py) const { return std::clamp(static_cast<int>(py * inv_cell), 0, ny - 1); }
+  int cell(double px, double py) const { return cy(py) * nx + cx(px); }
   // The canonical order of neighbours: by cell (row-major), then by id.
   std::uint64_t order_key(Vec2 p, std::int32_t id) const {
     return (static_cast<std::uint64_t>(cy(p.y) * nx + cx(p.x)) << 32) | static_cast<std::uint32_t>(id);
@@ -79,40 +83,101 @@ void parallel_for(int threads, int n, int agents_per_k, Body&& body) {
   }
 }
 
+// Runs body(thread, threads) on `threads` threads (on the calling thread
+// alone when it is 1); the body may use `#pragma omp barrier`.
+template <class Body>
+void parallel_region(int threads, Body&& body) {
+#ifdef _OPENMP
+  if (threads > 1) {
+#pragma omp parallel num_threads(threads)
+    body(omp_get_thread_num(), omp_get_num_threads());
+    return;
+  }
+#endif
+  body(0, 1);
+}
+
 // Sorts the slots of `s` by grid cell, and by id within a cell, and fills
-// g.cell_start. Agents seldom change cells, so the counting sort's
-// permutation is near the identity and the per-cell id sorts are near no-ops.
+// g.cell_start: a counting sort, in parallel. Each thread counts and
+// scatters its own range of slots (agents seldom change cells, so that is
+// mostly the range it moved last step and moves again in this one); thread
+// t's agents go after those of threads before it within a cell. An
+// insertion sort then puts the ids in order within each cell (the counting
+// sort kept the old order, so only agents that changed cells are out of
+// place). The order is (cell, id) whatever the thread count.
 void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
   const int n = s.agent_count();
-  std::fill(g.cell_start.begin(), g.cell_start.end(), 0);
-  // The cells in parallel; the counting, the prefix sum and the scatter of
-  // the permutation are integer work, done serially.
-  parallel_for(threads, n, 1, [&](int k, int) { g.cell_of[k] = g.cy(s.y[k]) * g.nx + g.cx(s.x[k]); });
-  for (int k = 0; k < n; ++k) ++g.cell_start[g.cell_of[k] + 1];
-  for (size_t c = 1; c < g.cell_start.size(); ++c) g.cell_start[c] += g.cell_start[c - 1];
-  std::copy(g.cell_start.begin(), g.cell_start.end() - 1, g.fill.begin());
-  for (int k = 0; k < n; ++k) g.perm[g.fill[g.cell_of[k]]++] = k;
-  // Ids ascending within each cell (insertion sort: the runs are short and nearly sorted).
-  const size_t cells = g.cell_start.size() - 1;
-  for (size_t c = 0; c < cells; ++c)
-    for (int a = g.cell_start[c] + 1; a < g.cell_start[c + 1]; ++a) {
+  const int cells = static_cast<int>(g.cell_start.size()) - 1;
+  const int team = threads <= 1 || n < 256 * threads ? 1 : threads;
+  if (static_cast<int>(g.fill.size()) < team) g.fill.resize(team);
+  for (int t = 0; t < team; ++t) g.fill[t].resize(cells);
+  std::int64_t partial[64] = {};
+  const bool cells_known = g.cells_known;
+  g.cells_known = false;
+  parallel_region(std::min(team, 64), [&](int t, int tn) {
+    const int lo = static_cast<int>(static_cast<std::int64_t>(n) * t / tn);
+    const int hi = static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / tn);
+    const int c_lo = static_cast<int>(static_cast<std::int64_t>(cells) * t / tn);
+    const int c_hi = static_cast<int>(static_cast<std::int64_t>(cells) * (t + 1) / tn);
+    std::int32_t* count = g.fill[t].data();
+    // The cells (from the last step's moves, else now) and their counts.
+    if (!cells_known)
+      for (int k = lo; k < hi; ++k) g.cell_of[k] = g.cell(s.x[k], s.y[k]);
+    std::fill(count, count + cells, 0);
+    for (int k = lo; k < hi; ++k) ++count[g.cell_of[k]];
+#pragma omp barrier
+    // Offsets: this thread's cells, after the cells before them.
+    std::int64_t sum = 0;
+    for (int c = c_lo; c < c_hi; ++c)
+      for (int u = 0; u < tn; ++u) sum += g.fill[u][c];
+    partial[t] = sum;
+#pragma omp barrier
+    std::int32_t at = 0;
+    for (int u = 0; u < t; ++u) at += static_cast<std::int32_t>(partial[u]);
+    for (int c = c_lo; c < c_hi; ++c) {
+      g.cell_start[c] = at;
+      for (int u = 0; u < tn; ++u) {
+        const std::int32_t m = g.fill[u][c];
+        g.fill[u][c] = at;
+        at += m;
+      }
+    }
+    if (t == tn - 1) g.cell_start[cells] = n;
+#pragma omp barrier
+    // The scatter, with each new slot's (cell, id) key.
+    for (int k = lo; k < hi; ++k) {
+      const int to = count[g.cell_of[k]]++;
+      g.perm[to] = k;
+      g.key[to] = (static_cast<std::uint64_t>(g.cell_of[k]) << 32) | static_cast<std::uint32_t>(s.id[k]);
+    }
+#pragma omp barrier
+    // Ids ascending within each cell of this thread's cells.
+    for (int a = g.cell_start[c_lo] + 1; a < g.cell_start[c_hi]; ++a) {
+      if (g.key[a] >= g.key[a - 1]) continue;
+      const std::uint64_t key = g.key[a];
       const std::int32_t k = g.perm[a];
-      const std::int32_t id = s.id[k];
+      const int first = g.cell_start[key >> 32];
       int b = a;
-      for (; b > g.cell_start[c] && s.id[g.perm[b - 1]] > id; --b) g.perm[b] = g.perm[b - 1];
+      for (; b > first && g.key[b - 1] > key; --b) {
+        g.key[b] = g.key[b - 1];
+        g.perm[b] = g.perm[b - 1];
+      }
+      g.key[b] = key;
       g.perm[b] = k;
     }
-  // Moving the data is the bulk of the work: in parallel, each slot its own.
-  parallel_for(threads, n, 1, [&](int to, int) {
-    const int k = g.perm[to];
-    r.x[to] = s.x[k];
-    r.y[to] = s.y[k];
-    r.vx[to] = s.vx[k];
-    r.vy[to] = s.vy[k];
-    r.target[to] = s.target[k];
-    r.id[to] = s.id[k];
-    if (!s.heading.empty()) r.heading[to] = s.heading[k];
-    for (int j = 0; j < mem; ++j) r.memory[static_cast<size_t>(to) * mem + j] = s.memory[static_cast<size_t>(k) * mem + j];
+#pragma omp barrier
+    // Moving the data: each thread its range of new slots.
+    for (int to = lo; to < hi; ++to) {
+      const int k = g.perm[to];
+      r.x[to] = s.x[k];
+      r.y[to] = s.y[k];
+      r.vx[to] = s.vx[k];
+      r.vy[to] = s.vy[k];
+      r.target[to] = s.target[k];
+      r.id[to] = s.id[k];
+      if (!s.heading.empty()) r.heading[to] = s.heading[k];
+      for (int j = 0; j < mem; ++j) r.memory[static_cast<size_t>(to) * mem + j] = s.memory[static_cast<size_t>(k) * mem + j];
+    }
   });
   s.x.swap(r.x);
   s.y.swap(r.y);
@@ -122,7 +187,8 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
   s.id.swap(r.id);
   s.memory.swap(r.memory);
   if (!s.heading.empty()) s.heading.swap(r.heading);
-  parallel_for(threads, n, 1, [&](int k, int) { s.slot[s.id[k]] = k; });
+  // The slot of each id (serially: the writes land anywhere in the array).
+  for (int to = 0; to < n; ++to) s.slot[static_cast<std::uint32_t>(g.key[to])] = to;
 }
 
 // The sensing model's packet of this step: every pose as the tracker
@@ -332,6 +398,7 @@ void Simulation::set_state(State state) {
       state.sensed.size() != state_.sensed.size() || state.pose_age.size() != state_.pose_age.size())
     throw std::invalid_argument("Simulation::set_state: the state does not fit this scene");
   state_ = std::move(state);
+  work_->grid.cells_known = false;
 }
 
 void Simulation::step() {
@@ -381,9 +448,32 @@ void Simulation::step() {
   const bool sensing = !s.sensed.empty();
   if (sensing) record_packet(scene, s);
 
+  // The limits of phase 2 that need only the agent's own command and
+  // velocity are applied in phase 1, as soon as the command is known.
+  const double v_limit = scene.agent.v_limit;
+  const double a_max = scene.agent.a_max;
+  const bool differential = scene.agent.kind == AgentKind::differential;
+  std::fill(w.contacts.begin(), w.contacts.end(), 0);
+  std::fill(w.warnings.begin(), w.warnings.end(), 0);
+  // The wish, finite (else zero, and counted) and within the speed limit.
+  auto wish = [&](int k, int tid) __attribute__((always_inline)) {
+    Vec2 want = w.desired[k];
+    if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
+      want = {};
+      ++w.warnings[tid];
+    }
+    return clip_norm(want, v_limit);
+  };
+  // Holonomic agents: the new velocity (acceleration, then speed limit),
+  // written over the wish it came from.
+  auto accelerate = [&](int k, int tid) __attribute__((always_inline)) {
+    const Vec2 v = s.velocity(k);
+    w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);
+  };
+
   // Phase 1: commands from the frozen snapshot; each slot writes only its own
-  // entries. Neighbours are summed in increasing id order, so the grid and
-  // the all-pairs scan give the same bits.
+  // entries. Neighbours are summed in the canonical (cell, id) order, so the
+  // grid and the all-pairs scan give the same bits.
   if (sensing) {
     // Each agent uses the packet it holds: `latency` steps old when this
     // step's arrived, one step older than last step's when it was lost.
@@ -402,6 +492,7 @@ void Simulation::step() {
       w.desired[k] = cmd.velocity;
       w.next_target[k] = cmd.target;
       if (!w.seen_heading.empty()) w.seen_heading[k] = pk.heading[self];
+      if (!differential) accelerate(k, tid);
     });
   } else {
     // Agents go to the controller in batches of consecutive slots (fixed,
@@ -432,17 +523,17 @@ void Simulation::step() {
         w.desired[k] = cmd.velocity;
         w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
       }
+      // A short loop of the batch's velocity chains (three roots and
+      // divisions each), which the processor overlaps.
+      if (!differential)
+        for (int k = k0; k < k1; ++k) accelerate(k, tid);
     });
   }
 
-  // Phase 2: limits and motion. Each slot again touches only its own entries.
-  const double v_limit = scene.agent.v_limit;
-  const double a_max = scene.agent.a_max;
-  const bool differential = scene.agent.kind == AgentKind::differential;
+  // Phase 2: motion. Each slot again touches only its own entries.
   const DiffDriveParams& drive = scene.agent.drive;
   const double dt = scene.control_period;
-  std::fill(w.contacts.begin(), w.contacts.end(), 0);
-  std::fill(w.warnings.begin(), w.warnings.end(), 0);
+  const bool track_cells = use_grid;
   // The safety net, then the new pose: a move that ends outside the free
   // space slides to the nearest free boundary point, else the agent holds.
   auto settle = [&](int k, int tid, Vec2 p, Vec2 p_new, Vec2 v_new) __attribute__((always_inline)) {
@@ -462,15 +553,8 @@ void Simulation::step() {
     s.y[k] = p_new.y;
     s.vx[k] = v_new.x;
     s.vy[k] = v_new.y;
-  };
-  // The wish, finite (else zero, and counted) and within the speed limit.
-  auto wish = [&](int k, int tid) __attribute__((always_inline)) {
-    Vec2 want = w.desired[k];
-    if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
-      want = {};
-      ++w.warnings[tid];
-    }
-    return clip_norm(want, v_limit);
+    // The next step's sort starts from these cells.
+    if (track_cells) w.grid.cell_of[k] = w.grid.cell(p_new.x, p_new.y);
   };
   if (differential) {
     parallel_for(w.threads, n, 1, [&](int k, int tid) {
@@ -491,19 +575,13 @@ void Simulation::step() {
       settle(k, tid, p, next.position, next.position - p);
     });
   } else {
-    // Two passes: the new velocities (a chain of three roots and divisions
-    // per agent; a short loop body lets the processor overlap several
-    // agents' chains), written over the wishes they came from, then the
-    // moves.
-    parallel_for(w.threads, n, 1, [&](int k, int tid) {
-      const Vec2 v = s.velocity(k);
-      w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);
-    });
+    // The velocities came from phase 1: the moves.
     parallel_for(w.threads, n, 1, [&](int k, int tid) {
       const Vec2 p = s.position(k);
       settle(k, tid, p, p + w.desired[k], w.desired[k]);
     });
   }
+  w.grid.cells_known = track_cells;
   for (int t = 0; t < w.threads; ++t) {
     s.contacts += w.contacts[t];
     s.numeric_warnings += w.warnings[t];
