@@ -154,6 +154,7 @@ class AgentController final : public Controller {
   double obstacle_range() const override { return obstacle_range_; }
 
  private:
+  void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;
   SeqWeights weights_;
   BrakingCurve approach_curve_, wall_curve_, obstacle_curve_;

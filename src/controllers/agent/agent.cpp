@@ -301,8 +301,12 @@ Command AgentController::command(const Observation& obs, std::span<double> next_
 // summed in the order of the paper's equations: neighbours (Eq. 5), targets'
 // repulsion (Eq. 4), approach (Eq. 2), walls and obstacles (Eq. 6); then
 // clipped (Eq. 8). Flattened: the per-term functions are inlined.
-[[gnu::flatten]] void AgentController::commands(std::span<const Observation> batch, std::span<double>,
-                                                std::span<Command> out) const {
+void AgentController::commands(std::span<const Observation> batch, std::span<double>, std::span<Command> out) const {
+  batch_commands(batch, out);
+}
+
+[[gnu::flatten, gnu::target_clones("arch=x86-64-v3", "default")]] void AgentController::batch_commands(std::span<const Observation> batch,
+                                                                                             std::span<Command> out) const {
   const AgentParams& P = params_;
   const SeqWeights& W = weights_;
   const double r_trep2 = P.r_trep * P.r_trep;
