@@ -18,12 +18,16 @@ constexpr int small_swarm = 64;
 // Agents whose commands are asked of the controller at once.
 constexpr int command_batch = 16;
 
-// A uniform grid over the arena. Every step the state's slots are re-sorted
+// A uniform grid over the arena (cells one range high, half a range wide; the
+// neighbour search scans three rows, each over the cells within one range of
+// the agent in x). Every step the state's slots are re-sorted
 // by cell (a stable counting sort), so a cell's agents occupy consecutive
 // slots; since agents move little between steps, the permutation is close to
 // the identity and the sort itself stays cache friendly.
 struct AgentGrid {
-  double inv_cell = 1.0;
+  static constexpr int column_split = 2;  // cells per range in x
+  double inv_w = 1.0, inv_h = 1.0;  // 1 / cell width, 1 / cell height
+  double range = 0.0;               // the neighbour range the cells are made for
   int nx = 1, ny = 1;
   std::vector<std::int32_t> cell_start;  // nx*ny + 1 slot offsets
   std::vector<std::int32_t> cell_of;     // cell of each (old) slot
@@ -32,14 +36,21 @@ struct AgentGrid {
   std::vector<std::uint64_t> key;        // (cell, id) of each new slot
   bool cells_known = false;              // cell_of holds the current positions' cells
 
-  void configure(const Arena& arena, double range, int agents) {
-    // Cells no smaller than the range, and not many more cells than agents.
-    double cell = std::max(range, 1e-6);
-    const double max_cells = 2.0 * agents + 16.0;
-    if (arena.width * arena.height / (cell * cell) > max_cells) cell = std::sqrt(arena.width * arena.height / max_cells);
-    inv_cell = 1.0 / cell;
-    nx = std::max(1, static_cast<int>(std::ceil(arena.width * inv_cell)));
-    ny = std::max(1, static_cast<int>(std::ceil(arena.height * inv_cell)));
+  void configure(const Arena& arena, double reach, int agents) {
+    // Cells as high as the range and half as wide (a row's scan then spans
+    // 2.5 ranges, not 3), and not many more cells than agents.
+    range = reach;
+    double h = std::max(reach, 1e-6), w = h / column_split;
+    const double max_cells = 2.0 * column_split * agents + 16.0;
+    if (arena.width * arena.height / (w * h) > max_cells) {
+      const double grow = std::sqrt(arena.width * arena.height / (w * h) / max_cells);
+      w *= grow;
+      h *= grow;
+    }
+    inv_w = 1.0 / w;
+    inv_h = 1.0 / h;
+    nx = std::max(1, static_cast<int>(std::ceil(arena.width * inv_w)));
+    ny = std::max(1, static_cast<int>(std::ceil(arena.height * inv_h)));
     cell_start.assign(static_cast<size_t>(nx) * ny + 1, 0);
     cell_of.resize(agents);
     perm.resize(agents);
@@ -47,8 +58,8 @@ struct AgentGrid {
     cells_known = false;
   }
 
-  int cx(double px) const { return std::clamp(static_cast<int>(px * inv_cell), 0, nx - 1); }
-  int cy(double py) const { return std::clamp(static_cast<int>(py * inv_cell), 0, ny - 1); }
+  int cx(double px) const { return std::clamp(static_cast<int>(px * inv_w), 0, nx - 1); }
+  int cy(double py) const { return std::clamp(static_cast<int>(py * inv_h), 0, ny - 1); }
   int cell(double px, double py) const { return cy(py) * nx + cx(px); }
   // The canonical order of neighbours: by cell (row-major), then by id.
   std::uint64_t order_key(Vec2 p, std::int32_t id) const {
@@ -224,18 +235,20 @@ void record_packet(const Scene& scene, State& s) {
 // Writes agent k's neighbours (the agents closer than `range2`'s root, in
 // the canonical order) to buffer[offset...], growing the buffer as needed
 // (it never shrinks: no allocation once warm), and returns their number.
-// Three searches: the grid's 3 x 3 cells; every slot of a small swarm (slots
+// Three searches: the grid's three rows of cells; every slot of a small swarm (slots
 // in id order); the all-pairs reference of a gridded swarm.
 size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed, double range2,
                          std::vector<NeighbourView>& buffer, size_t offset) {
   const int n = s.agent_count();
   const Vec2 p = s.position(k);
-  // The slot ranges to scan: three rows of three cells, or everything.
+  // The slot ranges to scan: three rows of the cells within a range in x, or everything.
   int ranges[3][2] = {{0, n}, {0, 0}, {0, 0}};
   int rows = 1;
   if (use_grid) {
-    const int cx = g.cx(p.x), cy = g.cy(p.y);
-    const int x0 = std::max(0, cx - 1), x1 = std::min(g.nx - 1, cx + 1);
+    const int cy = g.cy(p.y);
+    // Every agent within the range is within the range in x (the squared
+    // test cannot pass otherwise), and cx is monotonic.
+    const int x0 = g.cx(p.x - g.range), x1 = g.cx(p.x + g.range);
     rows = 0;
     for (int yy = std::max(0, cy - 1); yy <= std::min(g.ny - 1, cy + 1); ++yy, ++rows) {
       ranges[rows][0] = g.cell_start[yy * g.nx + x0];
