@@ -7,6 +7,9 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace entrap {
 
@@ -72,6 +75,18 @@ struct Reorder {
   std::vector<double> x, y, vx, vy, memory, heading;
   std::vector<std::int32_t> target, id;
 };
+
+#if defined(__SSE2__)
+// clip_norm of two vectors at once, their x in one register and their y in
+// another: the same correctly rounded operations lane by lane.
+inline void clip_norm_pair(__m128d& x, __m128d& y, __m128d limit) {
+  const __m128d n = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y)));
+  const __m128d over = _mm_cmpgt_pd(n, limit);
+  const __m128d f = _mm_div_pd(limit, n);
+  x = _mm_or_pd(_mm_and_pd(over, _mm_mul_pd(x, f)), _mm_andnot_pd(over, x));
+  y = _mm_or_pd(_mm_and_pd(over, _mm_mul_pd(y, f)), _mm_andnot_pd(over, y));
+}
+#endif
 
 // Runs body(k, thread) for k in [0, n), each k standing for `agents_per_k`
 // agents: on the calling thread when threads is 1 or the swarm is small
@@ -538,8 +553,36 @@ void Simulation::step() {
       }
       // A short loop of the batch's velocity chains (three roots and
       // divisions each), which the processor overlaps.
-      if (!differential)
-        for (int k = k0; k < k1; ++k) accelerate(k, tid);
+      if (!differential) {
+        int k = k0;
+#if defined(__SSE2__)
+        // Two agents per register: the velocity chain's roots and divisions
+        // are what the processor is short of.
+        const __m128d vl = _mm_set1_pd(v_limit), am = _mm_set1_pd(a_max);
+        for (; k + 1 < k1; k += 2) {
+          Vec2 want0 = w.desired[k], want1 = w.desired[k + 1];
+          if (!std::isfinite(want0.x) || !std::isfinite(want0.y)) {
+            want0 = {};
+            ++w.warnings[tid];
+          }
+          if (!std::isfinite(want1.x) || !std::isfinite(want1.y)) {
+            want1 = {};
+            ++w.warnings[tid];
+          }
+          __m128d x = _mm_set_pd(want1.x, want0.x), y = _mm_set_pd(want1.y, want0.y);
+          clip_norm_pair(x, y, vl);
+          const __m128d vx = _mm_loadu_pd(s.vx.data() + k), vy = _mm_loadu_pd(s.vy.data() + k);
+          __m128d dx = _mm_sub_pd(x, vx), dy = _mm_sub_pd(y, vy);
+          clip_norm_pair(dx, dy, am);
+          x = _mm_add_pd(vx, dx);
+          y = _mm_add_pd(vy, dy);
+          clip_norm_pair(x, y, vl);
+          _mm_storeu_pd(&w.desired[k].x, _mm_unpacklo_pd(x, y));
+          _mm_storeu_pd(&w.desired[k + 1].x, _mm_unpackhi_pd(x, y));
+        }
+#endif
+        for (; k < k1; ++k) accelerate(k, tid);
+      }
     });
   }
 
