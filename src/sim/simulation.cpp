@@ -7,9 +7,7 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include "entrap/lanes.hpp"
 
 namespace entrap {
 
@@ -75,18 +73,6 @@ struct Reorder {
   std::vector<double> x, y, vx, vy, memory, heading;
   std::vector<std::int32_t> target, id;
 };
-
-#if defined(__SSE2__)
-// clip_norm of two vectors at once, their x in one register and their y in
-// another: the same correctly rounded operations lane by lane.
-inline void clip_norm_pair(__m128d& x, __m128d& y, __m128d limit) {
-  const __m128d n = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y)));
-  const __m128d over = _mm_cmpgt_pd(n, limit);
-  const __m128d f = _mm_div_pd(limit, n);
-  x = _mm_or_pd(_mm_and_pd(over, _mm_mul_pd(x, f)), _mm_andnot_pd(over, x));
-  y = _mm_or_pd(_mm_and_pd(over, _mm_mul_pd(y, f)), _mm_andnot_pd(over, y));
-}
-#endif
 
 // Runs body(k, thread) for k in [0, n), each k standing for `agents_per_k`
 // agents: on the calling thread when threads is 1 or the swarm is small
@@ -570,15 +556,15 @@ void Simulation::step() {
             ++w.warnings[tid];
           }
           __m128d x = _mm_set_pd(want1.x, want0.x), y = _mm_set_pd(want1.y, want0.y);
-          clip_norm_pair(x, y, vl);
+          lanes::clip_norm(x, y, vl);
           const __m128d vx = _mm_loadu_pd(s.vx.data() + k), vy = _mm_loadu_pd(s.vy.data() + k);
           __m128d dx = _mm_sub_pd(x, vx), dy = _mm_sub_pd(y, vy);
-          clip_norm_pair(dx, dy, am);
+          lanes::clip_norm(dx, dy, am);
           x = _mm_add_pd(vx, dx);
           y = _mm_add_pd(vy, dy);
-          clip_norm_pair(x, y, vl);
-          _mm_storeu_pd(&w.desired[k].x, _mm_unpacklo_pd(x, y));
-          _mm_storeu_pd(&w.desired[k + 1].x, _mm_unpackhi_pd(x, y));
+          lanes::clip_norm(x, y, vl);
+          _mm_storeu_pd(&w.desired[k].x, lanes::first_of(x, y));
+          _mm_storeu_pd(&w.desired[k + 1].x, lanes::second_of(x, y));
         }
 #endif
         for (; k < k1; ++k) accelerate(k, tid);

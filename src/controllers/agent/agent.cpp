@@ -8,6 +8,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "entrap/lanes.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
 
@@ -369,8 +370,20 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
       out[first + i].velocity = v;
       out[first + i].target = chosen[i];
     }
-    // Eq. 8: clip the speed, keep the direction.
-    for (int i = 0; i < count; ++i) out[first + i].velocity = clip_norm(out[first + i].velocity, P.v_limit);
+    // Eq. 8: clip the speed, keep the direction (two agents per register
+    // where there are lanes).
+    int i = 0;
+#if defined(__SSE2__)
+    const __m128d limit = _mm_set1_pd(P.v_limit);
+    for (; i + 1 < count; i += 2) {
+      __m128d x, y;
+      lanes::split(_mm_loadu_pd(&out[first + i].velocity.x), _mm_loadu_pd(&out[first + i + 1].velocity.x), x, y);
+      lanes::clip_norm(x, y, limit);
+      _mm_storeu_pd(&out[first + i].velocity.x, lanes::first_of(x, y));
+      _mm_storeu_pd(&out[first + i + 1].velocity.x, lanes::second_of(x, y));
+    }
+#endif
+    for (; i < count; ++i) out[first + i].velocity = clip_norm(out[first + i].velocity, P.v_limit);
   }
 }
 
