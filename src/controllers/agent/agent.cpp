@@ -327,8 +327,33 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
                                                                 : scan_targets<false, false>(W, obs[i], stride));
       chosen[i] = choice.decide(P, obs[i].target);
     }
-    // Eq. 2: the approaches to the chosen targets.
-    for (int i = 0; i < count; ++i) {
+    // Eq. 2: the approaches to the chosen targets; two agents per register
+    // where there are lanes (both with a target, neither on it).
+    int i0 = 0;
+#if defined(__SSE2__)
+    for (; i0 + 1 < count; i0 += 2) {
+      if (chosen[i0] < 0 || chosen[i0 + 1] < 0) break;
+      const Vec2 t0 = obs[i0].targets[chosen[i0]].position, t1 = obs[i0 + 1].targets[chosen[i0 + 1]].position;
+      const __m128d dx = _mm_sub_pd(_mm_set_pd(t1.x, t0.x), _mm_set_pd(obs[i0 + 1].position.x, obs[i0].position.x));
+      const __m128d dy = _mm_sub_pd(_mm_set_pd(t1.y, t0.y), _mm_set_pd(obs[i0 + 1].position.y, obs[i0].position.y));
+      const __m128d r = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)));
+      if (_mm_movemask_pd(_mm_cmpgt_pd(r, _mm_setzero_pd())) != 3) break;
+      // The braking curve D(r - R_entrap) of Eq. 1, both of its parts.
+      const BrakingCurve& D = approach_curve_;
+      const __m128d zero = _mm_setzero_pd();
+      const __m128d e = _mm_sub_pd(r, _mm_set1_pd(P.R_entrap));
+      const __m128d linear = _mm_mul_pd(e, _mm_set1_pd(D.p));
+      const __m128d root = _mm_sqrt_pd(_mm_sub_pd(_mm_mul_pd(_mm_set1_pd(2.0 * D.a), e), _mm_set1_pd(D.offset)));
+      const __m128d curve = lanes::select(_mm_cmple_pd(e, zero), zero,
+                                          lanes::select(_mm_cmple_pd(linear, _mm_set1_pd(D.knee)), linear, root));
+      const __m128d speed = _mm_add_pd(_mm_set1_pd(P.v_f), _mm_mul_pd(_mm_set1_pd(P.C_t), curve));
+      __m128d x = _mm_mul_pd(_mm_div_pd(dx, r), speed), y = _mm_mul_pd(_mm_div_pd(dy, r), speed);
+      if (P.clip_approach) lanes::clip_norm(x, y, _mm_set1_pd(P.v_limit));
+      _mm_storeu_pd(&approach[i0].x, lanes::first_of(x, y));
+      _mm_storeu_pd(&approach[i0 + 1].x, lanes::second_of(x, y));
+    }
+#endif
+    for (int i = i0; i < count; ++i) {
       approach[i] = {};
       if (chosen[i] < 0) continue;
       approach[i] = approach_with(P, approach_curve_, obs[i].position, obs[i].targets[chosen[i]].position, obs[i].id);
