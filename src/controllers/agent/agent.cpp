@@ -373,7 +373,30 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
       const Observation& o = obs[i];
       const Vec2 p = o.position;
       Vec2 v{};
-      for (const NeighbourView& nb : o.neighbours) add_term(v, agent_repulsion(P, p, nb.position, o.id, nb.id));
+      // Eq. 5, two neighbours per register where there are lanes (neither
+      // on the agent's own point), added one after the other.
+      size_t j = 0;
+      const size_t nn = o.neighbours.size();
+#if defined(__SSE2__)
+      const __m128d px = _mm_set1_pd(p.x), py = _mm_set1_pd(p.y), r_arep = _mm_set1_pd(P.r_arep);
+      for (; j + 1 < nn; j += 2) {
+        __m128d qx, qy;
+        lanes::split(_mm_loadu_pd(&o.neighbours[j].position.x), _mm_loadu_pd(&o.neighbours[j + 1].position.x), qx, qy);
+        const __m128d dx = _mm_sub_pd(px, qx), dy = _mm_sub_pd(py, qy);
+        const __m128d r = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)));
+        if (_mm_movemask_pd(_mm_cmpgt_pd(r, _mm_setzero_pd())) != 3) break;
+        const __m128d near = _mm_cmplt_pd(r, r_arep);
+        const __m128d f = _mm_mul_pd(_mm_set1_pd(P.p_arep), _mm_sub_pd(r_arep, r));
+        const __m128d x = _mm_and_pd(near, _mm_mul_pd(_mm_div_pd(dx, r), f));
+        const __m128d y = _mm_and_pd(near, _mm_mul_pd(_mm_div_pd(dy, r), f));
+        double tx[2], ty[2];
+        _mm_storeu_pd(tx, x);
+        _mm_storeu_pd(ty, y);
+        add_term(v, {tx[0], ty[0]});
+        add_term(v, {tx[1], ty[1]});
+      }
+#endif
+      for (; j < nn; ++j) add_term(v, agent_repulsion(P, p, o.neighbours[j].position, o.id, o.neighbours[j].id));
       // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
