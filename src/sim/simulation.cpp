@@ -1,6 +1,7 @@
 #include "entrap/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -74,12 +75,56 @@ struct Reorder {
   std::vector<std::int32_t> target, id;
 };
 
+// How the slots are split between the threads: one run of consecutive
+// slots each (whole batches of commands), in shares that follow how fast each
+// thread went in the last steps' phase 1, since the cores of a shared machine
+// need not be equally fast. Only the speed depends on the split: every slot
+// writes its own entries, whichever thread computes them.
+struct Balance {
+  std::vector<double> share;    // per thread; they sum to 1
+  std::vector<double> seconds;  // per thread: its last phase 1, s
+
+  void configure(int threads) {
+    share.assign(threads, 1.0 / threads);
+    seconds.assign(threads, 0.0);
+  }
+  // The first of thread t's items out of n, items coming in groups of
+  // `align` (t = threads gives n).
+  int bound(int t, int n, int align) const {
+    if (t <= 0) return 0;
+    if (t >= static_cast<int>(share.size())) return n;
+    double cumulative = 0.0;
+    for (int u = 0; u < t; ++u) cumulative += share[u];
+    const int groups = (n + align - 1) / align;
+    return std::min(n, align * static_cast<int>(groups * cumulative));
+  }
+  // New shares from the last phase 1's times: in proportion to each
+  // thread's speed, halfway from the old ones (timing noise evens out).
+  void adapt() {
+    const int threads = static_cast<int>(share.size());
+    double total = 0.0;
+    std::vector<double> speed(threads);
+    for (int t = 0; t < threads; ++t) {
+      if (!(seconds[t] > 0.0)) return;
+      speed[t] = share[t] / seconds[t];
+      total += speed[t];
+    }
+    double sum = 0.0;
+    for (int t = 0; t < threads; ++t) {
+      share[t] = std::clamp(0.5 * share[t] + 0.5 * speed[t] / total, 0.2 / threads, 1.0);
+      sum += share[t];
+    }
+    for (double& v : share) v /= sum;
+  }
+};
+
 // Runs body(k, thread) for k in [0, n), each k standing for `agents_per_k`
 // agents: on the calling thread when threads is 1 or the swarm is small
 // (under 256 agents per thread a parallel region costs more than it saves),
-// else on `threads` threads.
+// else on `threads` threads, each over its run of the balance (slots in
+// groups of `align`). With `timed`, each thread's time goes to the balance.
 template <class Body>
-void parallel_for(int threads, int n, int agents_per_k, Body&& body) {
+void parallel_for(int threads, int n, int agents_per_k, Balance& balance, int align, Body&& body, bool timed = false) {
   if (threads <= 1 || static_cast<std::int64_t>(n) * agents_per_k < 256 * threads) {
     for (int k = 0; k < n; ++k) body(k, 0);
     return;
@@ -90,8 +135,10 @@ void parallel_for(int threads, int n, int agents_per_k, Body&& body) {
 #ifdef _OPENMP
     tid = omp_get_thread_num();
 #endif
-#pragma omp for schedule(static)
-    for (int k = 0; k < n; ++k) body(k, tid);
+    const auto start = std::chrono::steady_clock::now();
+    const int from = balance.bound(tid, n, align), to = balance.bound(tid + 1, n, align);
+    for (int k = from; k < to; ++k) body(k, tid);
+    if (timed) balance.seconds[tid] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 }
 
@@ -117,7 +164,7 @@ void parallel_region(int threads, Body&& body) {
 // insertion sort then puts the ids in order within each cell (the counting
 // sort kept the old order, so only agents that changed cells are out of
 // place). The order is (cell, id) whatever the thread count.
-void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
+void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const Balance& balance, int align) {
   const int n = s.agent_count();
   const int cells = static_cast<int>(g.cell_start.size()) - 1;
   const int team = threads <= 1 || n < 256 * threads ? 1 : threads;
@@ -127,10 +174,13 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
   const bool cells_known = g.cells_known;
   g.cells_known = false;
   parallel_region(std::min(team, 64), [&](int t, int tn) {
-    const int lo = static_cast<int>(static_cast<std::int64_t>(n) * t / tn);
-    const int hi = static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / tn);
-    const int c_lo = static_cast<int>(static_cast<std::int64_t>(cells) * t / tn);
-    const int c_hi = static_cast<int>(static_cast<std::int64_t>(cells) * (t + 1) / tn);
+    // The balance's runs of slots (equal runs if the team is not the one
+    // the balance is for).
+    const bool balanced = tn == static_cast<int>(balance.share.size());
+    auto slot_bound = [&](int u) {
+      return balanced ? balance.bound(u, n, align) : static_cast<int>(static_cast<std::int64_t>(n) * u / tn);
+    };
+    const int lo = slot_bound(t), hi = slot_bound(t + 1);
     std::int32_t* count = g.fill[t].data();
     // The cells (from the last step's moves, else now) and their counts.
     if (!cells_known)
@@ -138,6 +188,16 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads) {
     std::fill(count, count + cells, 0);
     for (int k = lo; k < hi; ++k) ++count[g.cell_of[k]];
 #pragma omp barrier
+    // Each thread's cells: from the cell of its first slot (so mostly those
+    // of its own agents), kept in increasing order.
+    int c_lo = 0, c_hi = cells;
+    for (int u = 1, c = 0; u <= tn; ++u) {
+      const int b = slot_bound(u);
+      const int next = u == tn ? cells : std::max(c, b < n ? g.cell_of[b] : cells);
+      if (u == t) c_lo = next;
+      if (u == t + 1) c_hi = next;
+      c = next;
+    }
     // Offsets: this thread's cells, after the cells before them.
     std::int64_t sum = 0;
     for (int c = c_lo; c < c_hi; ++c)
@@ -358,6 +418,7 @@ struct Simulation::Workspace {
   std::vector<std::int64_t> contacts, warnings;        // one counter per thread
   AgentGrid grid;
   Reorder reorder;
+  Balance balance;
   int threads = 1;
 };
 
@@ -376,6 +437,7 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   const int n = state_.agent_count();
   Workspace& w = *work_;
   w.threads = resolve_threads(options_.threads);
+  w.balance.configure(w.threads);
   w.desired.resize(n);
   w.next_target.resize(n);
   w.next_memory.resize(state_.memory.size());
@@ -429,7 +491,7 @@ void Simulation::step() {
   // and both searches give the same neighbours in the same order.
   const bool use_grid = options_.search == NeighbourSearch::grid && n > small_swarm;
   const bool keyed = n > small_swarm;  // neighbours in (cell, id) order; else id order
-  if (use_grid) sort_slots(s, w.grid, w.reorder, mem, w.threads);
+  if (use_grid) sort_slots(s, w.grid, w.reorder, mem, w.threads, w.balance, command_batch);
   const AgentGrid& g = w.grid;
 
   // The step's per-target reductions: committed agents, and agents within
@@ -493,7 +555,7 @@ void Simulation::step() {
     // step's arrived, one step older than last step's when it was lost.
     const SensingModel& sm = scene.sensing;
     const int ring = static_cast<int>(s.sensed.size());
-    parallel_for(w.threads, n, 1, [&](int k, int tid) {
+    parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
       const int self = s.id[k];
       const bool received = !(sm.loss > 0.0) || event_rng(s.seed, stream_packet_loss, self, s.step).uniform() >= sm.loss;
       const int age = received ? sm.latency : std::min(s.pose_age[self] + 1, ring - 1);
@@ -512,7 +574,7 @@ void Simulation::step() {
     // Agents go to the controller in batches of consecutive slots (fixed,
     // whatever the thread count), so that it can overlap their work.
     const int batches = (n + command_batch - 1) / command_batch;
-    parallel_for(w.threads, batches, command_batch, [&](int bi, int tid) {
+    parallel_for(w.threads, batches, command_batch, w.balance, 1, [&](int bi, int tid) {
       const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
       std::vector<NeighbourView>& buffer = w.neighbours[tid];
       size_t used = 0;
@@ -569,7 +631,8 @@ void Simulation::step() {
 #endif
         for (; k < k1; ++k) accelerate(k, tid);
       }
-    });
+    }, true);
+    w.balance.adapt();
   }
 
   // Phase 2: motion. Each slot again touches only its own entries.
@@ -599,7 +662,7 @@ void Simulation::step() {
     if (track_cells) w.grid.cell_of[k] = w.grid.cell(p_new.x, p_new.y);
   };
   if (differential) {
-    parallel_for(w.threads, n, 1, [&](int k, int tid) {
+    parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
       const Vec2 want = wish(k, tid);
       const Vec2 p = s.position(k);
       // Wheels from the heading the robot knows (measured, with sensing);
@@ -618,7 +681,7 @@ void Simulation::step() {
     });
   } else {
     // The velocities came from phase 1: the moves.
-    parallel_for(w.threads, n, 1, [&](int k, int tid) {
+    parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
       const Vec2 p = s.position(k);
       settle(k, tid, p, p + w.desired[k], w.desired[k]);
     });
