@@ -171,6 +171,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
   if (static_cast<int>(g.fill.size()) < team) g.fill.resize(team);
   for (int t = 0; t < team; ++t) g.fill[t].resize(cells);
   std::int64_t partial[64] = {};
+  int first_cell[64], last_cell[64];  // per thread: the cells its agents are in
   const bool cells_known = g.cells_known;
   g.cells_known = false;
   parallel_region(std::min(team, 64), [&](int t, int tn) {
@@ -185,7 +186,16 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
     // The cells (from the last step's moves, else now) and their counts.
     if (!cells_known)
       for (int k = lo; k < hi; ++k) g.cell_of[k] = g.cell(s.x[k], s.y[k]);
-    std::fill(count, count + cells, 0);
+    // Only the thread's own span of cells is counted in (and later read):
+    // the other threads' counts stay in their own caches.
+    int c_min = tn == 1 ? 0 : cells, c_max = tn == 1 ? cells - 1 : -1;
+    for (int k = tn == 1 ? hi : lo; k < hi; ++k) {
+      c_min = std::min(c_min, g.cell_of[k]);
+      c_max = std::max(c_max, g.cell_of[k]);
+    }
+    first_cell[t] = c_min;
+    last_cell[t] = c_max;
+    if (c_min <= c_max) std::fill(count + c_min, count + c_max + 1, 0);
     for (int k = lo; k < hi; ++k) ++count[g.cell_of[k]];
 #pragma omp barrier
     // Each thread's cells: from the cell of its first slot (so mostly those
@@ -200,8 +210,8 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
     }
     // Offsets: this thread's cells, after the cells before them.
     std::int64_t sum = 0;
-    for (int c = c_lo; c < c_hi; ++c)
-      for (int u = 0; u < tn; ++u) sum += g.fill[u][c];
+    for (int u = 0; u < tn; ++u)
+      for (int c = std::max(c_lo, first_cell[u]); c < std::min(c_hi, last_cell[u] + 1); ++c) sum += g.fill[u][c];
     partial[t] = sum;
 #pragma omp barrier
     std::int32_t at = 0;
@@ -209,6 +219,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
     for (int c = c_lo; c < c_hi; ++c) {
       g.cell_start[c] = at;
       for (int u = 0; u < tn; ++u) {
+        if (c < first_cell[u] || c > last_cell[u]) continue;
         const std::int32_t m = g.fill[u][c];
         g.fill[u][c] = at;
         at += m;
