@@ -2,7 +2,8 @@
 //
 //   build/bench/entrap_bench [--reps N] [--csv FILE] [--markdown FILE] [--only REGEX] [benchmark flags]
 //
-// Times steps of each scene from its placed state (median over N repetitions, Google Benchmark)
+// Times steps of each scene from its placed state (median over N repetitions, Google Benchmark,
+// the repetitions of all benchmarks interleaved in random order)
 // with 1 and 2 threads, and with the all-pairs reference where it is
 // affordable; times the paper's whole 1000-step run with and without the
 // trace; measures each scene's peak memory in a child process; then writes
@@ -148,6 +149,12 @@ int main(int argc, char** argv) {
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else args.push_back(argv[i]);
   }
+  // The repetitions of all benchmarks in random order, so that a ratio of
+  // two (the grid against the reference, 2 threads against 1) compares
+  // medians taken over the same stretch of a shared machine's varying speed.
+  static char interleave[] = "--benchmark_enable_random_interleaving=true";
+  if (std::none_of(args.begin(), args.end(), [](const char* a) { return std::strstr(a, "random_interleaving") != nullptr; }))
+    args.push_back(interleave);
   const std::regex only_re(only);
 
   // Step benchmarks: every scene at 1 and 2 threads, plus the reference.
