@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <new>
 #include <stdexcept>
 
 #ifdef _OPENMP
@@ -595,9 +596,14 @@ void Simulation::step() {
         used += gather_neighbours(s, g, w.keys[tid], k, use_grid, keyed, range2, buffer, used);
       }
       begin[k1 - k0] = used;
-      Observation obs[command_batch];
+      // Built in place (no default values written first).
+      union Batch {
+        Observation obs[command_batch];
+        Batch() {}
+      } batch;
+      Observation* obs = batch.obs;
       for (int k = k0; k < k1; ++k)
-        obs[k - k0] = {s.id[k], s.position(k), s.velocity(k), s.target[k],
+        new (obs + (k - k0)) Observation{s.id[k], s.position(k), s.velocity(k), s.target[k],
                        std::span<const NeighbourView>(buffer.data() + begin[k - k0], begin[k - k0 + 1] - begin[k - k0]),
                        w.targets, &scene, std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
                        w.step_values};
