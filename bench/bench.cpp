@@ -9,9 +9,11 @@
 // trace; measures each scene's peak memory in a child process; then writes
 // one CSV row per measurement with the derived ratios.
 #include <benchmark/benchmark.h>
+#include <sched.h>
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -60,7 +62,66 @@ Prepared& prepared_of(const std::string& name, int threads, NeighbourSearch sear
 
 constexpr int steps_per_iteration = 10;
 
+std::string fmt(double v, int digits = 4);
+
+// Single-thread benchmarks all run on one core, the fastest at start-up:
+// the cores of a shared machine can differ in speed by a quarter, and a
+// ratio (grid against reference, 2 threads against 1) should not depend on
+// where the scheduler put each side.
+cpu_set_t all_cores;
+int single_core = -1;
+
+void run_on(int core) {
+  if (core < 0) {
+    sched_setaffinity(0, sizeof all_cores, &all_cores);
+    return;
+  }
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(core, &one);
+  sched_setaffinity(0, sizeof one, &one);
+}
+
+// Seconds of 20 steps of `sim` (one thread) on `core`, from `start`.
+double core_seconds(int core, Simulation& sim, const State& start) {
+  run_on(core);
+  sim.set_state(start);
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.run(20);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Picks single_core (fastest of three rounds over the allowed cores) and
+// prints what it measured. The worker threads of a 2-thread run are made
+// first, so that they do not inherit a single core.
+void choose_single_core(const std::string& warm_scene) {
+  sched_getaffinity(0, sizeof all_cores, &all_cores);
+  {
+    Simulation warm(make_bench_scene(warm_scene).scene, 1, SimulationOptions{2, NeighbourSearch::grid});
+    warm.step();
+  }
+  std::vector<int> cores;
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &all_cores)) cores.push_back(c);
+  Simulation sim(make_bench_scene(warm_scene).scene, 1, SimulationOptions{1, NeighbourSearch::grid});
+  sim.run(3);
+  const State start = sim.state();
+  std::vector<double> best(cores.size(), 1e300);
+  for (int round = 0; round < 5; ++round)
+    for (size_t i = 0; i < cores.size(); ++i) best[i] = std::min(best[i], core_seconds(cores[i], sim, start));
+  run_on(-1);
+  size_t fastest = 0;
+  std::cerr << "core speeds (ms for 20 steps of " << warm_scene << ", one thread):";
+  for (size_t i = 0; i < cores.size(); ++i) {
+    std::cerr << " cpu" << cores[i] << " " << fmt(1e3 * best[i], 3);
+    if (best[i] < best[fastest]) fastest = i;
+  }
+  single_core = cores[fastest];
+  std::cerr << "; single-thread benchmarks on cpu" << single_core << '\n';
+}
+
 void bm_step(benchmark::State& st, std::string name, int threads, NeighbourSearch search) {
+  run_on(threads == 1 ? single_core : -1);
   Prepared& p = prepared_of(name, threads, search);
   for (auto _ : st) {
     st.PauseTiming();
@@ -73,6 +134,7 @@ void bm_step(benchmark::State& st, std::string name, int threads, NeighbourSearc
 }
 
 void bm_paper_run(benchmark::State& st, bool trace) {
+  run_on(single_core);
   const auto scene = scene_of("paper").scene;
   const auto path = std::filesystem::temp_directory_path() / "entrap_bench_trace.csv";
   for (auto _ : st) {
@@ -127,7 +189,7 @@ int memory_child(const std::string& name) {
   return 0;
 }
 
-std::string fmt(double v, int digits = 4) {
+std::string fmt(double v, int digits) {
   std::ostringstream os;
   os.precision(digits);
   os << v;
@@ -186,8 +248,10 @@ int main(int argc, char** argv) {
   }
   int bargc = static_cast<int>(args.size());
   benchmark::Initialize(&bargc, args.data());
+  choose_single_core("swarm_10k");
   Collector collector;
   benchmark::RunSpecifiedBenchmarks(&collector);
+  run_on(-1);
   benchmark::Shutdown();
 
   // Derived table.
