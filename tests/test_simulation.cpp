@@ -93,6 +93,16 @@ TEST(Simulation, SetStateReplaysExactly) {
   State wrong = saved;
   wrong.x.pop_back();
   EXPECT_THROW(sim.set_state(wrong), std::invalid_argument);
+  // A commitment to a target the scene does not have.
+  for (const int t : {-2, static_cast<int>(saved.targets.size())}) {
+    State bad = saved;
+    bad.target[7] = t;
+    EXPECT_THROW(sim.set_state(bad), std::invalid_argument);
+  }
+  // The rejected states changed nothing.
+  sim.set_state(saved);
+  sim.run(50);
+  EXPECT_EQ(state_hash(sim.state()), h);
 }
 
 TEST(Determinism, RecordedFinalStateHashes) {

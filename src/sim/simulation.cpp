@@ -425,6 +425,7 @@ struct Simulation::Workspace {
   std::vector<std::int32_t> next_age;     // by id: packet ages (sensing model)
   std::vector<TargetView> targets;
   std::vector<double> step_values;  // the controller's prepare_step() output
+  std::vector<std::int32_t> tally;  // committed-agent counts per target
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
   std::vector<std::vector<std::uint64_t>> keys;         // per thread: order keys of the all-pairs reference
   std::vector<std::int64_t> contacts, warnings;        // one counter per thread
@@ -485,6 +486,9 @@ void Simulation::set_state(State state) {
       state.slot.size() != state_.slot.size() || state.heading.size() != state_.heading.size() ||
       state.sensed.size() != state_.sensed.size() || state.pose_age.size() != state_.pose_age.size())
     throw std::invalid_argument("Simulation::set_state: the state does not fit this scene");
+  const int nt = static_cast<int>(state.targets.size());
+  for (const std::int32_t t : state.target)
+    if (t < -1 || t >= nt) throw std::invalid_argument("Simulation::set_state: an agent is committed to a target that does not exist");
   state_ = std::move(state);
   work_->grid.cells_known = false;
 }
@@ -512,8 +516,15 @@ void Simulation::step() {
   const double cr2 = cr * cr;
   for (int t = 0; t < nt; ++t)
     w.targets[t] = {t, s.targets[t].position, s.targets[t].velocity, scene.target_placement.targets[t].priority, 0, 0};
-  for (int k = 0; k < n; ++k)
-    if (s.target[k] >= 0) ++w.targets[s.target[k]].committed;
+  // Committed agents per target: four interleaved tallies (index 0 for
+  // none), so that neighbouring slots, often committed to the same target,
+  // do not wait on one another's increment.
+  std::vector<std::int32_t>& tally = w.tally;
+  const size_t width = static_cast<size_t>(nt) + 1;
+  tally.assign(4 * width, 0);
+  for (int k = 0; k < n; ++k) ++tally[(k & 3) * width + static_cast<size_t>(s.target[k] + 1)];
+  for (int t = 0; t < nt; ++t)
+    w.targets[t].committed = tally[t + 1] + tally[width + t + 1] + tally[2 * width + t + 1] + tally[3 * width + t + 1];
   if (cr2 > 0.0)
     for (int t = 0; t < nt; ++t) {
       const Vec2 c = s.targets[t].position;
