@@ -306,7 +306,7 @@ TEST(AgentCommand, RepulsionSumIsTheEquationsInOrder) {
   scene.arena = {400, 400};
   AgentParams P;
   AgentController ctl{P};
-  int near_target = 0, near_late_target = 0;
+  int near_target = 0, near_late_target = 0, neighbour_pairs = 0;
   // 7 targets, and 70 (ids past 64, over many pairs of the Seq scan).
   for (const int nt : {7, 70}) {
     const RandomObservations r(scene, ctl, 400, nt, 5);
@@ -316,6 +316,7 @@ TEST(AgentCommand, RepulsionSumIsTheEquationsInOrder) {
         near_target += norm(t.position - o.position) < P.r_trep;
         near_late_target += t.id >= 64 && norm(t.position - o.position) < P.r_trep;
       }
+      neighbour_pairs += o.neighbours.size() >= 2;  // Eq. 5 in lanes, two at a time
       Vec2 v{};
       auto add = [&](Vec2 t) {
         if (t.x != 0.0 || t.y != 0.0) v += t;
@@ -332,6 +333,7 @@ TEST(AgentCommand, RepulsionSumIsTheEquationsInOrder) {
   }
   EXPECT_GT(near_target, 5);  // the targets' repulsion is among the terms
   EXPECT_GT(near_late_target, 0);
+  EXPECT_GT(neighbour_pairs, 50);
 }
 
 TEST(Controller, DefaultBatchIsOneAtATimeWithEachAgentsMemory) {
