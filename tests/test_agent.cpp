@@ -225,7 +225,7 @@ TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
       P.hysteresis = hysteresis;
       AgentController ctl{P};
       for (int trial = 0; trial < 500; ++trial) {
-        // Counts below, at and across the command's blocks of 16 targets.
+        // Odd and even target counts, one pair of the Seq scan and many.
         const int nt = std::array{1, 5, 16, 17, 40}[trial % 5];
         std::vector<TargetView> targets;
         for (int t = 0; t < nt; ++t)

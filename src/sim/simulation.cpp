@@ -65,9 +65,10 @@ struct AgentGrid {
   int cy(double py) const { return std::clamp(static_cast<int>(py * inv_h), 0, ny - 1); }
   int cell(double px, double py) const { return cy(py) * nx + cx(px); }
   // The canonical order of neighbours: by cell (row-major), then by id.
-  std::uint64_t order_key(Vec2 p, std::int32_t id) const {
-    return (static_cast<std::uint64_t>(cy(p.y) * nx + cx(p.x)) << 32) | static_cast<std::uint32_t>(id);
+  static std::uint64_t key_of(int cell, std::int32_t id) {
+    return (static_cast<std::uint64_t>(cell) << 32) | static_cast<std::uint32_t>(id);
   }
+  std::uint64_t order_key(Vec2 p, std::int32_t id) const { return key_of(cell(p.x, p.y), id); }
 };
 
 // Scratch arrays for applying a permutation to the state.
@@ -103,16 +104,14 @@ struct Balance {
   // thread's speed, halfway from the old ones (timing noise evens out).
   void adapt() {
     const int threads = static_cast<int>(share.size());
-    double total = 0.0;
-    std::vector<double> speed(threads);
+    double total = 0.0;  // the threads' speeds, in shares per second
     for (int t = 0; t < threads; ++t) {
       if (!(seconds[t] > 0.0)) return;
-      speed[t] = share[t] / seconds[t];
-      total += speed[t];
+      total += share[t] / seconds[t];
     }
     double sum = 0.0;
     for (int t = 0; t < threads; ++t) {
-      share[t] = std::clamp(0.5 * share[t] + 0.5 * speed[t] / total, 0.2 / threads, 1.0);
+      share[t] = std::clamp(0.5 * share[t] + 0.5 * share[t] / seconds[t] / total, 0.2 / threads, 1.0);
       sum += share[t];
     }
     for (double& v : share) v /= sum;
@@ -136,7 +135,7 @@ void parallel_for(int threads, int n, int agents_per_k, Balance& balance, int al
 #ifdef _OPENMP
     tid = omp_get_thread_num();
 #endif
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
     const int from = balance.bound(tid, n, align), to = balance.bound(tid + 1, n, align);
     for (int k = from; k < to; ++k) body(k, tid);
     if (timed) balance.seconds[tid] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -232,7 +231,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
     for (int k = lo; k < hi; ++k) {
       const int to = count[g.cell_of[k]]++;
       g.perm[to] = k;
-      g.key[to] = (static_cast<std::uint64_t>(g.cell_of[k]) << 32) | static_cast<std::uint32_t>(s.id[k]);
+      g.key[to] = AgentGrid::key_of(g.cell_of[k], s.id[k]);
     }
 #pragma omp barrier
     // Ids ascending within each cell of this thread's cells.
@@ -333,9 +332,10 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
   if (buffer.size() < offset + candidates + 1) buffer.resize(2 * (offset + candidates) + 1);
   NeighbourView* out = buffer.data() + offset;
   size_t m = 0;
-  if (use_grid) {
+  if (use_grid || !keyed) {
     // The grid's slots run by cell and by id within a cell, and the scan
     // visits cells in row-major order: the canonical order as it comes.
+    // (Small swarms keep their slots in id order and scan them all.)
     // Branch-free: every candidate is copied, and kept when in range
     // (about a third are; a branch on it would mispredict often).
     for (int r = 0; r < rows; ++r)
@@ -344,13 +344,6 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
         out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
         m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
       }
-  } else if (!keyed) {
-    // Small swarms keep their slots in id order: a scan of them all.
-    for (int q = 0; q < n; ++q) {
-      const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
-      out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
-      m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
-    }
   } else {
     // The all-pairs reference of a gridded swarm: a tight scan for the
     // neighbours, then insertion by (cell, id) among them.
@@ -554,15 +547,15 @@ void Simulation::step() {
   const bool differential = scene.agent.kind == AgentKind::differential;
   std::fill(w.contacts.begin(), w.contacts.end(), 0);
   std::fill(w.warnings.begin(), w.warnings.end(), 0);
-  // The wish, finite (else zero, and counted) and within the speed limit.
-  auto wish = [&](int k, int tid) __attribute__((always_inline)) {
-    Vec2 want = w.desired[k];
-    if (!std::isfinite(want.x) || !std::isfinite(want.y)) {
-      want = {};
-      ++w.warnings[tid];
-    }
-    return clip_norm(want, v_limit);
+  // The wish, finite (else zero, and counted) ...
+  auto finite_wish = [&](int k, int tid) __attribute__((always_inline)) {
+    const Vec2 want = w.desired[k];
+    if (std::isfinite(want.x) && std::isfinite(want.y)) return want;
+    ++w.warnings[tid];
+    return Vec2{};
   };
+  // ... and within the speed limit.
+  auto wish = [&](int k, int tid) __attribute__((always_inline)) { return clip_norm(finite_wish(k, tid), v_limit); };
   // Holonomic agents: the new velocity (acceleration, then speed limit),
   // written over the wish it came from.
   auto accelerate = [&](int k, int tid) __attribute__((always_inline)) {
@@ -636,15 +629,7 @@ void Simulation::step() {
         // are what the processor is short of.
         const __m128d vl = _mm_set1_pd(v_limit), am = _mm_set1_pd(a_max);
         for (; k + 1 < k1; k += 2) {
-          Vec2 want0 = w.desired[k], want1 = w.desired[k + 1];
-          if (!std::isfinite(want0.x) || !std::isfinite(want0.y)) {
-            want0 = {};
-            ++w.warnings[tid];
-          }
-          if (!std::isfinite(want1.x) || !std::isfinite(want1.y)) {
-            want1 = {};
-            ++w.warnings[tid];
-          }
+          const Vec2 want0 = finite_wish(k, tid), want1 = finite_wish(k + 1, tid);
           __m128d x = _mm_set_pd(want1.x, want0.x), y = _mm_set_pd(want1.y, want0.y);
           lanes::clip_norm(x, y, vl);
           const __m128d vx = _mm_loadu_pd(s.vx.data() + k), vy = _mm_loadu_pd(s.vy.data() + k);

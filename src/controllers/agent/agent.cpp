@@ -4,10 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include "entrap/lanes.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
@@ -230,33 +226,31 @@ void AgentController::prepare_step(const Scene&, std::span<const TargetView> tar
 
 namespace {
 
-// Seq_n (Eq. 10) and the squared distance r2 of targets `first` and
-// `first` + 1, from the step values (x, y, and the two bases, `stride`
-// apart). Two lanes at once where the compiler has SSE2: the same correctly
+// Seq_n (Eq. 10) of targets `first` and `first` + 1, from the step values
+// (x, y, and the two bases, `stride` apart). Two lanes at once where the compiler has SSE2: the same correctly
 // rounded operations, half the square-root unit's time.
 template <bool Committed, bool Distance>
 inline void seq_pair(const SeqWeights& W, const double* values, int stride, int first, Vec2 p, int self_target,
-                     double* r2, double* seq) {
+                     double* seq) {
   const double *tx = values + first, *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
 #if defined(__SSE2__)
   const __m128d dx = _mm_sub_pd(_mm_loadu_pd(tx), _mm_set1_pd(p.x));
   const __m128d dy = _mm_sub_pd(_mm_loadu_pd(ty), _mm_set1_pd(p.y));
   const __m128d d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
-  _mm_storeu_pd(r2, d2);
   const __m128d dist = Distance ? _mm_mul_pd(_mm_set1_pd(W.distance), _mm_sqrt_pd(d2)) : _mm_setzero_pd();
   __m128d in;
   if constexpr (Committed)
     in = _mm_castsi128_pd(_mm_set_epi64x(self_target == first + 1 ? -1 : 0, self_target == first ? -1 : 0));
   else
     in = _mm_cmplt_pd(d2, _mm_set1_pd(W.count_radius2));
-  const __m128d base = _mm_or_pd(_mm_and_pd(in, _mm_loadu_pd(base_in)), _mm_andnot_pd(in, _mm_loadu_pd(base_out)));
+  const __m128d base = lanes::select(in, _mm_loadu_pd(base_in), _mm_loadu_pd(base_out));
   _mm_storeu_pd(seq, _mm_add_pd(dist, base));
 #else
   for (int j = 0; j < 2; ++j) {
     const double dx = tx[j] - p.x, dy = ty[j] - p.y;
-    r2[j] = dx * dx + dy * dy;
-    const bool self_in = Committed ? self_target == first + j : r2[j] < W.count_radius2;
-    seq[j] = (Distance ? W.distance * std::sqrt(r2[j]) : 0.0) + (self_in ? base_in[j] : base_out[j]);
+    const double r2 = dx * dx + dy * dy;
+    const bool self_in = Committed ? self_target == first + j : r2 < W.count_radius2;
+    seq[j] = (Distance ? W.distance * std::sqrt(r2) : 0.0) + (self_in ? base_in[j] : base_out[j]);
   }
 #endif
 }
@@ -270,9 +264,9 @@ SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride) 
   const int nt = static_cast<int>(obs.targets.size());
   if (nt == 0) return c;
   const double* values = obs.step_values.data();
-  double r2[target_block], seq[target_block];
+  double seq[target_block];
   for (int first = 0; first < nt; first += target_block) {
-    seq_pair<Committed, Distance>(W, values, stride, first, obs.position, obs.target, r2, seq);
+    seq_pair<Committed, Distance>(W, values, stride, first, obs.position, obs.target, seq);
     if (first == 0) {
       c.best = 0;
       c.best_seq = seq[0];
