@@ -3,6 +3,7 @@ include(GoogleTest)
 
 set(ENTRAP_TESTS_LIST
   test_geometry
+  test_scene
   test_random
   test_agent
   test_grn

@@ -124,3 +124,59 @@ TEST(Polygon, AreaAndBox) {
   EXPECT_EQ(b.distance2({5, -3}), 9);
   EXPECT_EQ(b.distance2({5, 5}), 0);
 }
+
+TEST(FirstContact, CircleHeadOnGrazingAndMiss) {
+  const Circle c{{0, 0}, 2};
+  auto h = first_contact(c, {-5, 0}, {5, 0});
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->t, 0.3);  // x = -2
+  EXPECT_DOUBLE_EQ(h->normal.x, -1);
+  EXPECT_FALSE(first_contact(c, {-5, 0}, {-2.5, 0}));   // stops short
+  EXPECT_FALSE(first_contact(c, {-5, 2.5}, {5, 2.5}));  // passes by
+  EXPECT_FALSE(first_contact(c, {3, 0}, {6, 0}));       // moving away
+  h = first_contact(c, {-5, 1}, {5, 1});  // a chord: enters at (-sqrt 3, 1)
+  ASSERT_TRUE(h);
+  EXPECT_NEAR(h->t, (5 - std::sqrt(3.0)) / 10, 1e-15);
+  EXPECT_NEAR(h->normal.y, 0.5, 1e-15);
+}
+
+TEST(FirstContact, PolygonThinWallEdgeAndVertex) {
+  // A wall 0.5 m thick, crossed completely by one move.
+  const Polygon wall{{{0, 10}, {20, 10}, {20, 10.5}, {0, 10.5}}};
+  auto h = first_contact(wall, {5, 8}, {5, 12});
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->t, 0.5);
+  EXPECT_DOUBLE_EQ(h->normal.y, -1);  // the face it came from
+  h = first_contact(wall, {5, 13}, {5, 9});  // from above: the top face
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->t, 2.5 / 4);
+  EXPECT_DOUBLE_EQ(h->normal.y, 1);
+  // Through the corner vertex exactly.
+  h = first_contact(wall, {-1, 9}, {1, 11});
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->t, 0.5);
+  // Along the face (parallel, on it) and past the end: no entry.
+  EXPECT_FALSE(first_contact(wall, {-5, 10}, {-1, 10}));
+  EXPECT_FALSE(first_contact(wall, {21, 8}, {21, 12}));
+}
+
+TEST(FirstContact, NonConvexNotch) {
+  // The L shape's notch is free space: a move into it is no contact; a move
+  // across the notch meets the inner face.
+  EXPECT_FALSE(first_contact(ell(), {8, 12}, {8, 6}));
+  const auto h = first_contact(ell(), {8, 7}, {2, 7});
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->t, 0.5);  // x = 5, the reflex side
+  EXPECT_DOUBLE_EQ(h->normal.x, 1);
+}
+
+TEST(SegmentTouches, ExactClosedTests) {
+  const Circle c{{0, 0}, 1};
+  EXPECT_TRUE(segment_touches(c, {-2, 1}, {2, 1}));   // tangent: touches
+  EXPECT_FALSE(segment_touches(c, {-2, 1.0000001}, {2, 1.0000001}));
+  EXPECT_TRUE(segment_touches(square(), {5, -1}, {5, 0}));  // ends on an edge
+  EXPECT_FALSE(segment_touches(square(), {5, -1}, {5, -1e-9}));
+  EXPECT_TRUE(segment_touches(square(), {2, 2}, {3, 3}));   // wholly inside
+  EXPECT_TRUE(segment_touches(square(), {-1, -1}, {0, 0})); // a vertex
+  EXPECT_FALSE(segment_touches(ell(), {7, 6}, {9, 9}));     // in the notch
+}

@@ -3,13 +3,19 @@
 #include <cmath>
 #include <gtest/gtest.h>
 
+#include "entrap/controller.hpp"
+#include "entrap/format.hpp"
 #include "entrap/scenario.hpp"
 
 using namespace entrap;
 
 namespace {
 
-// Runs `steps` steps and checks the invariants after each one; with
+// Runs `steps` steps and checks the invariants after each one: finite
+// poses in free space, no move segment that touches a wall or an obstacle
+// (exactly: the segment against every polygon edge and circle), speed within
+// v_limit, and the velocity change within a_max except for moves that met a
+// boundary (at most as many per step as the step's contacts). With
 // `no_contacts`, also that the integrator's safety net never acted.
 void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, bool no_contacts = true) {
   Simulation sim(scene, seed);
@@ -20,9 +26,14 @@ void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t s
   const double v_limit = differential ? d.max_forward_speed() * scene->control_period * (1 + 6 * d.wheel_noise) : scene->agent.v_limit;
   const double a_max = differential ? 2 * v_limit : scene->agent.a_max;
   std::vector<double> vx(sim.state().vx), vy(sim.state().vy);  // by agent id (all zero at the start)
+  std::vector<Vec2> was(sim.state().agent_count()), target_was;
+  for (int i = 0; i < sim.state().agent_count(); ++i) was[i] = sim.state().position_of(i);
+  for (const auto& t : sim.state().targets) target_was.push_back(t.position);
   for (int k = 0; k < steps; ++k) {
+    const std::int64_t contacts_before = sim.state().contacts;
     sim.step();
     const State& s = sim.state();
+    std::int64_t jolts = 0;  // velocity changes above a_max this step
     for (int i = 0; i < s.agent_count(); ++i) {
       ASSERT_EQ(s.id[s.slot[i]], i);
       const Vec2 p = s.position_of(i), v = s.velocity_of(i);
@@ -30,17 +41,28 @@ void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t s
           << scene->name << " seed " << seed << " step " << k << " agent " << i;
       ASSERT_TRUE(scene->arena.contains(p)) << scene->name << " seed " << seed << " step " << k << " agent " << i;
       ASSERT_TRUE(scene->is_free(p)) << scene->name << " seed " << seed << " step " << k << " agent " << i;
+      ASSERT_TRUE(scene->segment_clear(was[i], p))
+          << scene->name << " seed " << seed << " step " << k << " agent " << i << " moved through a boundary";
       ASSERT_LE(norm(v), v_limit * (1 + 1e-12)) << scene->name << " seed " << seed << " step " << k;
-      ASSERT_LE(norm(v - Vec2{vx[i], vy[i]}), a_max * (1 + 1e-12)) << scene->name << " seed " << seed << " step " << k;
+      jolts += norm(v - Vec2{vx[i], vy[i]}) > a_max * (1 + 1e-12);
       vx[i] = v.x;
       vy[i] = v.y;
+      was[i] = p;
     }
-    for (const auto& t : s.targets) ASSERT_TRUE(scene->is_free(t.position));
+    ASSERT_LE(jolts, s.contacts - contacts_before) << scene->name << " seed " << seed << " step " << k << ": a_max broken without a contact";
+    for (size_t t = 0; t < s.targets.size(); ++t) {
+      ASSERT_TRUE(scene->is_free(s.targets[t].position));
+      ASSERT_TRUE(scene->segment_clear(target_was[t], s.targets[t].position)) << scene->name << " seed " << seed << " target " << t;
+      target_was[t] = s.targets[t].position;
+    }
   }
+  EXPECT_EQ(sim.state().contacts, sim.state().held_moves + sim.state().shortened_moves);
+  EXPECT_GE(sim.state().max_penetration, 0.0);
   // The controller itself keeps agents out of obstacles: the integrator's
   // safety net never had to hold an agent back.
   if (no_contacts) {
     EXPECT_EQ(sim.state().contacts, 0) << scene->name << " seed " << seed;
+    EXPECT_EQ(sim.state().max_penetration, 0.0) << scene->name << " seed " << seed;
   }
   EXPECT_EQ(sim.state().numeric_warnings, 0);
 }
@@ -285,4 +307,115 @@ TEST(Simulation, AgentsGroupAroundBothTargets) {
     both += near0 >= 4 && near1 >= 4;
   }
   EXPECT_GE(both, 8);
+}
+
+namespace {
+
+// A test controller that rams: every agent wants full speed (any command
+// above v_limit is clipped to it) in a direction that turns by a golden
+// angle every 15 steps, different for every agent, so that walls are met
+// head on, at a slant and grazing.
+class Ram : public Controller {
+ public:
+  std::string_view name() const override { return "ram"; }
+  double sensing_range() const override { return 0.0; }
+  double obstacle_range() const override { return 8.0; }
+  int memory_per_agent() const override { return 1; }
+  Command command(const Observation& o, std::span<double> next) const override {
+    next[0] = o.memory[0] + 1.0;
+    const double angle = 2.399963 * o.id + 0.7 * std::floor(o.memory[0] / 15.0) + 0.1 * std::sin(o.memory[0]);
+    return {Vec2{std::cos(angle), std::sin(angle)} * 1e3, -1};
+  }
+};
+
+// Four straight walls of the given thicknesses (scaled by `s`), a thin
+// U-shaped wall (non-convex, notch open upward), and small and large
+// circles, in an arena of 100 s x 100 s.
+std::string thin_walls_yaml(double s) {
+  auto m = [&](double v) { return format_number(v * s); };
+  std::string y = "arena: {width: " + m(100) + ", height: " + m(100) + "}\nobstacles:\n";
+  const double thick[] = {0.5, 1, 3, 6}, at[] = {20, 40, 60, 80};
+  for (int k = 0; k < 4; ++k)
+    y += "  - polygon: [[" + m(5) + ", " + m(at[k]) + "], [" + m(70) + ", " + m(at[k]) + "], [" + m(70) + ", " + m(at[k] + thick[k]) +
+         "], [" + m(5) + ", " + m(at[k] + thick[k]) + "]]\n";
+  y += "  - polygon: [[" + m(80) + ", " + m(10) + "], [" + m(95) + ", " + m(10) + "], [" + m(95) + ", " + m(30) + "], [" + m(94.5) + ", " +
+       m(30) + "], [" + m(94.5) + ", " + m(10.5) + "], [" + m(80.5) + ", " + m(10.5) + "], [" + m(80.5) + ", " + m(30) + "], [" + m(80) +
+       ", " + m(30) + "]]\n";
+  y += "  - circle: {center: [" + m(85) + ", " + m(60) + "], radius: " + m(0.25) + "}\n";
+  y += "  - circle: {center: [" + m(85) + ", " + m(85) + "], radius: " + m(5) + "}\n";
+  y += "targets: {positions: [[" + m(50) + ", " + m(95) + "]], motion: stationary, clearance: " + m(1) + "}\n";
+  return y;
+}
+
+std::shared_ptr<const Scene> with_ram(const std::shared_ptr<const Scene>& loaded) {
+  auto scene = std::make_shared<Scene>(*loaded);
+  scene->controller = std::make_shared<Ram>();
+  scene->finalize();
+  return scene;
+}
+
+}  // namespace
+
+TEST(SweptMoves, NoMoveCrossesThinWallsAtFullSpeed) {
+  // Holonomic agents at 4 m/step (AGENT's limit) and 3.6 (GRN's), with an
+  // a_max that reaches full speed at once, against walls 0.5 to 6 m thick.
+  for (const char* v : {"4", "3.6"}) {
+    const auto scene = with_ram(parse_scenario(thin_walls_yaml(1.0) + "agents: {count: 60, clearance: 0.5, v_limit: " + v + ", a_max: 8}\n",
+                                               "thin.yaml").scene);
+    std::int64_t contacts = 0, shortened = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      check_invariants(scene, seed, 300, false);
+      Simulation sim(scene, seed);
+      sim.run(300);
+      contacts += sim.state().contacts;
+      shortened += sim.state().shortened_moves;
+      // Walls thinner than a step were met by moves that would have gone
+      // past their far side.
+      EXPECT_GT(sim.state().max_penetration, 0.5) << seed;
+    }
+    // The test scene does test something: thousands of moves met a wall.
+    EXPECT_GT(contacts, 5000) << v;
+    EXPECT_GT(shortened, contacts / 2) << v;
+  }
+}
+
+TEST(SweptMoves, DifferentialRobotsAtTopSpeedDoNotCrossThinWalls) {
+  // E-puck2 robots (top speed about 0.013 m per 10 Hz period, with wheel
+  // noise) against the same walls at a hundredth of the size: 5 to 60 mm.
+  const auto scene = with_ram(parse_scenario(thin_walls_yaml(0.01) +
+                                                 "time: {control_rate: 10}\n"
+                                                 "agents: {model: differential, count: 16, drive: {wheel_noise: 0.05}}\n",
+                                             "thin-epuck.yaml")
+                                  .scene);
+  std::int64_t contacts = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    check_invariants(scene, seed, 400, false);
+    Simulation sim(scene, seed);
+    sim.run(400);
+    contacts += sim.state().contacts;
+  }
+  EXPECT_GT(contacts, 1000);
+}
+
+TEST(Properties, GrnOnEveryBuiltinNeverCrossesABoundary) {
+  // GRN at its tuned a_max presses on walls (the safety net acts), so the
+  // hard invariants only, swept moves among them.
+  for (const char* name : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "epuck-arena"}) {
+    std::vector<std::string> set{"controller.name=grn"};
+    // (On the E-puck2 scene GRN runs at 90 % of the robots' top speed.)
+    if (std::string(name) != "epuck-arena") set.push_back("agents.a_max=8");
+    else set.push_back("controller.grn.speed=0.0116");
+    const auto scene = load_scenario(name, set).scene;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check_invariants(scene, seed, 1000, false);
+  }
+}
+
+TEST(Properties, DenseSixHundredAgentsAmongObstacles) {
+  // 600 agents in scene2-passages: the grid path, crowds pressing on walls.
+  for (const char* controller : {"agent", "grn"}) {
+    const auto scene = load_scenario("scene2-passages", {std::string("controller.name=") + controller, "agents.a_max=8", "agents.count=600",
+                                                         "agents.min_spacing=2", "agents.region={min: [2, 2], max: [248, 248]}"})
+                           .scene;
+    for (std::uint64_t seed = 1; seed <= 2; ++seed) check_invariants(scene, seed, 300, false);
+  }
 }

@@ -65,4 +65,26 @@ std::optional<std::string> polygon_defect(const std::vector<Vec2>& vertices);
 // Closest point to p on segment [a, b].
 Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p);
 
+// Where a move from a to b first meets a boundary: the fraction t of the
+// move (0 <= t <= 1) at which the segment a + t (b - a) reaches it, and the
+// boundary's outward unit normal there (for a move that grazes a polygon's
+// vertex, the normal of the edge it meets first).
+struct SegmentHit {
+  double t = 1.0;
+  Vec2 normal;
+};
+
+// The first point of the segment [a, b] on the boundary of c or p, for a
+// move that starts outside (a start on the boundary moving in counts at
+// t = 0); nothing when the segment never enters. Moves along an edge or
+// leaving the obstacle are not contacts.
+std::optional<SegmentHit> first_contact(const Circle& c, Vec2 a, Vec2 b);
+std::optional<SegmentHit> first_contact(const Polygon& p, Vec2 a, Vec2 b);
+
+// True when the closed segment [a, b] shares at least one point with the
+// closed obstacle (boundary included): the exact test that a move stayed
+// clear of it. Orientation signs, no tolerance.
+bool segment_touches(const Circle& c, Vec2 a, Vec2 b);
+bool segment_touches(const Polygon& p, Vec2 a, Vec2 b);
+
 }  // namespace entrap

@@ -44,6 +44,21 @@ struct Obstacle {
 
 BoundaryPoint closest_boundary_point(const Obstacle& o, Vec2 p);
 bool inside(const Obstacle& o, Vec2 p);
+std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b);
+bool segment_touches(const Obstacle& o, Vec2 a, Vec2 b);
+
+// A move after the walls and obstacles had their say (Scene::sweep).
+struct SweptMove {
+  Vec2 end;                  // where the mover is after the move, metres
+  bool contact = false;      // the move met a wall or an obstacle
+  double penetration = 0.0;  // m: how far past the boundary the blocked part would have gone (largest over the slides)
+};
+
+// How far off the boundary a move that meets it stops, metres (along the
+// boundary's normal).
+inline constexpr double contact_margin = 1e-6;
+// Slides along boundaries after the first contact of a move.
+inline constexpr int max_slides = 3;
 
 enum class AgentKind {
   holonomic,     // a point that takes any velocity within v_limit and a_max
@@ -185,11 +200,47 @@ struct Scene {
     for_each_obstacle_near(p, [&](const Obstacle& o) { free = free && !(o.box.contains(p) && inside(o, p)); });
     return free;
   }
+  // The move from p to q (metres), swept against the walls and every
+  // obstacle: if its segment meets a boundary, the mover stops at the first
+  // contact, contact_margin off the boundary on the side it came from, and
+  // the rest of the move slides along the boundary's tangent there, itself
+  // swept again (up to max_slides times, then it stops). p must be free;
+  // the end is then free and the path to it touches no obstacle and leaves
+  // no wall. (Inline: the free move is the common case and costs a box test
+  // per nearby obstacle.)
+  SweptMove sweep(Vec2 p, Vec2 q) const {
+    if (arena.contains(q)) {
+      const Box seg{{std::min(p.x, q.x), std::min(p.y, q.y)}, {std::max(p.x, q.x), std::max(p.y, q.y)}};
+      bool clear = true;
+      for_each_obstacle_along(p, q, [&](const Obstacle& o) {
+        clear = clear && !(o.box.lo.x <= seg.hi.x && seg.lo.x <= o.box.hi.x && o.box.lo.y <= seg.hi.y && seg.lo.y <= o.box.hi.y);
+      });
+      if (clear) return {q, false, 0.0};
+    }
+    return sweep_with_contacts(p, q);
+  }
+  // The segment [a, b] stays in the arena and touches no obstacle (closed
+  // sets: touching the boundary counts), the exact test of a move.
+  bool segment_clear(Vec2 a, Vec2 b) const;
+  // Calls fn(obstacle) for every obstacle that may meet the segment [a, b]
+  // (through the index when the segment is within its reach, else all).
+  template <class Fn>
+  void for_each_obstacle_along(Vec2 a, Vec2 b, Fn&& fn) const {
+    if (obstacle_index.size() == obstacles.size() && norm2(b - a) <= obstacle_index.reach() * obstacle_index.reach()) {
+      for (const std::int32_t k : obstacle_index.near(a)) fn(obstacles[k]);
+    } else {
+      for (const Obstacle& o : obstacles) fn(o);
+    }
+  }
+
   // p is in the arena and at least `c` metres from every wall and obstacle.
   bool has_clearance(Vec2 p, double c) const;
   // Distance in metres from p to the nearest wall or obstacle boundary
   // (negative when p is inside an obstacle or outside the arena).
   double clearance(Vec2 p) const;
+
+ private:
+  SweptMove sweep_with_contacts(Vec2 p, Vec2 q) const;
 };
 
 }  // namespace entrap

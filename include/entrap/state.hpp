@@ -51,9 +51,17 @@ struct State {
   std::vector<std::int32_t> pose_age;
   std::uint64_t seed = 0;  // the run's seed (noise streams derive from it)
   std::vector<TargetState> targets;
-  // Times an agent's move would have left free space and was held back
-  // (a safety net of the integrator; a good controller keeps this at 0).
+  // Agent moves whose segment met a wall or an obstacle (Scene::sweep
+  // stopped them at the contact and slid the rest): a safety net of the
+  // integrator that a good controller keeps at 0. contacts = held_moves +
+  // shortened_moves.
   std::int64_t contacts = 0;
+  std::int64_t held_moves = 0;       // of those, moves that ended where they began
+  std::int64_t shortened_moves = 0;  // of those, moves that went part of the way
+  // The largest depth, in metres, that a blocked move would have gone past
+  // the boundary it met (along the boundary's normal): how hard the
+  // controller pressed.
+  double max_penetration = 0.0;
   // Controller answers that were not finite and were replaced by zero.
   std::int64_t numeric_warnings = 0;
 

@@ -75,6 +75,49 @@ BoundaryPoint closest_boundary_point(const Polygon& poly, Vec2 p) {
   return {best_point, out, in ? -dist : dist};
 }
 
+std::optional<SegmentHit> first_contact(const Circle& c, Vec2 a, Vec2 b) {
+  const Vec2 d = b - a, f = a - c.center;
+  const double dd = norm2(d);
+  const double cc = norm2(f) - c.radius * c.radius;
+  if (cc < 0.0) return SegmentHit{0.0, unit_or(f, Vec2{1.0, 0.0})};  // started inside: out at once
+  const double bq = dot(f, d);
+  if (!(dd > 0.0) || bq >= 0.0) return std::nullopt;  // no move, or moving away (tangent included)
+  const double disc = bq * bq - dd * cc;
+  if (disc < 0.0) return std::nullopt;
+  // The smaller root of dd t^2 + 2 bq t + cc = 0, in the form without cancellation.
+  const double t = cc / (-bq + std::sqrt(disc));
+  if (!(t <= 1.0)) return std::nullopt;
+  return SegmentHit{std::max(t, 0.0), unit_or(a + d * t - c.center, unit_or(f, Vec2{1.0, 0.0}))};
+}
+
+std::optional<SegmentHit> first_contact(const Polygon& poly, Vec2 a, Vec2 b) {
+  const auto& v = poly.vertices;
+  const size_t n = v.size();
+  const Vec2 d = b - a;
+  std::optional<SegmentHit> best;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 p0 = v[i], e = v[(i + 1) % n] - p0;
+    // Counter-clockwise: the outward normal is e turned clockwise; the move
+    // enters through this edge only when it points against that normal.
+    const Vec2 out{e.y, -e.x};
+    const double denom = dot(d, out);  // = cross(d, e)
+    if (!(denom < 0.0)) continue;
+    const Vec2 w = p0 - a;
+    const double t = cross(w, e) / denom;
+    if (!(t >= 0.0 && t <= 1.0) || (best && t >= best->t)) continue;
+    // Where on the edge (a hair past either end still counts: a move
+    // through a vertex must meet one of its two edges).
+    const double u = cross(w, d) / denom;
+    if (!(u >= -1e-9 && u <= 1.0 + 1e-9)) continue;
+    best = SegmentHit{t, out / norm(out)};
+  }
+  return best;
+}
+
+bool segment_touches(const Circle& c, Vec2 a, Vec2 b) {
+  return norm2(closest_point_on_segment(a, b, c.center) - c.center) <= c.radius * c.radius;
+}
+
 Box bounding_box(const Circle& c) {
   return {c.center - Vec2{c.radius, c.radius}, c.center + Vec2{c.radius, c.radius}};
 }
@@ -116,6 +159,14 @@ bool segments_touch(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
 }
 
 }  // namespace
+
+bool segment_touches(const Polygon& poly, Vec2 a, Vec2 b) {
+  if (inside(poly, a) || inside(poly, b)) return true;
+  const auto& v = poly.vertices;
+  for (size_t i = 0, n = v.size(); i < n; ++i)
+    if (segments_touch(a, b, v[i], v[(i + 1) % n])) return true;
+  return false;
+}
 
 std::optional<std::string> polygon_defect(const std::vector<Vec2>& v) {
   const size_t n = v.size();

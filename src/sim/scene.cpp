@@ -17,6 +17,16 @@ bool inside(const Obstacle& o, Vec2 p) {
   return std::visit([&](const auto& s) { return inside(s, p); }, o.shape);
 }
 
+std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b) {
+  return std::visit([&](const auto& s) { return first_contact(s, a, b); }, o.shape);
+}
+
+bool segment_touches(const Obstacle& o, Vec2 a, Vec2 b) {
+  const Box seg{{std::min(a.x, b.x), std::min(a.y, b.y)}, {std::max(a.x, b.x), std::max(a.y, b.y)}};
+  if (o.box.lo.x > seg.hi.x || seg.lo.x > o.box.hi.x || o.box.lo.y > seg.hi.y || seg.lo.y > o.box.hi.y) return false;
+  return std::visit([&](const auto& s) { return segment_touches(s, a, b); }, o.shape);
+}
+
 void ObstacleIndex::build(const Arena& arena, const std::vector<Obstacle>& obstacles, double reach) {
   reach_ = reach;
   count_ = obstacles.size();
@@ -53,6 +63,73 @@ void Scene::finalize() {
   double reach = std::max(agent_placement.clearance, target_motion.clearance);
   if (controller) reach = std::max(reach, controller->obstacle_range());
   obstacle_index.build(arena, obstacles, reach);
+}
+
+bool Scene::segment_clear(Vec2 a, Vec2 b) const {
+  if (!arena.contains(a) || !arena.contains(b)) return false;  // the arena is convex
+  bool clear = true;
+  for_each_obstacle_along(a, b, [&](const Obstacle& o) { clear = clear && !segment_touches(o, a, b); });
+  return clear;
+}
+
+SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
+  SweptMove out{p, false, 0.0};
+  Vec2 at = p, rest = q - p;
+  for (int leg = 0; leg <= max_slides; ++leg) {
+    if (!(norm2(rest) > 0.0)) break;
+    // (The first leg ends at q itself, not at p + (q - p).)
+    const Vec2 to = leg == 0 ? q : at + rest;
+    // The first boundary on the way: a wall (the arena, from inside) ...
+    SegmentHit hit;
+    bool met = false;
+    auto wall = [&](double from, double step, double bound, Vec2 normal) {
+      const double t = (bound - from) / step;
+      if (!met || t < hit.t) {
+        hit = {std::max(t, 0.0), normal};
+        met = true;
+      }
+    };
+    if (to.x < 0.0) wall(at.x, rest.x, 0.0, {1.0, 0.0});
+    if (to.x > arena.width) wall(at.x, rest.x, arena.width, {-1.0, 0.0});
+    if (to.y < 0.0) wall(at.y, rest.y, 0.0, {0.0, 1.0});
+    if (to.y > arena.height) wall(at.y, rest.y, arena.height, {0.0, -1.0});
+    // ... or an obstacle, whichever comes first (ties: the lower id).
+    for_each_obstacle_along(at, to, [&](const Obstacle& o) {
+      const Box seg{{std::min(at.x, to.x), std::min(at.y, to.y)}, {std::max(at.x, to.x), std::max(at.y, to.y)}};
+      if (o.box.lo.x > seg.hi.x || seg.lo.x > o.box.hi.x || o.box.lo.y > seg.hi.y || seg.lo.y > o.box.hi.y) return;
+      const std::optional<SegmentHit> h = first_contact(o, at, to);
+      if (h && (!met || h->t < hit.t)) {
+        hit = *h;
+        met = true;
+      }
+    });
+    if (!met) {
+      // A free leg (checked exactly: a hair past a vertex is no gap).
+      if (segment_clear(at, to)) at = to;
+      else out.contact = true;
+      break;
+    }
+    out.contact = true;
+    // Stop contact_margin off the boundary, measured along its normal.
+    const double len = norm(rest);
+    const double into = -dot(rest, hit.normal);  // > 0: the move's speed into the boundary
+    out.penetration = std::max(out.penetration, (1.0 - hit.t) * std::max(into, 0.0));
+    const double back = into > 0.0 ? contact_margin * len / into : len;
+    double t_stop = std::max(0.0, hit.t - back / len);
+    Vec2 stop = at + rest * t_stop;
+    // Rounding must not carry the mover onto the boundary: else it holds.
+    if (t_stop > 0.0 && !segment_clear(at, stop)) {
+      t_stop = 0.0;
+      stop = at;
+    }
+    // The rest of the move along the boundary's tangent.
+    const Vec2 left = rest * (1.0 - t_stop);
+    rest = left - hit.normal * dot(left, hit.normal);
+    at = stop;
+    if (leg == max_slides) break;
+  }
+  out.end = at;
+  return out;
 }
 
 bool Scene::has_clearance(Vec2 p, double c) const {

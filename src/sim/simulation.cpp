@@ -421,7 +421,8 @@ struct Simulation::Workspace {
   std::vector<std::int32_t> tally;  // committed-agent counts per target
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
   std::vector<std::vector<std::uint64_t>> keys;         // per thread: order keys of the all-pairs reference
-  std::vector<std::int64_t> contacts, warnings;        // one counter per thread
+  std::vector<std::int64_t> contacts, held, warnings;  // one counter per thread
+  std::vector<double> penetration;                     // per thread: the largest avoided, m
   AgentGrid grid;
   Reorder reorder;
   Balance balance;
@@ -455,6 +456,8 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   for (auto& b : w.neighbours) b.resize(64);
   w.keys.resize(w.threads);
   w.contacts.resize(w.threads);
+  w.held.resize(w.threads);
+  w.penetration.resize(w.threads);
   w.warnings.resize(w.threads);
   if (n > small_swarm) {
     // The grid also defines the canonical neighbour order, so the all-pairs
@@ -546,6 +549,8 @@ void Simulation::step() {
   const double a_max = scene.agent.a_max;
   const bool differential = scene.agent.kind == AgentKind::differential;
   std::fill(w.contacts.begin(), w.contacts.end(), 0);
+  std::fill(w.held.begin(), w.held.end(), 0);
+  std::fill(w.penetration.begin(), w.penetration.end(), 0.0);
   std::fill(w.warnings.begin(), w.warnings.end(), 0);
   // The wish, finite (else zero, and counted) ...
   auto finite_wish = [&](int k, int tid) __attribute__((always_inline)) {
@@ -652,27 +657,23 @@ void Simulation::step() {
   const DiffDriveParams& drive = scene.agent.drive;
   const double dt = scene.control_period;
   const bool track_cells = use_grid;
-  // The safety net, then the new pose: a move that ends outside the free
-  // space slides to the nearest free boundary point, else the agent holds.
+  // The new pose: the move swept against walls and obstacles (it stops at
+  // the first contact and slides); after a contact the velocity is the
+  // displacement actually made.
   auto settle = [&](int k, int tid, Vec2 p, Vec2 p_new, Vec2 v_new) __attribute__((always_inline)) {
-    if (!scene.is_free(p_new)) {
+    const SweptMove m = scene.sweep(p, p_new);
+    if (m.contact) {
       ++w.contacts[tid];
-      Vec2 q{std::clamp(p_new.x, 0.0, scene.arena.width), std::clamp(p_new.y, 0.0, scene.arena.height)};
-      scene.for_each_obstacle_near(q, [&](const Obstacle& o) {
-        if (inside(o, q)) {
-          const BoundaryPoint b = closest_boundary_point(o, q);
-          q = b.point + b.outward * 1e-6;
-        }
-      });
-      p_new = scene.is_free(q) ? q : p;
-      if (differential) v_new = p_new - p;
+      w.held[tid] += m.end == p;
+      w.penetration[tid] = std::max(w.penetration[tid], m.penetration);
+      v_new = m.end - p;
     }
-    s.x[k] = p_new.x;
-    s.y[k] = p_new.y;
+    s.x[k] = m.end.x;
+    s.y[k] = m.end.y;
     s.vx[k] = v_new.x;
     s.vy[k] = v_new.y;
     // The next step's sort starts from these cells.
-    if (track_cells) w.grid.cell_of[k] = w.grid.cell(p_new.x, p_new.y);
+    if (track_cells) w.grid.cell_of[k] = w.grid.cell(m.end.x, m.end.y);
   };
   if (differential) {
     parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
@@ -702,6 +703,9 @@ void Simulation::step() {
   w.grid.cells_known = track_cells;
   for (int t = 0; t < w.threads; ++t) {
     s.contacts += w.contacts[t];
+    s.held_moves += w.held[t];
+    s.shortened_moves += w.contacts[t] - w.held[t];
+    s.max_penetration = std::max(s.max_penetration, w.penetration[t]);
     s.numeric_warnings += w.warnings[t];
   }
   s.target.swap(w.next_target);

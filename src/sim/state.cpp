@@ -176,7 +176,8 @@ void move_target(const Scene& scene, TargetState& t) {
   }
   const double sigma = m.sigma_u;
   const double longest = m.max_flight > 0.0 ? m.max_flight : std::hypot(scene.arena.width, scene.arena.height);
-  // A blocked flight ends; a new heading and length are drawn (up to 32 times).
+  // A blocked flight (its next step ends too close to a boundary or
+  // crosses one) ends; a new heading and length are drawn (up to 32 times).
   for (int attempt = 0; attempt < 32; ++attempt) {
     if (t.remaining <= 1e-9) {
       const double angle = 2.0 * std::numbers::pi * t.rng.uniform();
@@ -185,7 +186,9 @@ void move_target(const Scene& scene, TargetState& t) {
     }
     const double len = std::min(m.speed, t.remaining);
     const Vec2 next = t.position + t.heading * len;
-    if (target_may_stand(scene, next)) {
+    // The step's whole segment must be clear, not only where it ends (a
+    // target with a small clearance could otherwise jump a thin wall).
+    if (target_may_stand(scene, next) && scene.segment_clear(t.position, next)) {
       t.velocity = next - t.position;
       t.position = next;
       t.remaining -= len;
