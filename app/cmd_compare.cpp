@@ -50,6 +50,10 @@ const Column step_columns[] = {
     {"collision_pair_steps", "pair-steps"},
     {"mean_velocity_correlation", ""},
     {"decision_switches_per_agent_per_100_steps", ""},
+    {"contacts", "moves"},
+    {"shortened_moves", "moves"},
+    {"held_moves", "moves"},
+    {"max_penetration_m", "m"},
 };
 // With a control rate, the moments in seconds too.
 const Column second_columns[] = {
@@ -127,7 +131,7 @@ int compare(const CompareOptions& o) {
         ind.add(sim.state());
       }
       results[j] = ind.summary();
-      results[j]["contacts"] = sim.state().contacts;
+      results[j].update(contact_counters(sim.state()));
     } catch (const std::exception& e) {
       errors[j] = e.what();
     }
@@ -149,7 +153,7 @@ int compare(const CompareOptions& o) {
     std::ofstream csv(folder->file("runs.csv"), std::ios::binary);
     csv << "controller,seed";
     for (const auto& c : columns) csv << ',' << c.key;
-    csv << ",contacts\n";
+    csv << '\n';
     for (std::int64_t j = 0; j < jobs; ++j) {
       csv << names[j / o.seeds] << ',' << o.first_seed + j % o.seeds;
       for (const auto& c : columns) {
@@ -158,7 +162,7 @@ int compare(const CompareOptions& o) {
         if (v.is_number()) append_number(cell, v.get<double>());  // "never" stays an empty cell
         csv << ',' << cell;
       }
-      csv << ',' << results[j]["contacts"].get<std::int64_t>() << '\n';
+      csv << '\n';
     }
   }
   // Aggregates per controller and indicator, and Mann-Whitney between controllers.

@@ -109,7 +109,8 @@ int run(const RunOptions& o) {
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(state_hash(s)));
     return std::string(buf);
   }();
-  run_json["contacts"] = s.contacts;
+  const Json contact = contact_counters(s);
+  run_json.update(contact);
   run_json["numeric_warnings"] = s.numeric_warnings;
   run_json["files"] = o.no_trace ? Json::array({"metrics.json", "metrics.csv"})
                      : o.no_render ? Json::array({"trace.csv", "metrics.json", "metrics.csv"})
@@ -118,7 +119,8 @@ int run(const RunOptions& o) {
   run_json["scenario"] = l.resolved;
   metrics_csv.close();
   if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
-  const Json metrics = indicators.summary();
+  Json metrics = indicators.summary();
+  metrics.update(contact);
   write_json(folder->file("metrics.json"), metrics);
   write_json(folder->file("run.json"), run_json);
   // A snapshot of the last step, drawn from what was just written.
@@ -149,7 +151,9 @@ int run(const RunOptions& o) {
     std::printf("  smallest inter-agent distance %.2f m, mean velocity correlation %.3f\n",
                 metrics["min_inter_agent_distance_m"].is_number() ? metrics["min_inter_agent_distance_m"].get<double>() : 0.0,
                 metrics["mean_velocity_correlation"].is_number() ? metrics["mean_velocity_correlation"].get<double>() : 1.0);
-    std::printf("  contacts held back by the integrator: %lld\n", static_cast<long long>(s.contacts));
+    std::printf("  moves stopped at a wall or obstacle: %lld (%lld held, %lld shortened), deepest avoided %.3g m\n",
+                static_cast<long long>(s.contacts), static_cast<long long>(s.held_moves), static_cast<long long>(s.shortened_moves),
+                s.max_penetration);
     std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv%s) in %.3f s\n", folder->final_dir().string().c_str(),
                 o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg, replay.html" : "", seconds);
   }

@@ -356,3 +356,25 @@ TEST(Controller, DefaultBatchIsOneAtATimeWithEachAgentsMemory) {
     for (int j = 0; j < mem; ++j) EXPECT_EQ(batch_memory[i * mem + j], next[j]);
   }
 }
+
+TEST(AgentCommand, WallActsAtTheAgentsActualSpeedAboveVLimit) {
+  // A differential robot with wheel noise can move faster than v_limit:
+  // the wall's reach must follow its actual speed, as the obstacles' does.
+  Scene scene;
+  scene.arena = {100, 100};
+  AgentParams P;
+  P.v_limit = 1.0;
+  AgentController ctl{P};
+  const double speed = 4.0;
+  const double at_limit = virtual_agent_range(P.wall, P.wall_form, P.v_limit);
+  const double at_speed = virtual_agent_range(P.wall, P.wall_form, speed);
+  ASSERT_LT(at_limit, at_speed);
+  // Between the two reaches, moving at the wall at 4 m/step: pushed back.
+  const double d = 0.5 * (at_limit + at_speed);
+  const Observation obs{0, {d, 50}, {-speed, 0}, -1, {}, {}, &scene, {}, {}};
+  const Command c = ctl.command(obs, {});
+  EXPECT_GT(c.velocity.x, 0.0);
+  // The term is Eq. 6's, clipped by Eq. 8.
+  const Vec2 expected = clip_norm(virtual_agent_term(P.wall, P.wall_form, scene.arena.wall_points({d, 50})[0], {-speed, 0}), P.v_limit);
+  EXPECT_NEAR(c.velocity.x, expected.x, 1e-12);
+}

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Integrator contacts (moves held back by the safety net) summed over seeds
+# Integrator contacts (moves stopped at a wall or obstacle) summed over seeds
 # 1..N on every built-in scenario, for the given --set overrides.
 # Usage: tools/contacts.sh N [key.path=value ...]   (after scripts/build.sh)
 set -euo pipefail
@@ -10,7 +10,9 @@ line="${*:-defaults}:"
 for sc in paper-two-targets scene1-obstacles scene2-passages open-arena; do
   total=0
   for seed in $(seq 1 "$n"); do
-    c=$(build/entrap run "$sc" --seed "$seed" --no-trace --out "${TMPDIR:-/tmp}/entrap-tool-run" "${sets[@]}" | awk '/held back by the integrator/ {print $NF}')
+    out="${TMPDIR:-/tmp}/entrap-tool-run"
+    build/entrap run "$sc" --seed "$seed" --no-trace --quiet --out "$out" "${sets[@]}"
+    c=$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["contacts"])' "$out/run.json")
     total=$((total + c))
   done
   line="$line $sc=$total"

@@ -184,11 +184,15 @@ struct Scene {
   // obstacle_index.reach() of p, in increasing id order.
   template <class Fn>
   void for_each_obstacle_near(Vec2 p, Fn&& fn) const {
-    if (obstacle_index.size() == obstacles.size()) {
-      for (const std::int32_t k : obstacle_index.near(p)) fn(obstacles[k]);
-    } else {
-      for (const Obstacle& o : obstacles) fn(o);
-    }
+    for_each_listed_or_all(true, p, fn);
+  }
+
+  // Calls fn(obstacle) for every obstacle that may lie within r metres of
+  // p: the index's list when r is within its reach, else every obstacle,
+  // in increasing id order.
+  template <class Fn>
+  void for_each_obstacle_within(Vec2 p, double r, Fn&& fn) const {
+    for_each_listed_or_all(r <= obstacle_index.reach(), p, fn);
   }
 
   // Point p is in free space: in the arena and outside every obstacle.
@@ -226,11 +230,7 @@ struct Scene {
   // (through the index when the segment is within its reach, else all).
   template <class Fn>
   void for_each_obstacle_along(Vec2 a, Vec2 b, Fn&& fn) const {
-    if (obstacle_index.size() == obstacles.size() && norm2(b - a) <= obstacle_index.reach() * obstacle_index.reach()) {
-      for (const std::int32_t k : obstacle_index.near(a)) fn(obstacles[k]);
-    } else {
-      for (const Obstacle& o : obstacles) fn(o);
-    }
+    for_each_listed_or_all(norm2(b - a) <= obstacle_index.reach() * obstacle_index.reach(), a, fn);
   }
 
   // p is in the arena and at least `c` metres from every wall and obstacle.
@@ -240,6 +240,15 @@ struct Scene {
   double clearance(Vec2 p) const;
 
  private:
+  // The index's list for p when `listed` (and the index is built), else every obstacle.
+  template <class Fn>
+  void for_each_listed_or_all(bool listed, Vec2 p, Fn&& fn) const {
+    if (listed && obstacle_index.size() == obstacles.size()) {
+      for (const std::int32_t k : obstacle_index.near(p)) fn(obstacles[k]);
+    } else {
+      for (const Obstacle& o : obstacles) fn(o);
+    }
+  }
   SweptMove sweep_with_contacts(Vec2 p, Vec2 q) const;
 };
 

@@ -55,6 +55,12 @@ class RunFolder {
   bool committed_ = false;
 };
 
+// The integrator's contact counters of a run so far, as written to
+// run.json, metrics.json and compared by `entrap compare`: "contacts"
+// (moves that met a wall or an obstacle), "held_moves", "shortened_moves"
+// and "max_penetration_m" (metres), see State.
+Json contact_counters(const State& state);
+
 // Writes `json` to `path` with 2-space indentation and a final newline.
 void write_json(const std::filesystem::path& path, const Json& json);
 

@@ -100,4 +100,13 @@ void write_json(const std::filesystem::path& path, const Json& json) {
   if (!out) throw std::runtime_error(path.string() + ": cannot write");
 }
 
+Json contact_counters(const State& s) {
+  Json j;
+  j["contacts"] = s.contacts;
+  j["held_moves"] = s.held_moves;
+  j["shortened_moves"] = s.shortened_moves;
+  j["max_penetration_m"] = s.max_penetration;
+  return j;
+}
+
 }  // namespace entrap

@@ -356,11 +356,17 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
     // An obstacle acts only within r_wall + braking_distance(|v_i| + v_shill)
     // (|v_i - v_d| cannot exceed that speed): farther ones are skipped exactly.
     // far2: a squared reach with a margin, for a rootless first test.
+    // Walls likewise, from the agent's actual speed (a differential robot
+    // with wheel noise can exceed v_limit, for which wall_range_ is made).
+    double wall_reach[chunk];
     for (int i = 0; i < count; ++i) {
-      reach[i] = P.wall_form == WallForm::literal
-                     ? obstacle_range_
-                     : P.obstacle.r_wall + obstacle_curve_.distance(norm(obs[i].velocity) + P.obstacle.v_shill);
+      const double speed = norm(obs[i].velocity);
+      reach[i] = P.wall_form == WallForm::literal ? obstacle_range_
+                                                  : P.obstacle.r_wall + obstacle_curve_.distance(speed + P.obstacle.v_shill);
       far2[i] = reach[i] * reach[i] * (1.0 + 1e-9);
+      wall_reach[i] = P.wall_form == WallForm::literal || speed <= P.v_limit
+                          ? wall_range_
+                          : P.wall.r_wall + wall_curve_.distance(speed + P.wall.v_shill);
     }
     // The sums.
     for (int i = 0; i < count; ++i) {
@@ -400,10 +406,10 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
       }
       add_term(v, approach[i]);
       const Arena& arena = o.scene->arena;
-      if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < wall_range_)
+      if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < wall_reach[i])
         for (const BoundaryPoint& b : arena.wall_points(p))
-          if (b.distance < wall_range_) add_term(v, virtual_term_with(P.wall, wall_curve_, P.wall_form, b, o.velocity));
-      o.scene->for_each_obstacle_near(p, [&](const Obstacle& ob) {
+          if (b.distance < wall_reach[i]) add_term(v, virtual_term_with(P.wall, wall_curve_, P.wall_form, b, o.velocity));
+      o.scene->for_each_obstacle_within(p, reach[i], [&](const Obstacle& ob) {
         // Far boxes first without a root (the margin keeps the test exact).
         if (ob.box.distance2(p) > far2[i] || ob.box.distance(p) >= reach[i]) return;
         const BoundaryPoint b = closest_boundary_point(ob, p);
