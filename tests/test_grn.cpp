@@ -216,14 +216,20 @@ TEST(GrnInvariants, BuiltinsHoldLimitsAndConstantSpeed) {
     for (std::uint64_t seed = 1; seed <= 10; ++seed) {
       Simulation sim(scene, seed);
       for (int k = 0; k < 1000; ++k) {
+        const std::int64_t contacts = sim.state().contacts;
         sim.step();
         const State& s = sim.state();
+        // Exactly 3.6 m/step, but for moves stopped at a wall this step
+        // (their velocity is the shorter displacement made).
+        std::int64_t slower = 0;
         for (int i = 0; i < s.agent_count(); ++i) {
           const Vec2 p = s.position(i), v = s.velocity(i);
           ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(v.x) && std::isfinite(v.y));
           ASSERT_TRUE(scene->is_free(p)) << name << " seed " << seed << " step " << k;
-          ASSERT_NEAR(norm(v), 3.6, 1e-9) << name << " seed " << seed << " step " << k;
+          ASSERT_LE(norm(v), 3.6 + 1e-9) << name << " seed " << seed << " step " << k;
+          slower += std::abs(norm(v) - 3.6) > 1e-9;
         }
+        ASSERT_LE(slower, s.contacts - contacts) << name << " seed " << seed << " step " << k;
       }
       EXPECT_EQ(sim.state().numeric_warnings, 0);
     }

@@ -49,6 +49,9 @@ TEST(Placement, Errors) {
             "(allowed: fewer agents, a larger region or a smaller min_spacing)");
   EXPECT_EQ(placement_error("obstacles: [{circle: {center: [50, 50], radius: 10}}]\nagents: {positions: [[10, 10], [50, 55]]}\n"),
             "agents.positions[1]: point (50, 55) is inside an obstacle");
+  // On a boundary: every move from there would touch it.
+  EXPECT_EQ(placement_error("obstacles: [{polygon: [[40, 40], [60, 40], [60, 60], [40, 60]]}]\nagents: {positions: [[10, 10], [40, 50]]}\n"),
+            "agents.positions[1]: point (40, 50) is on an obstacle's boundary (allowed: a point off it, in free space)");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [10.5, 10]]}\n"),
             "agents.positions[1]: agent overlaps an earlier agent (bodies of radius 0.5 m)");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [300, 10]]}\n"), "agents.positions[1]: point (300, 10) is outside the arena");

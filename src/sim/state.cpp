@@ -62,6 +62,10 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
       const std::string key = "agents.positions[" + std::to_string(i) + "]";
       if (!scene.arena.contains(p)) throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is outside the arena");
       if (!scene.is_free(p)) throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is inside an obstacle");
+      // On an obstacle's boundary every move would touch it (and be held).
+      if (!scene.segment_clear(p, p))
+        throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) +
+                                      ") is on an obstacle's boundary (allowed: a point off it, in free space)");
       if (!grid.far_from_all(p, spacing))
         throw PlacementError(key, "agent overlaps an earlier agent (bodies of radius " + format_number(scene.agent.radius) + " m)");
       grid.add(p);
