@@ -419,3 +419,17 @@ TEST(Properties, DenseSixHundredAgentsAmongObstacles) {
     for (std::uint64_t seed = 1; seed <= 2; ++seed) check_invariants(scene, seed, 300, false);
   }
 }
+
+TEST(Determinism, SweptMovesDoNotDependOnThreadsOrSearch) {
+  // 600 GRN agents pressing on the walls of scene2-passages: thousands of
+  // stopped and slid moves, the same bits on 1 to 4 threads and both searches.
+  const auto scene = load_scenario("scene2-passages", {"controller.name=grn", "agents.a_max=8", "agents.count=600", "agents.min_spacing=2",
+                                                       "agents.region={min: [2, 2], max: [248, 248]}"})
+                         .scene;
+  Simulation probe(scene, 4);
+  probe.run(150);
+  ASSERT_GT(probe.state().contacts, 1000);
+  const auto ref = final_hash(scene, 4, 150, {1, NeighbourSearch::all_pairs});
+  EXPECT_EQ(state_hash(probe.state()), ref);
+  for (const int t : {1, 2, 3, 4}) EXPECT_EQ(final_hash(scene, 4, 150, {t, NeighbourSearch::grid}), ref) << t << " threads";
+}
