@@ -1,42 +1,54 @@
-cmake_minimum_required(VERSION 3.20)
-project(entrap VERSION 0.1.0 DESCRIPTION "Adaptive grouping entrapping of multiple targets by swarms" LANGUAGES CXX)
+cmake_minimum_required(VERSION 3.21)
+project(entrap VERSION 0.2.0 DESCRIPTION "Adaptive grouping entrapping of multiple targets by swarms" LANGUAGES CXX)
 
-set(CMAKE_CXX_STANDARD 20)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)
-set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+# entrap builds the same whether it is the top-level project or inside
+# another one (add_subdirectory, FetchContent): every path below is the
+# project's own, and the tool, tests and benchmarks are on by default only
+# at the top level.
+if(PROJECT_IS_TOP_LEVEL)
+  set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
 endif()
 
-option(ENTRAP_TESTS "Build the tests" ON)
-option(ENTRAP_BENCH "Build the benchmark program" ON)
+option(ENTRAP_CLI "Build the entrap command-line tool" ${PROJECT_IS_TOP_LEVEL})
+option(ENTRAP_TESTS "Build the tests (needs the command-line tool)" ${PROJECT_IS_TOP_LEVEL})
+option(ENTRAP_BENCH "Build the benchmark program" ${PROJECT_IS_TOP_LEVEL})
+option(ENTRAP_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
 option(ENTRAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ENTRAP_WERROR "Treat warnings as errors" OFF)
+if(ENTRAP_TESTS)
+  set(ENTRAP_CLI ON)
+endif()
 
+include(GNUInstallDirs)
 find_package(yaml-cpp REQUIRED)
-find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
-# Results must not depend on fused multiply-add contraction. sqrt never sets
-# errno here (no negative arguments), so it can be a single instruction; and
-# nothing reads floating-point exception flags, so the compiler may compute
-# both sides of a select (-fno-trapping-math). Neither changes a result (the
-# recorded hashes of the tests hold).
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -ffp-contract=off -fno-math-errno -fno-trapping-math)
-if(ENTRAP_WERROR)
-  add_compile_options(-Werror)
-endif()
+set(ENTRAP_GNU_LIKE "$<COMPILE_LANG_AND_ID:CXX,GNU,Clang,AppleClang>")
+
+# Options of entrap's own targets (never a consumer's): warnings, and two
+# flags that change no result (the recorded hashes of the tests hold): sqrt
+# never sets errno here, and nothing reads floating-point exception flags.
+function(entrap_own_target target)
+  target_compile_features(${target} PRIVATE cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE
+    $<${ENTRAP_GNU_LIKE}:-Wall -Wextra -Wpedantic -Wshadow -fno-math-errno -fno-trapping-math>
+    $<$<AND:${ENTRAP_GNU_LIKE},$<BOOL:${ENTRAP_WERROR}>>:-Werror>)
+endfunction()
+
 if(ENTRAP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Built-in scenarios: every scenarios/*.yaml compiled into the program.
-file(GLOB ENTRAP_SCENARIO_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenarios/*.yaml)
+# Built-in scenarios: every scenarios/*.yaml compiled into the library.
+file(GLOB ENTRAP_SCENARIO_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.yaml)
 list(SORT ENTRAP_SCENARIO_FILES)
 set(ENTRAP_BUILTIN_ENTRIES "")
 foreach(f ${ENTRAP_SCENARIO_FILES})
@@ -44,10 +56,31 @@ foreach(f ${ENTRAP_SCENARIO_FILES})
   get_filename_component(n ${f} NAME_WE)
   string(APPEND ENTRAP_BUILTIN_ENTRIES "      {\"${n}\", R\"ENTRAP_YAML(${text})ENTRAP_YAML\"},\n")
 endforeach()
-configure_file(src/io/builtin_scenarios.cpp.in ${CMAKE_BINARY_DIR}/generated/builtin_scenarios.cpp @ONLY)
-configure_file(include/entrap/version.hpp.in ${CMAKE_BINARY_DIR}/generated/entrap/version.hpp @ONLY)
+configure_file(src/io/builtin_scenarios.cpp.in ${PROJECT_BINARY_DIR}/generated/builtin_scenarios.cpp @ONLY)
+configure_file(include/entrap/version.hpp.in ${PROJECT_BINARY_DIR}/generated/entrap/version.hpp @ONLY)
 
-add_library(entrap_core STATIC
+# A library of entrap: its own options, hidden symbols but for the public
+# headers' declarations (include/entrap/export.hpp), the public headers at
+# build and install time, src/ for the private ones.
+function(entrap_library target export_name)
+  add_library(${target} ${ARGN})
+  add_library(entrap::${export_name} ALIAS ${target})
+  entrap_own_target(${target})
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES
+    EXPORT_NAME ${export_name}
+    VERSION ${PROJECT_VERSION}
+    SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(${target}
+    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${PROJECT_SOURCE_DIR}/src)
+endfunction()
+
+# The simulator, the controllers, the indicators, scenario files and run folders.
+entrap_library(entrap_core core
   src/geometry/geometry.cpp
   src/sim/random.cpp
   src/sim/scene.cpp
@@ -59,27 +92,68 @@ add_library(entrap_core STATIC
   src/controllers/grn/grn.cpp
   src/metrics/indicators.cpp
   src/metrics/statistics.cpp
+  src/metrics/runner.cpp
   src/io/params.cpp
   src/io/scenario.cpp
-  src/io/trace.cpp
-  ${CMAKE_BINARY_DIR}/generated/builtin_scenarios.cpp)
-target_include_directories(entrap_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(entrap_core PUBLIC yaml-cpp nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  src/io/run_folder.cpp
+  ${PROJECT_BINARY_DIR}/generated/builtin_scenarios.cpp)
+# Results must not depend on fused multiply-add contraction, in our code and
+# in the consumer's compilation of our inline header math: a usage requirement.
+target_compile_options(entrap_core PUBLIC $<${ENTRAP_GNU_LIKE}:-ffp-contract=off>)
+# Public headers use nlohmann-json (run.json, metrics, resolved scenarios);
+# yaml-cpp and OpenMP are implementation details.
+target_link_libraries(entrap_core PUBLIC nlohmann_json::nlohmann_json PRIVATE yaml-cpp OpenMP::OpenMP_CXX)
 
 # The robot bridge: wire formats and the real-time loop (POSIX sockets).
-add_library(entrap_robots STATIC src/robots/epuck.cpp src/robots/bridge.cpp)
-target_link_libraries(entrap_robots PUBLIC entrap_core)
+entrap_library(entrap_robots robots src/robots/epuck.cpp src/robots/bridge.cpp)
+target_link_libraries(entrap_robots PUBLIC entrap_core PRIVATE yaml-cpp)
 
 # Pictures of runs (reads run folders only); the simulation library knows nothing of it.
-add_library(entrap_render STATIC src/render/render.cpp src/render/replay.cpp)
-target_link_libraries(entrap_render PUBLIC entrap_core PkgConfig::CAIRO)
+entrap_library(entrap_render render src/render/render.cpp src/render/replay.cpp)
+target_link_libraries(entrap_render PUBLIC entrap_core PRIVATE PkgConfig::CAIRO)
 
-add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp app/cmd_robots.cpp app/progress.cpp)
-target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11)
+if(ENTRAP_CLI)
+  find_package(CLI11 REQUIRED)
+  add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp
+                        app/cmd_robots.cpp app/progress.cpp)
+  entrap_own_target(entrap)
+  target_include_directories(entrap PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11)
+endif()
+
+if(ENTRAP_INSTALL)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS entrap_core entrap_render entrap_robots EXPORT entrapTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  if(ENTRAP_CLI)
+    install(TARGETS entrap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+  install(DIRECTORY include/entrap DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+  install(FILES ${PROJECT_BINARY_DIR}/generated/entrap/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/entrap)
+  set(ENTRAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/entrap)
+  install(EXPORT entrapTargets NAMESPACE entrap:: DESTINATION ${ENTRAP_CMAKE_DIR})
+  # A static library's private dependencies are the consumer's to link.
+  if(BUILD_SHARED_LIBS)
+    set(ENTRAP_STATIC OFF)
+    set(ENTRAP_PC_LIBS_PRIVATE "")
+  else()
+    set(ENTRAP_STATIC ON)
+    set(ENTRAP_PC_LIBS_PRIVATE "${OpenMP_CXX_FLAGS}")
+  endif()
+  configure_package_config_file(cmake/entrapConfig.cmake.in ${PROJECT_BINARY_DIR}/entrapConfig.cmake INSTALL_DESTINATION ${ENTRAP_CMAKE_DIR})
+  # 0.x: a new minor version may change the interface (docs/design.md, "Versions").
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/entrapConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+  install(FILES ${PROJECT_BINARY_DIR}/entrapConfig.cmake ${PROJECT_BINARY_DIR}/entrapConfigVersion.cmake DESTINATION ${ENTRAP_CMAKE_DIR})
+  configure_file(cmake/entrap.pc.in ${PROJECT_BINARY_DIR}/entrap.pc @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/entrap.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endif()
 
 if(ENTRAP_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_subdirectory(examples)
 endif()
 if(ENTRAP_BENCH)
   find_package(benchmark QUIET)

@@ -8,11 +8,12 @@
 
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
-#include "entrap/replay.hpp"
+#include "entrap/render/replay.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/statistics.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
+#include "entrap/runner.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
 
@@ -31,35 +32,6 @@ struct CompareOptions {
   std::string out;
   bool quiet = false;
   bool no_replay = false;
-};
-
-// The indicators compared, as keys of Indicators::summary(), with their units.
-struct Column {
-  const char* key;
-  const char* unit;
-};
-const Column step_columns[] = {
-    {"first_step_one_target_entrapped", "step"},
-    {"first_step_all_targets_entrapped_at_once", "step"},
-    {"first_step_every_target_entrapped_at_least_once", "step"},
-    {"mean_distance_to_entrap_all_m", "m"},
-    {"fraction_of_steps_all_targets_entrapped", ""},
-    {"mean_sector_occupancy", ""},
-    {"mean_grouping_imbalance", "agents"},
-    {"min_inter_agent_distance_m", "m"},
-    {"collision_pair_steps", "pair-steps"},
-    {"mean_velocity_correlation", ""},
-    {"decision_switches_per_agent_per_100_steps", ""},
-    {"contacts", "moves"},
-    {"shortened_moves", "moves"},
-    {"held_moves", "moves"},
-    {"max_penetration_m", "m"},
-};
-// With a control rate, the moments in seconds too.
-const Column second_columns[] = {
-    {"first_time_one_target_entrapped_s", "s"},
-    {"first_time_all_targets_entrapped_at_once_s", "s"},
-    {"first_time_every_target_entrapped_at_least_once_s", "s"},
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -97,8 +69,7 @@ int compare(const CompareOptions& o) {
     if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));
     scenes.push_back(load_scenario(o.scenario, sets));
   }
-  std::vector<Column> columns(std::begin(step_columns), std::end(step_columns));
-  if (scenes[0].scene->control_period > 0.0) columns.insert(columns.begin() + 3, std::begin(second_columns), std::end(second_columns));
+  const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0);
   const std::string out = o.out.empty() ? "runs/compare-" + scenes[0].scene->name : o.out;
   std::unique_ptr<RunFolder> folder;
   try {
@@ -108,45 +79,22 @@ int compare(const CompareOptions& o) {
     return bad_input;
   }
 
-  // All runs, in parallel; each writes only its own result slot.
+  // All runs, in parallel (the library's runner), with a progress line.
   const int nc = static_cast<int>(names.size());
-  const std::int64_t jobs = nc * o.seeds;
-  std::vector<Json> results(jobs);
-  std::vector<std::string> errors(jobs);
-  const int threads = resolve_threads(o.threads);
   catch_interrupts();
-  Progress progress("compare " + scenes[0].scene->name, jobs, "run");
-  std::atomic<std::int64_t> done{0};
-#pragma omp parallel for schedule(dynamic) num_threads(threads)
-  for (std::int64_t j = 0; j < jobs; ++j) {
-    if (interrupted()) continue;  // stop starting runs; nothing is written
-    const LoadedScenario& l = scenes[j / o.seeds];
-    const std::uint64_t seed = static_cast<std::uint64_t>(o.first_seed + j % o.seeds);
-    try {
-      Simulation sim(l.scene, seed, {1, NeighbourSearch::grid});
-      Indicators ind(l.indicators, sim.state().agent_count(), static_cast<int>(sim.state().targets.size()));
-      ind.add(sim.state());
-      for (std::int64_t k = 0; k < l.scene->steps; ++k) {
-        sim.step();
-        ind.add(sim.state());
-      }
-      results[j] = ind.summary();
-      results[j].update(contact_counters(sim.state()));
-    } catch (const std::exception& e) {
-      errors[j] = e.what();
-    }
-    const std::int64_t finished = ++done;
-#pragma omp critical
-    progress.update(finished);
-  }
+  Progress progress("compare " + scenes[0].scene->name, nc * o.seeds, "run");
+  ManyRunsOptions mo;
+  mo.threads = o.threads;
+  mo.progress = [&](std::int64_t finished, std::int64_t) { progress.update(finished); };
+  mo.stop = [] { return interrupted(); };
+  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, mo);
   progress.finish();
-  if (interrupted()) {
-    std::cerr << "entrap: interrupted after " << done << " of " << jobs << " runs; nothing was written\n";
+  if (!runs) {
+    std::cerr << "entrap: interrupted; nothing was written\n";
     return 130;
   }
-  for (std::int64_t j = 0; j < jobs; ++j)
-    if (!errors[j].empty())
-      throw ScenarioError(scenes[j / o.seeds].source, 0, 0, "", "seed " + std::to_string(o.first_seed + j % o.seeds) + ": " + errors[j]);
+  const std::vector<Json>& results = *runs;
+  const std::int64_t jobs = static_cast<std::int64_t>(results.size());
 
   // One row per run.
   {
@@ -179,48 +127,42 @@ int compare(const CompareOptions& o) {
     std::printf("entrap compare: %s, %lld seeds (%lld to %lld), %lld steps; mean [95%% bootstrap interval] (runs with a value)\n",
                 scenes[0].scene->name.c_str(), static_cast<long long>(o.seeds), static_cast<long long>(o.first_seed),
                 static_cast<long long>(o.first_seed + o.seeds - 1), static_cast<long long>(scenes[0].scene->steps));
-  for (const auto& col : columns) {
-    std::vector<std::vector<double>> values(nc);
-    for (std::int64_t j = 0; j < jobs; ++j)
-      if (results[j][col.key].is_number()) values[j / o.seeds].push_back(results[j][col.key].get<double>());
-    if (!o.quiet) std::printf("  %s%s%s%s\n", col.key, *col.unit ? " (" : "", col.unit, *col.unit ? ")" : "");
+  for (const IndicatorComparison& ic : compare_runs(results, nc, o.seeds, columns)) {
+    const char* key = ic.column.key.c_str();
+    const std::string& unit = ic.column.unit;
+    if (!o.quiet) std::printf("  %s%s%s%s\n", key, unit.empty() ? "" : " (", unit.c_str(), unit.empty() ? "" : ")");
     for (int c = 0; c < nc; ++c) {
-      const auto& v = values[c];
-      std::string line = names[c];
-      agg << col.key << ',' << names[c] << ',' << v.size() << ',' << o.seeds;
-      if (v.empty()) {
+      const size_t have = ic.values[c].size();
+      agg << key << ',' << names[c] << ',' << have << ',' << o.seeds;
+      if (!ic.aggregate[c]) {
         agg << ",,,,\n";
-        summary["aggregate"][col.key][names[c]] = {{"runs_with_value", 0}};
+        summary["aggregate"][key][names[c]] = {{"runs_with_value", 0}};
         if (!o.quiet) std::printf("    %-8s never (0 of %lld runs)\n", names[c].c_str(), static_cast<long long>(o.seeds));
         continue;
       }
-      const Interval ci = bootstrap_mean_ci(v, 2000, 1);
-      const double m = mean(v), med = median(v);
+      const auto& a = *ic.aggregate[c];
       std::string cells;
-      for (const double x : {m, med, ci.lo, ci.hi}) {
+      for (const double x : {a.mean, a.median, a.ci95.lo, a.ci95.hi}) {
         cells += ',';
         append_number(cells, x);
       }
       agg << cells << '\n';
-      summary["aggregate"][col.key][names[c]] = {
-          {"runs_with_value", v.size()}, {"mean", m}, {"median", med}, {"ci95", {ci.lo, ci.hi}}};
+      summary["aggregate"][key][names[c]] = {{"runs_with_value", have}, {"mean", a.mean}, {"median", a.median}, {"ci95", {a.ci95.lo, a.ci95.hi}}};
       if (!o.quiet)
-        std::printf("    %-8s %.4g [%.4g, %.4g] (%zu of %lld)\n", names[c].c_str(), m, ci.lo, ci.hi, v.size(),
+        std::printf("    %-8s %.4g [%.4g, %.4g] (%zu of %lld)\n", names[c].c_str(), a.mean, a.ci95.lo, a.ci95.hi, have,
                     static_cast<long long>(o.seeds));
     }
-    for (int a = 0; a < nc; ++a)
-      for (int b = a + 1; b < nc; ++b) {
-        if (values[a].empty() || values[b].empty()) continue;
-        const MannWhitney mw = mann_whitney(values[a], values[b]);
-        std::string cells;
-        for (const double x : {mw.u, mw.z, mw.p}) {
-          cells += ',';
-          append_number(cells, x);
-        }
-        tests << col.key << ',' << names[a] << ',' << names[b] << cells << '\n';
-        summary["tests"][col.key][names[a] + " vs " + names[b]] = {{"u", mw.u}, {"z", mw.z}, {"p", mw.p}};
-        if (!o.quiet) std::printf("    Mann-Whitney %s vs %s: p = %.3g\n", names[a].c_str(), names[b].c_str(), mw.p);
+    for (const auto& t : ic.tests) {
+      const MannWhitney& mw = t.result;
+      std::string cells;
+      for (const double x : {mw.u, mw.z, mw.p}) {
+        cells += ',';
+        append_number(cells, x);
       }
+      tests << key << ',' << names[t.a] << ',' << names[t.b] << cells << '\n';
+      summary["tests"][key][names[t.a] + " vs " + names[t.b]] = {{"u", mw.u}, {"z", mw.z}, {"p", mw.p}};
+      if (!o.quiet) std::printf("    Mann-Whitney %s vs %s: p = %.3g\n", names[t.a].c_str(), names[t.b].c_str(), mw.p);
+    }
   }
   agg.close();
   tests.close();

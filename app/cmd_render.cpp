@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "entrap/render.hpp"
+#include "entrap/render/render.hpp"
 
 namespace entrap::app {
 

@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "entrap/bridge.hpp"
+#include "entrap/robots/bridge.hpp"
 #include "entrap/scenario.hpp"
 
 namespace entrap::app {

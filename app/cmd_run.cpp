@@ -6,11 +6,11 @@
 
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
-#include "entrap/render.hpp"
-#include "entrap/replay.hpp"
+#include "entrap/render/render.hpp"
+#include "entrap/render/replay.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
 
@@ -99,24 +99,12 @@ int run(const RunOptions& o) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const State& s = sim->state();
-  Json run_json;
-  run_json["entrap_version"] = version;
-  run_json["source"] = l.source;
-  run_json["seed"] = seed;
-  run_json["steps"] = scene.steps;
-  run_json["final_state_hash"] = [&] {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(state_hash(s)));
-    return std::string(buf);
-  }();
+  const std::vector<std::string> files =
+      o.no_trace ? std::vector<std::string>{"metrics.json", "metrics.csv"}
+      : o.no_render ? std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv"}
+                    : std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg", "replay.html"};
+  const Json run_json = make_run_json(l, seed, s, files);
   const Json contact = contact_counters(s);
-  run_json.update(contact);
-  run_json["numeric_warnings"] = s.numeric_warnings;
-  run_json["files"] = o.no_trace ? Json::array({"metrics.json", "metrics.csv"})
-                     : o.no_render ? Json::array({"trace.csv", "metrics.json", "metrics.csv"})
-                                   : Json::array({"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg",
-                                                  "replay.html"});
-  run_json["scenario"] = l.resolved;
   metrics_csv.close();
   if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
   Json metrics = indicators.summary();

@@ -25,7 +25,7 @@
 #include <sstream>
 
 #include "entrap/simulation.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 #include "scenes.hpp"
 
 using namespace entrap;

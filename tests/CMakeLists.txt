@@ -21,22 +21,32 @@ set(ENTRAP_TESTS_LIST
   test_robots)
 # fake_world: fake E-puck2 robots and tracker for the bridge's loopback tests.
 add_executable(fake_world fake_world.cpp)
+target_include_directories(fake_world PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(fake_world PRIVATE entrap_core entrap_robots)
 foreach(t ${ENTRAP_TESTS_LIST})
   add_executable(${t} ${t}.cpp)
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${t} PRIVATE entrap_core entrap_render entrap_robots GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE
     ENTRAP_BIN="$<TARGET_FILE:entrap>"
     FAKE_WORLD_BIN="$<TARGET_FILE:fake_world>"
-    ENTRAP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    ENTRAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+# test_render reads the PNGs back through cairo.
+target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_cli entrap)
 add_dependencies(test_robots entrap fake_world)
 
 # The replay page in headless Chromium (node's test runner, playwright-core
 # from tests/browser, the system's /usr/bin/chromium; scripts/setup.sh installs both).
 find_program(NODE node REQUIRED)
-add_test(NAME browser_replay COMMAND ${NODE} --test ${CMAKE_SOURCE_DIR}/tests/browser/replay.test.mjs)
+add_test(NAME browser_replay COMMAND ${NODE} --test ${PROJECT_SOURCE_DIR}/tests/browser/replay.test.mjs)
 set_tests_properties(browser_replay PROPERTIES ENVIRONMENT "ENTRAP_BIN=$<TARGET_FILE:entrap>" TIMEOUT 300)
 
+
+# The installed package: cmake --install into a temporary prefix, then the
+# example built by a separate project with find_package(entrap) and with
+# pkg-config, and run.
+add_test(NAME install_package COMMAND ${PROJECT_SOURCE_DIR}/tests/install.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install_package PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "install.sh: ok")

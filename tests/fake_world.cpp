@@ -24,10 +24,10 @@
 #include <vector>
 
 #include "entrap/diff_drive.hpp"
-#include "entrap/epuck.hpp"
+#include "entrap/robots/epuck.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/state.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 
 using namespace entrap;
 

@@ -1,4 +1,4 @@
-#include "entrap/epuck.hpp"
+#include "entrap/robots/epuck.hpp"
 
 #include <gtest/gtest.h>
 

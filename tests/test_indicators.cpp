@@ -8,7 +8,7 @@
 
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 
 using namespace entrap;
 

@@ -1,4 +1,5 @@
 #include "entrap/params.hpp"
+#include "internal/param_front.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +11,7 @@ struct Doc {
   std::shared_ptr<SourceInfo> src = std::make_shared<SourceInfo>();
   Json out;
   explicit Doc(const std::string& text) : root(YAML::Load(text)) { src->file = "f.yaml"; }
-  ParamReader reader() { return ParamReader(root, "", src, &out); }
+  ParamReader reader() { return yaml_reader(root, "", src, &out); }
 };
 
 std::string error_of(const std::function<void()>& f) {

@@ -1,4 +1,4 @@
-#include "entrap/render.hpp"
+#include "entrap/render/render.hpp"
 
 #include <cairo.h>
 
@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "entrap/scenario.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 
 using namespace entrap;
 namespace fs = std::filesystem;

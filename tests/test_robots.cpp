@@ -18,7 +18,7 @@
 #include <sstream>
 #include <thread>
 
-#include "entrap/bridge.hpp"
+#include "entrap/robots/bridge.hpp"
 #include "entrap/controller.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scenario.hpp"

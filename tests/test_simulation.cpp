@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "entrap/controller.hpp"
-#include "entrap/format.hpp"
+#include "internal/format.hpp"
 #include "entrap/scenario.hpp"
 
 using namespace entrap;

@@ -1,4 +1,4 @@
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 
 #include <charconv>
 #include <filesystem>

@@ -3,6 +3,8 @@
 // Units: metres, steps; speeds in m/step, accelerations in m/step^2.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cmath>
 #include <span>
 #include <string>
@@ -10,6 +12,8 @@
 
 #include "entrap/controller.hpp"
 #include "entrap/geometry.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -166,3 +170,5 @@ class AgentController final : public Controller {
 AgentParams read_agent_params(ParamReader& r, double v_limit);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -4,6 +4,8 @@
 // a step can be computed in any order and on any number of threads.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -14,6 +16,8 @@
 #include <vector>
 
 #include "entrap/vec2.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -101,7 +105,9 @@ class Controller {
 };
 
 // A controller factory: reads its parameters (rejecting bad ones through the
-// reader) for the given scene's agent model.
+// reader, which records every value for the resolved scenario) for the
+// given scene's agent model. The scene is complete but for its controller
+// and derived data (Scene::finalize runs after the factory).
 using ControllerFactory =
     std::function<std::unique_ptr<Controller>(ParamReader& params, const Scene& scene)>;
 
@@ -111,9 +117,18 @@ struct ControllerEntry {
   ControllerFactory create;
 };
 
-// Every registered controller, in registration order.
-const std::vector<ControllerEntry>& controller_registry();
-// The entry named `name`, or nullptr.
+// Adds a controller that scenario files then name (`controller.name`), with
+// its parameters in the block `controller.<name>`. The built-in ones
+// ("agent", "grn") are always there. Throws std::invalid_argument when the
+// name is empty, is not made of lowercase letters, digits, '_' and '-', or
+// is taken. Safe to call from any thread; register before the scenarios
+// that name it are loaded.
+void register_controller(ControllerEntry entry);
+// Every registered controller, in registration order (a copy).
+std::vector<ControllerEntry> controller_registry();
+// The entry named `name`, or nullptr (entries are never removed or moved).
 const ControllerEntry* find_controller(std::string_view name);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

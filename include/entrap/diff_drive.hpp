@@ -13,9 +13,13 @@
 //  6. rounded to whole steps per second (what the E-puck2 protocol carries).
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 
 #include "entrap/vec2.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -71,3 +75,5 @@ struct Pose {
 Pose integrate(Pose pose, Twist twist, double dt);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -2,6 +2,8 @@
 // closest-boundary-point and inside tests. Lengths in metres.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <algorithm>
 #include <optional>
 #include <string>
@@ -9,6 +11,8 @@
 #include <vector>
 
 #include "entrap/vec2.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -88,3 +92,5 @@ bool segment_touches(const Circle& c, Vec2 a, Vec2 b);
 bool segment_touches(const Polygon& p, Vec2 a, Vec2 b);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

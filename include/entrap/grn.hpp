@@ -7,10 +7,14 @@
 // published and what is reconstructed.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <span>
 #include <vector>
 
 #include "entrap/controller.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -104,3 +108,5 @@ class GrnController final : public Controller {
 GrnParams read_grn_params(ParamReader& r, double v_limit);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

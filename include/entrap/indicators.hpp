@@ -3,14 +3,19 @@
 // (the same code either way). Units: metres, steps.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/state.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -90,9 +95,6 @@ class Indicators {
   std::int64_t switches_ = 0;
 };
 
-// Reads a trace written by TraceWriter back into states, one per step, and
-// calls fn(state) for each in order. Throws std::runtime_error naming the
-// file and line on a malformed row.
-void read_trace(const std::string& path, int agents, int targets, const std::function<void(const State&)>& fn);
-
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -4,24 +4,19 @@
 // wrong and what is allowed.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <yaml-cpp/yaml.h>
-
 #include "entrap/vec2.hpp"
 
-namespace entrap {
-// JSON with keys kept in the order they were written.
-using Json = nlohmann::ordered_json;
-}  // namespace entrap
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -58,25 +53,22 @@ struct Range {
   std::string describe() const;
 };
 
-// Where the nodes being read came from.
-struct SourceInfo {
-  std::string file;                 // shown in messages
-  std::set<std::string> overridden; // key paths set by --set
-};
-
-// The YAML document in `text` (an empty map when it is empty); a syntax
-// error throws ScenarioError at its line and column in `file`.
-YAML::Node parse_yaml(const std::string& text, const std::string& file);
-
 // The closest of `candidates` to `word` by edit distance, or "" when none is close.
 std::string closest_word(std::string_view word, const std::vector<std::string>& candidates);
 
+// Reads one map of parameters (a controller's block of a scenario, say),
+// recording every value read, given or default, into the resolved scenario.
+// The front end behind it (YAML files, --set overrides) is private: a
+// controller's factory sees only this interface. Errors are ScenarioError
+// lines with file, line and column, the key path, what is wrong and what is
+// allowed.
 class ParamReader {
  public:
-  // Reads the YAML map `node` found at key path `path` ("" at the top),
-  // recording resolved values into `*out` (made an object).
-  ParamReader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source,
-              Json* out);
+  struct Impl;  // the front end's node and bookkeeping (src/io/param_front.hpp)
+  explicit ParamReader(std::unique_ptr<Impl> impl);
+  ~ParamReader();
+  ParamReader(ParamReader&&) noexcept;
+  ParamReader& operator=(ParamReader&&) noexcept;
 
   // A number in `range`; `def` when absent. Non-finite numbers are rejected.
   double number(std::string_view key, double def, Range range);
@@ -102,7 +94,7 @@ class ParamReader {
   // The list of maps at `key` (empty when absent).
   std::vector<ParamReader> children(std::string_view key);
   // Declare a key as known without reading it (read elsewhere or ignored).
-  void allow(std::string_view key) { known_.insert(std::string(key)); }
+  void allow(std::string_view key);
 
   // Rejects every key that no call above asked for, suggesting the closest.
   void finish();
@@ -111,18 +103,11 @@ class ParamReader {
   [[noreturn]] void fail(std::string_view key, const std::string& message) const;
   // The full key path of `key`.
   std::string path_of(std::string_view key) const;
-  const YAML::Node& node() const { return node_; }
 
  private:
-  YAML::Node value(std::string_view key);
-  [[noreturn]] void fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const;
-  double as_number(const YAML::Node& n, std::string_view key, Range range) const;
-
-  YAML::Node node_;
-  std::string path_;
-  std::shared_ptr<const SourceInfo> source_;
-  Json* out_;
-  std::set<std::string> known_;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

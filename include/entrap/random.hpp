@@ -2,7 +2,11 @@
 // One stream per purpose (placement, each target's motion), never the clock.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -36,3 +40,5 @@ double mantegna_sigma(double beta);
 double mantegna_step(Rng& rng, double beta, double sigma_u);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -2,14 +2,19 @@
 // scenarios built into the program.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "entrap/indicators.hpp"
+#include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -40,3 +45,5 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file,
 LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides = {});
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

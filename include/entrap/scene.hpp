@@ -3,6 +3,8 @@
 // by a run. Units: metres and simulation steps (speeds in m/step).
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -16,6 +18,8 @@
 
 #include "entrap/diff_drive.hpp"
 #include "entrap/geometry.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -253,3 +257,5 @@ struct Scene {
 };
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -1,6 +1,8 @@
 // One run: a scene, a state, and the two-phase step.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -8,6 +10,8 @@
 #include "entrap/controller.hpp"
 #include "entrap/scene.hpp"
 #include "entrap/state.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -67,3 +71,5 @@ class Simulation {
 };
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

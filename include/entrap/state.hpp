@@ -2,6 +2,8 @@
 // Agents are stored as structure of arrays for the step loop.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -10,6 +12,8 @@
 #include "entrap/controller.hpp"
 #include "entrap/random.hpp"
 #include "entrap/scene.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -120,3 +124,5 @@ std::uint64_t state_hash(const State& state);
 void move_target(const Scene& scene, TargetState& target);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

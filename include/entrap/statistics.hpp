@@ -1,9 +1,13 @@
 // Statistics for comparing controllers over many seeds.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <span>
 #include <vector>
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -27,3 +31,5 @@ struct MannWhitney {
 MannWhitney mann_whitney(std::span<const double> a, std::span<const double> b);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -1,7 +1,11 @@
 // Plane vectors in metres (positions) or metres per step (velocities).
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cmath>
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -46,3 +50,5 @@ inline Vec2 clip_norm(Vec2 v, double limit) {
 }
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -1,10 +1,12 @@
 #include "entrap/params.hpp"
 
+#include "internal/param_front.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-#include "entrap/format.hpp"
+#include "internal/format.hpp"
 
 namespace entrap {
 
@@ -98,19 +100,77 @@ std::string closest_word(std::string_view word, const std::vector<std::string>& 
   return best;
 }
 
-ParamReader::ParamReader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source,
+struct ParamReader::Impl {
+  Impl(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out);
+  double number(std::string_view key, double def, Range range);
+  double number(std::string_view key, Range range);
+  std::int64_t integer(std::string_view key, std::int64_t def, std::int64_t lo, std::int64_t hi);
+  bool boolean(std::string_view key, bool def);
+  std::string text(std::string_view key, std::string def);
+  std::string choice(std::string_view key, std::string def, const std::vector<std::string>& allowed);
+  Vec2 point(std::string_view key);
+  std::vector<Vec2> points(std::string_view key);
+  std::vector<double> numbers(std::string_view key, Range range);
+  bool has(std::string_view key);
+  ParamReader child(std::string_view key);
+  std::vector<ParamReader> children(std::string_view key);
+  void finish();
+  [[noreturn]] void fail(std::string_view key, const std::string& message) const;
+  std::string path_of(std::string_view key) const;
+  YAML::Node value(std::string_view key);
+  [[noreturn]] void fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const;
+  double as_number(const YAML::Node& n, std::string_view key, Range range) const;
+
+  YAML::Node node_;
+  std::string path_;
+  std::shared_ptr<const SourceInfo> source_;
+  Json* out_;
+  std::set<std::string> known_;
+};
+
+ParamReader yaml_reader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out) {
+  return ParamReader(std::make_unique<ParamReader::Impl>(std::move(node), std::move(path), std::move(source), out));
+}
+
+ParamReader::ParamReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ParamReader::~ParamReader() = default;
+ParamReader::ParamReader(ParamReader&&) noexcept = default;
+ParamReader& ParamReader::operator=(ParamReader&&) noexcept = default;
+
+double ParamReader::number(std::string_view key, double def, Range range) { return impl_->number(key, def, range); }
+double ParamReader::number(std::string_view key, Range range) { return impl_->number(key, range); }
+std::int64_t ParamReader::integer(std::string_view key, std::int64_t def, std::int64_t lo, std::int64_t hi) {
+  return impl_->integer(key, def, lo, hi);
+}
+bool ParamReader::boolean(std::string_view key, bool def) { return impl_->boolean(key, def); }
+std::string ParamReader::text(std::string_view key, std::string def) { return impl_->text(key, std::move(def)); }
+std::string ParamReader::choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
+  return impl_->choice(key, std::move(def), allowed);
+}
+Vec2 ParamReader::point(std::string_view key) { return impl_->point(key); }
+std::vector<Vec2> ParamReader::points(std::string_view key) { return impl_->points(key); }
+std::vector<double> ParamReader::numbers(std::string_view key, Range range) { return impl_->numbers(key, range); }
+bool ParamReader::has(std::string_view key) { return impl_->has(key); }
+ParamReader ParamReader::child(std::string_view key) { return impl_->child(key); }
+std::vector<ParamReader> ParamReader::children(std::string_view key) { return impl_->children(key); }
+void ParamReader::allow(std::string_view key) { impl_->known_.insert(std::string(key)); }
+void ParamReader::finish() { impl_->finish(); }
+void ParamReader::fail(std::string_view key, const std::string& message) const { impl_->fail(key, message); }
+std::string ParamReader::path_of(std::string_view key) const { return impl_->path_of(key); }
+
+ParamReader::Impl::Impl(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source,
                          Json* out)
     : node_(std::move(node)), path_(std::move(path)), source_(std::move(source)), out_(out) {
   if (out_ && !out_->is_object()) *out_ = Json::object();
   if (node_ && !node_.IsNull() && !node_.IsMap()) fail_at(node_, "", "expected a map of keys, got " + shown(node_));
 }
 
-std::string ParamReader::path_of(std::string_view key) const {
+std::string ParamReader::Impl::path_of(std::string_view key) const {
   if (key.empty()) return path_;
   return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
 }
 
-void ParamReader::fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const {
+void ParamReader::Impl::fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const {
   const std::string path = path_of(key);
   // A value given with --set has no place in the file: name the option instead.
   for (const auto& o : source_->overridden) {
@@ -128,13 +188,13 @@ void ParamReader::fail_at(const YAML::Node& at, std::string_view key, const std:
   throw ScenarioError(source_->file, line, column, path, message);
 }
 
-void ParamReader::fail(std::string_view key, const std::string& message) const {
+void ParamReader::Impl::fail(std::string_view key, const std::string& message) const {
   YAML::Node at = node_;
   if (!key.empty() && node_ && node_.IsMap() && node_[std::string(key)]) at = node_[std::string(key)];
   fail_at(at, key, message);
 }
 
-YAML::Node ParamReader::value(std::string_view key) {
+YAML::Node ParamReader::Impl::value(std::string_view key) {
   known_.insert(std::string(key));
   if (!node_ || !node_.IsMap()) return YAML::Node();
   // A const lookup does not insert the key into the map.
@@ -142,12 +202,12 @@ YAML::Node ParamReader::value(std::string_view key) {
   return cnode[std::string(key)];
 }
 
-bool ParamReader::has(std::string_view key) {
+bool ParamReader::Impl::has(std::string_view key) {
   const YAML::Node v = value(key);
   return v.IsDefined() && !v.IsNull();
 }
 
-double ParamReader::as_number(const YAML::Node& n, std::string_view key, Range range) const {
+double ParamReader::Impl::as_number(const YAML::Node& n, std::string_view key, Range range) const {
   if (!n.IsScalar()) fail_at(n, key, "expected a number " + range.describe() + ", got " + shown(n));
   double v = 0.0;
   try {
@@ -160,14 +220,14 @@ double ParamReader::as_number(const YAML::Node& n, std::string_view key, Range r
   return v;
 }
 
-double ParamReader::number(std::string_view key, double def, Range range) {
+double ParamReader::Impl::number(std::string_view key, double def, Range range) {
   const YAML::Node n = value(key);
   const double v = (n.IsDefined() && !n.IsNull()) ? as_number(n, key, range) : def;
   if (out_) (*out_)[std::string(key)] = v;
   return v;
 }
 
-double ParamReader::number(std::string_view key, Range range) {
+double ParamReader::Impl::number(std::string_view key, Range range) {
   const YAML::Node n = value(key);
   if (!n.IsDefined() || n.IsNull()) fail_at(node_, key, "is required: a number " + range.describe());
   const double v = as_number(n, key, range);
@@ -175,7 +235,7 @@ double ParamReader::number(std::string_view key, Range range) {
   return v;
 }
 
-std::int64_t ParamReader::integer(std::string_view key, std::int64_t def, std::int64_t lo, std::int64_t hi) {
+std::int64_t ParamReader::Impl::integer(std::string_view key, std::int64_t def, std::int64_t lo, std::int64_t hi) {
   const YAML::Node n = value(key);
   std::int64_t v = def;
   const std::string allowed = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
@@ -192,7 +252,7 @@ std::int64_t ParamReader::integer(std::string_view key, std::int64_t def, std::i
   return v;
 }
 
-bool ParamReader::boolean(std::string_view key, bool def) {
+bool ParamReader::Impl::boolean(std::string_view key, bool def) {
   const YAML::Node n = value(key);
   bool v = def;
   if (n.IsDefined() && !n.IsNull()) {
@@ -207,7 +267,7 @@ bool ParamReader::boolean(std::string_view key, bool def) {
   return v;
 }
 
-std::string ParamReader::text(std::string_view key, std::string def) {
+std::string ParamReader::Impl::text(std::string_view key, std::string def) {
   const YAML::Node n = value(key);
   std::string v = std::move(def);
   if (n.IsDefined() && !n.IsNull()) {
@@ -218,7 +278,7 @@ std::string ParamReader::text(std::string_view key, std::string def) {
   return v;
 }
 
-std::string ParamReader::choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
+std::string ParamReader::Impl::choice(std::string_view key, std::string def, const std::vector<std::string>& allowed) {
   const YAML::Node n = value(key);
   std::string v = std::move(def);
   if (n.IsDefined() && !n.IsNull()) {
@@ -235,7 +295,7 @@ std::string ParamReader::choice(std::string_view key, std::string def, const std
   return v;
 }
 
-Vec2 ParamReader::point(std::string_view key) {
+Vec2 ParamReader::Impl::point(std::string_view key) {
   const YAML::Node n = value(key);
   if (!n.IsDefined() || n.IsNull()) fail_at(node_, key, "is required: a point [x, y] in metres");
   if (!n.IsSequence() || n.size() != 2) fail_at(n, key, "expected a point [x, y] in metres, got " + shown(n));
@@ -244,7 +304,7 @@ Vec2 ParamReader::point(std::string_view key) {
   return p;
 }
 
-std::vector<Vec2> ParamReader::points(std::string_view key) {
+std::vector<Vec2> ParamReader::Impl::points(std::string_view key) {
   const YAML::Node n = value(key);
   std::vector<Vec2> ps;
   if (!n.IsDefined() || n.IsNull()) return ps;
@@ -261,7 +321,7 @@ std::vector<Vec2> ParamReader::points(std::string_view key) {
   return ps;
 }
 
-std::vector<double> ParamReader::numbers(std::string_view key, Range range) {
+std::vector<double> ParamReader::Impl::numbers(std::string_view key, Range range) {
   const YAML::Node n = value(key);
   std::vector<double> vs;
   if (!n.IsDefined() || n.IsNull()) return vs;
@@ -272,15 +332,15 @@ std::vector<double> ParamReader::numbers(std::string_view key, Range range) {
   return vs;
 }
 
-ParamReader ParamReader::child(std::string_view key) {
+ParamReader ParamReader::Impl::child(std::string_view key) {
   const YAML::Node n = value(key);
   Json* sub = out_ ? &(*out_)[std::string(key)] : nullptr;
   if (n.IsDefined() && !n.IsNull() && !n.IsMap())
     fail_at(n, key, "expected a map of keys, got " + shown(n));
-  return ParamReader(n.IsDefined() ? n : YAML::Node(), path_of(key), source_, sub);
+  return yaml_reader(n.IsDefined() ? n : YAML::Node(), path_of(key), source_, sub);
 }
 
-std::vector<ParamReader> ParamReader::children(std::string_view key) {
+std::vector<ParamReader> ParamReader::Impl::children(std::string_view key) {
   const YAML::Node n = value(key);
   std::vector<ParamReader> items;
   if (!n.IsDefined() || n.IsNull()) return items;
@@ -294,15 +354,15 @@ std::vector<ParamReader> ParamReader::children(std::string_view key) {
   for (size_t i = 0; i < n.size(); ++i) {
     const std::string item = path_of(key) + "[" + std::to_string(i) + "]";
     if (!n[i].IsMap()) {
-      ParamReader self(YAML::Node(), path_, source_, nullptr);
+      const Impl self(YAML::Node(), path_, source_, nullptr);
       self.fail_at(n[i], std::string(key) + "[" + std::to_string(i) + "]", "expected a map of keys, got " + shown(n[i]));
     }
-    items.emplace_back(n[i], item, source_, arr ? &(*arr)[i] : nullptr);
+    items.push_back(yaml_reader(n[i], item, source_, arr ? &(*arr)[i] : nullptr));
   }
   return items;
 }
 
-void ParamReader::finish() {
+void ParamReader::Impl::finish() {
   if (!node_ || !node_.IsMap()) return;
   std::vector<std::string> allowed(known_.begin(), known_.end());
   for (auto it = node_.begin(); it != node_.end(); ++it) {

@@ -7,7 +7,8 @@
 #include <sstream>
 
 #include "entrap/controller.hpp"
-#include "entrap/format.hpp"
+#include "internal/format.hpp"
+#include "internal/param_front.hpp"
 
 namespace entrap {
 
@@ -203,12 +204,13 @@ void read_targets(ParamReader r, Scene& s, Json& out) {
 }
 
 void read_controller(ParamReader r, Scene& s) {
+  const std::vector<ControllerEntry> entries = controller_registry();
   std::vector<std::string> names;
-  for (const auto& e : controller_registry()) names.push_back(e.name);
+  for (const auto& e : entries) names.push_back(e.name);
   const std::string chosen = r.choice("name", "agent", names);
   // Every controller block present is validated; the chosen one is also
   // resolved with all its defaults.
-  for (const auto& e : controller_registry()) {
+  for (const auto& e : entries) {
     if (e.name != chosen && !r.has(e.name)) continue;
     ParamReader block = r.child(e.name);
     auto c = e.create(block, s);
@@ -228,7 +230,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   LoadedScenario out;
   auto scene = std::make_shared<Scene>();
   Scene& s = *scene;
-  ParamReader top(root, "", source, &out.resolved);
+  ParamReader top = yaml_reader(root, "", source, &out.resolved);
   s.name = top.text("name", std::filesystem::path(file).stem().string());
   top.text("description", "");
   s.steps = top.integer("steps", 1000, 1, 1000000000);

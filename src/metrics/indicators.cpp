@@ -9,7 +9,7 @@
 #include <numeric>
 #include <stdexcept>
 
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 
 namespace entrap {
 
@@ -220,86 +220,6 @@ std::string Indicators::csv_row() const {
     }
   row += '\n';
   return row;
-}
-
-void read_trace(const std::string& path, int agents, int targets, const std::function<void(const State&)>& fn) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(cat({path, ": cannot open"}));
-  std::string line;
-  if (!std::getline(in, line) || line != "step,kind,id,x,y,vx,vy,target")
-    throw std::runtime_error(cat({path, ":1: not an entrap trace (expected the header step,kind,id,x,y,vx,vy,target)"}));
-  State s;
-  s.x.assign(agents, 0);
-  s.y.assign(agents, 0);
-  s.vx.assign(agents, 0);
-  s.vy.assign(agents, 0);
-  s.target.assign(agents, -1);
-  s.id.resize(agents);
-  s.slot.resize(agents);
-  std::iota(s.id.begin(), s.id.end(), 0);
-  std::iota(s.slot.begin(), s.slot.end(), 0);
-  s.targets.resize(targets);
-  const int per_step = agents + targets;
-  int rows_in_step = 0;
-  std::int64_t lineno = 1;
-  std::int64_t step = -1;
-  while (std::getline(in, line)) {
-    ++lineno;
-    auto bad = [&](const std::string& why) {
-      throw std::runtime_error(cat({path, ":", std::to_string(lineno), ": ", why}));
-    };
-    // step,kind,id,x,y,vx,vy,target
-    std::string_view f[8];
-    size_t start = 0;
-    int nf = 0;
-    for (size_t i = 0; i <= line.size() && nf < 8; ++i)
-      if (i == line.size() || line[i] == ',') {
-        f[nf++] = std::string_view(line).substr(start, i - start);
-        start = i + 1;
-      }
-    if (nf != 8) bad("expected 8 fields");
-    auto num = [&](std::string_view v, auto& out) {
-      const auto res = std::from_chars(v.data(), v.data() + v.size(), out);
-      if (res.ec != std::errc() || res.ptr != v.data() + v.size()) bad(cat({"not a number: '", v, "'"}));
-    };
-    std::int64_t st = 0;
-    int id = 0;
-    double x, y, vx, vy;
-    num(f[0], st);
-    num(f[2], id);
-    num(f[3], x);
-    num(f[4], y);
-    num(f[5], vx);
-    num(f[6], vy);
-    if (rows_in_step == 0) {
-      if (st != step + 1) bad(cat({"expected step ", std::to_string(step + 1)}));
-      step = st;
-      s.step = st;
-    } else if (st != step) {
-      bad(cat({"step ", std::to_string(step), " has ", std::to_string(rows_in_step), " rows, expected ", std::to_string(per_step)}));
-    }
-    if (f[1] == "agent") {
-      if (id < 0 || id >= agents) bad("agent id out of range");
-      int target = -1;
-      num(f[7], target);
-      s.x[id] = x;
-      s.y[id] = y;
-      s.vx[id] = vx;
-      s.vy[id] = vy;
-      s.target[id] = target;
-    } else if (f[1] == "target") {
-      if (id < 0 || id >= targets) bad("target id out of range");
-      s.targets[id].position = {x, y};
-      s.targets[id].velocity = {vx, vy};
-    } else {
-      bad("kind must be agent or target");
-    }
-    if (++rows_in_step == per_step) {
-      fn(s);
-      rows_in_step = 0;
-    }
-  }
-  if (rows_in_step != 0) throw std::runtime_error(cat({path, ": the last step is incomplete"}));
 }
 
 }  // namespace entrap

@@ -1,4 +1,4 @@
-#include "entrap/render.hpp"
+#include "entrap/render/render.hpp"
 
 #include <cairo.h>
 
@@ -8,22 +8,14 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 
 namespace entrap {
 
 RunRecord load_run(const std::filesystem::path& dir) {
   RunRecord r;
-  std::ifstream in(dir / "run.json");
-  if (!in) throw std::runtime_error((dir / "run.json").string() + ": cannot open (not a run folder?)");
-  Json meta;
-  try {
-    meta = Json::parse(in);
-  } catch (const std::exception& e) {
-    throw std::runtime_error((dir / "run.json").string() + ": not valid JSON: " + e.what());
-  }
-  // The resolved scenario is JSON, hence YAML: it loads like any scenario file.
-  const LoadedScenario l = parse_scenario(meta.at("scenario").dump(), (dir / "run.json").string());
+  const LoadedScenario l = read_run_scenario(dir);
   r.scene = l.scene;
   r.indicators = l.indicators;
   read_trace((dir / "trace.csv").string(), l.scene->agent_count(), l.scene->target_count(),

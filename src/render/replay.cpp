@@ -1,4 +1,4 @@
-#include "entrap/replay.hpp"
+#include "entrap/render/replay.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -8,7 +8,7 @@
 #include "entrap/params.hpp"
 #include <stdexcept>
 
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 
 namespace entrap {
 

@@ -1,4 +1,4 @@
-#include "entrap/bridge.hpp"
+#include "entrap/robots/bridge.hpp"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -19,10 +19,10 @@
 #include <thread>
 
 #include "entrap/controller.hpp"
-#include "entrap/format.hpp"
+#include "internal/format.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/simulation.hpp"
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
 #include "entrap/version.hpp"
 
 namespace entrap {
@@ -585,11 +585,7 @@ void Bridge::finish_log() {
                                 {"battery_raw", k.sensors.battery_raw}});
   // The trace must hold at least one step for `entrap render`; run.json's
   // steps say how many.
-  Json run;
-  {
-    std::ifstream in(o_.out / "run.json");
-    run = Json::parse(in);
-  }
+  Json run = read_run_json(o_.out);
   if (tick_ == 0) {
     // Start-up never finished: one row of what was known, so the log still renders.
     for (int i = 0; i < static_cast<int>(links_.size()); ++i) {

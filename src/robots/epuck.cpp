@@ -1,4 +1,4 @@
-#include "entrap/epuck.hpp"
+#include "entrap/robots/epuck.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -6,7 +6,8 @@
 #include <set>
 #include <sstream>
 
-#include "entrap/trace.hpp"
+#include "entrap/run_folder.hpp"
+#include "internal/param_front.hpp"
 
 namespace entrap {
 
@@ -185,7 +186,7 @@ RobotsFile parse_robots_file(const std::string& text, const std::string& file) {
   auto source = std::make_shared<SourceInfo>();
   source->file = file;
   Json resolved;
-  ParamReader top(root, "", source, &resolved);
+  ParamReader top = yaml_reader(root, "", source, &resolved);
   RobotsFile out;
   if (!top.has("robots")) top.fail("robots", "is required: a list of {id, address, marker}, one per robot");
   std::set<std::string> ids;

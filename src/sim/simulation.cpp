@@ -9,7 +9,7 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
-#include "entrap/lanes.hpp"
+#include "internal/lanes.hpp"
 
 namespace entrap {
 
@@ -410,7 +410,11 @@ Command command_from_packet(const Scene& scene, const PoseSnapshot& pk, int self
   return cmd;
 }
 
-struct Simulation::Workspace {
+namespace {
+
+// What the step keeps between steps so that it allocates nothing: per-slot
+// scratch, per-thread buffers and counters, the grid and the balance.
+struct StepWorkspace {
   std::vector<Vec2> desired;              // by slot
   std::vector<std::int32_t> next_target;  // by slot
   std::vector<double> next_memory;        // by slot
@@ -428,6 +432,10 @@ struct Simulation::Workspace {
   Balance balance;
   int threads = 1;
 };
+
+}  // namespace
+
+struct Simulation::Workspace : StepWorkspace {};
 
 int resolve_threads(int requested) {
 #ifdef _OPENMP
@@ -489,29 +497,79 @@ void Simulation::set_state(State state) {
   work_->grid.cells_known = false;
 }
 
-void Simulation::step() {
-  const Scene& scene = *scene_;
-  const Controller& controller = *scene.controller;
-  State& s = state_;
-  Workspace& w = *work_;
-  const int n = s.agent_count();
-  const int nt = static_cast<int>(s.targets.size());
-  const double range = controller.sensing_range();
-  const double range2 = range * range;
-  const int mem = controller.memory_per_agent();
-  // Small swarms are scanned pair by pair even in grid mode: it is faster,
-  // and both searches give the same neighbours in the same order.
-  const bool use_grid = options_.search == NeighbourSearch::grid && n > small_swarm;
-  const bool keyed = n > small_swarm;  // neighbours in (cell, id) order; else id order
-  if (use_grid) sort_slots(s, w.grid, w.reorder, mem, w.threads, w.balance, command_batch);
-  const AgentGrid& g = w.grid;
+namespace {
 
-  // The step's per-target reductions: committed agents, and agents within
-  // the controller's count radius (through the grid's cells near the target).
-  const double cr = controller.count_radius();
+// One step's view of the run: what every stage reads.
+struct StepContext {
+  const Scene& scene;
+  const Controller& controller;
+  State& s;
+  StepWorkspace& w;
+  int n, nt, mem;
+  double range2;     // the controller's sensing range, squared
+  bool use_grid;     // neighbours through the grid (else every slot)
+  bool keyed;        // neighbours in (cell, id) order (else id order)
+  bool sensing;      // agents act on the sensing model's packets
+  bool differential; // the differential-drive model
+};
+
+// The velocity limits that need only the agent's own command and velocity
+// (phase 1 applies them as soon as a command is known).
+struct VelocityChain {
+  const StepContext& c;
+  double v_limit, a_max;
+  // The wish, finite (else zero, and counted) ...
+  [[gnu::always_inline]] Vec2 finite_wish(int k, int tid) const {
+    const Vec2 want = c.w.desired[k];
+    if (std::isfinite(want.x) && std::isfinite(want.y)) return want;
+    ++c.w.warnings[tid];
+    return Vec2{};
+  }
+  // ... and within the speed limit.
+  [[gnu::always_inline]] Vec2 wish(int k, int tid) const { return clip_norm(finite_wish(k, tid), v_limit); }
+  // Holonomic agents: the new velocity (acceleration, then speed limit),
+  // written over the wish it came from.
+  [[gnu::always_inline]] void accelerate(int k, int tid) const {
+    const Vec2 v = c.s.velocity(k);
+    c.w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);
+  }
+  // The same for the batch's slots [k0, k1): a short loop of chains (three
+  // roots and divisions each), which the processor overlaps.
+  void accelerate_batch(int k0, int k1, int tid) const {
+    int k = k0;
+#if defined(__SSE2__)
+    // Two agents per register: the velocity chain's roots and divisions
+    // are what the processor is short of.
+    const __m128d vl = _mm_set1_pd(v_limit), am = _mm_set1_pd(a_max);
+    for (; k + 1 < k1; k += 2) {
+      const Vec2 want0 = finite_wish(k, tid), want1 = finite_wish(k + 1, tid);
+      __m128d x = _mm_set_pd(want1.x, want0.x), y = _mm_set_pd(want1.y, want0.y);
+      lanes::clip_norm(x, y, vl);
+      const __m128d vx = _mm_loadu_pd(c.s.vx.data() + k), vy = _mm_loadu_pd(c.s.vy.data() + k);
+      __m128d dx = _mm_sub_pd(x, vx), dy = _mm_sub_pd(y, vy);
+      lanes::clip_norm(dx, dy, am);
+      x = _mm_add_pd(vx, dx);
+      y = _mm_add_pd(vy, dy);
+      lanes::clip_norm(x, y, vl);
+      _mm_storeu_pd(&c.w.desired[k].x, lanes::first_of(x, y));
+      _mm_storeu_pd(&c.w.desired[k + 1].x, lanes::second_of(x, y));
+    }
+#endif
+    for (; k < k1; ++k) accelerate(k, tid);
+  }
+};
+
+// The step's per-target reductions: committed agents, and agents within
+// the controller's count radius (through the grid's cells near the target).
+void count_targets(const StepContext& c) {
+  const State& s = c.s;
+  StepWorkspace& w = c.w;
+  const AgentGrid& g = w.grid;
+  const int n = c.n, nt = c.nt;
+  const double cr = c.controller.count_radius();
   const double cr2 = cr * cr;
   for (int t = 0; t < nt; ++t)
-    w.targets[t] = {t, s.targets[t].position, s.targets[t].velocity, scene.target_placement.targets[t].priority, 0, 0};
+    w.targets[t] = {t, s.targets[t].position, s.targets[t].velocity, c.scene.target_placement.targets[t].priority, 0, 0};
   // Committed agents per target: four interleaved tallies (index 0 for
   // none), so that neighbouring slots, often committed to the same target,
   // do not wait on one another's increment.
@@ -521,145 +579,104 @@ void Simulation::step() {
   for (int k = 0; k < n; ++k) ++tally[(k & 3) * width + static_cast<size_t>(s.target[k] + 1)];
   for (int t = 0; t < nt; ++t)
     w.targets[t].committed = tally[t + 1] + tally[width + t + 1] + tally[2 * width + t + 1] + tally[3 * width + t + 1];
-  if (cr2 > 0.0)
-    for (int t = 0; t < nt; ++t) {
-      const Vec2 c = s.targets[t].position;
-      int from = 0, to = n;
-      std::int32_t count = 0;
-      for (int yy = use_grid ? g.cy(c.y - cr) : 0; yy <= (use_grid ? g.cy(c.y + cr) : 0); ++yy) {
-        if (use_grid) {
-          from = g.cell_start[yy * g.nx + g.cx(c.x - cr)];
-          to = g.cell_start[yy * g.nx + g.cx(c.x + cr) + 1];
-        }
-        for (int q = from; q < to; ++q) {
-          const double dx = s.x[q] - c.x, dy = s.y[q] - c.y;
-          count += dx * dx + dy * dy < cr2;
-        }
+  if (!(cr2 > 0.0)) return;
+  const bool use_grid = c.use_grid;
+  for (int t = 0; t < nt; ++t) {
+    const Vec2 p = s.targets[t].position;
+    int from = 0, to = n;
+    std::int32_t count = 0;
+    for (int yy = use_grid ? g.cy(p.y - cr) : 0; yy <= (use_grid ? g.cy(p.y + cr) : 0); ++yy) {
+      if (use_grid) {
+        from = g.cell_start[yy * g.nx + g.cx(p.x - cr)];
+        to = g.cell_start[yy * g.nx + g.cx(p.x + cr) + 1];
       }
-      w.targets[t].nearby = count;
+      for (int q = from; q < to; ++q) {
+        const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+        count += dx * dx + dy * dy < cr2;
+      }
     }
+    w.targets[t].nearby = count;
+  }
+}
 
-  controller.prepare_step(scene, w.targets, w.step_values);
-  const bool sensing = !s.sensed.empty();
-  if (sensing) record_packet(scene, s);
+// Phase 1 with the sensing model: each agent uses the packet it holds,
+// `latency` steps old when this step's arrived, one step older than last
+// step's when it was lost.
+void commands_from_packets(const StepContext& c, const VelocityChain& chain) {
+  State& s = c.s;
+  StepWorkspace& w = c.w;
+  const SensingModel& sm = c.scene.sensing;
+  const int ring = static_cast<int>(s.sensed.size());
+  const int mem = c.mem;
+  parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+    const int self = s.id[k];
+    const bool received = !(sm.loss > 0.0) || event_rng(s.seed, stream_packet_loss, self, s.step).uniform() >= sm.loss;
+    const int age = received ? sm.latency : std::min(s.pose_age[self] + 1, ring - 1);
+    w.next_age[self] = age;
+    const PoseSnapshot& pk = s.sensed[static_cast<size_t>(std::max<std::int64_t>(0, s.step - age)) % ring];
+    const Command cmd = command_from_packet(c.scene, pk, self, s.target[k],
+                                            std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
+                                            std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem),
+                                            w.neighbours[tid]);
+    w.desired[k] = cmd.velocity;
+    w.next_target[k] = cmd.target;
+    if (!w.seen_heading.empty()) w.seen_heading[k] = pk.heading[self];
+    if (!c.differential) chain.accelerate(k, tid);
+  });
+}
 
-  // The limits of phase 2 that need only the agent's own command and
-  // velocity are applied in phase 1, as soon as the command is known.
-  const double v_limit = scene.agent.v_limit;
-  const double a_max = scene.agent.a_max;
-  const bool differential = scene.agent.kind == AgentKind::differential;
-  std::fill(w.contacts.begin(), w.contacts.end(), 0);
-  std::fill(w.held.begin(), w.held.end(), 0);
-  std::fill(w.penetration.begin(), w.penetration.end(), 0.0);
-  std::fill(w.warnings.begin(), w.warnings.end(), 0);
-  // The wish, finite (else zero, and counted) ...
-  auto finite_wish = [&](int k, int tid) __attribute__((always_inline)) {
-    const Vec2 want = w.desired[k];
-    if (std::isfinite(want.x) && std::isfinite(want.y)) return want;
-    ++w.warnings[tid];
-    return Vec2{};
-  };
-  // ... and within the speed limit.
-  auto wish = [&](int k, int tid) __attribute__((always_inline)) { return clip_norm(finite_wish(k, tid), v_limit); };
-  // Holonomic agents: the new velocity (acceleration, then speed limit),
-  // written over the wish it came from.
-  auto accelerate = [&](int k, int tid) __attribute__((always_inline)) {
-    const Vec2 v = s.velocity(k);
-    w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);
-  };
-
-  // Phase 1: commands from the frozen snapshot; each slot writes only its own
-  // entries. Neighbours are summed in the canonical (cell, id) order, so the
-  // grid and the all-pairs scan give the same bits.
-  if (sensing) {
-    // Each agent uses the packet it holds: `latency` steps old when this
-    // step's arrived, one step older than last step's when it was lost.
-    const SensingModel& sm = scene.sensing;
-    const int ring = static_cast<int>(s.sensed.size());
-    parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
-      const int self = s.id[k];
-      const bool received = !(sm.loss > 0.0) || event_rng(s.seed, stream_packet_loss, self, s.step).uniform() >= sm.loss;
-      const int age = received ? sm.latency : std::min(s.pose_age[self] + 1, ring - 1);
-      w.next_age[self] = age;
-      const PoseSnapshot& pk = s.sensed[static_cast<size_t>(std::max<std::int64_t>(0, s.step - age)) % ring];
-      const Command cmd = command_from_packet(scene, pk, self, s.target[k],
-                                              std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
-                                              std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem),
-                                              w.neighbours[tid]);
-      w.desired[k] = cmd.velocity;
-      w.next_target[k] = cmd.target;
-      if (!w.seen_heading.empty()) w.seen_heading[k] = pk.heading[self];
-      if (!differential) accelerate(k, tid);
-    });
-  } else {
-    // Agents go to the controller in batches of consecutive slots (fixed,
-    // whatever the thread count), so that it can overlap their work.
-    const int batches = (n + command_batch - 1) / command_batch;
-    parallel_for(w.threads, batches, command_batch, w.balance, 1, [&](int bi, int tid) {
-      const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
-      std::vector<NeighbourView>& buffer = w.neighbours[tid];
-      size_t used = 0;
-      size_t begin[command_batch + 1];
-      for (int k = k0; k < k1; ++k) {
-        begin[k - k0] = used;
-        used += gather_neighbours(s, g, w.keys[tid], k, use_grid, keyed, range2, buffer, used);
-      }
-      begin[k1 - k0] = used;
-      // Built in place (no default values written first).
-      union Batch {
-        Observation obs[command_batch];
-        Batch() {}
-      } batch;
-      Observation* obs = batch.obs;
-      for (int k = k0; k < k1; ++k)
-        new (obs + (k - k0)) Observation{s.id[k], s.position(k), s.velocity(k), s.target[k],
-                       std::span<const NeighbourView>(buffer.data() + begin[k - k0], begin[k - k0 + 1] - begin[k - k0]),
-                       w.targets, &scene, std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
-                       w.step_values};
-      Command cmds[command_batch];
-      controller.commands(std::span<const Observation>(obs, k1 - k0),
+// Phase 1 from the true state: agents go to the controller in batches of
+// consecutive slots (fixed, whatever the thread count), so that it can
+// overlap their work; then the batch's velocity chains.
+void commands_in_batches(const StepContext& c, const VelocityChain& chain) {
+  const State& s = c.s;
+  StepWorkspace& w = c.w;
+  const AgentGrid& g = w.grid;
+  const int n = c.n, nt = c.nt, mem = c.mem;
+  const int batches = (n + command_batch - 1) / command_batch;
+  parallel_for(w.threads, batches, command_batch, w.balance, 1, [&](int bi, int tid) {
+    const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
+    std::vector<NeighbourView>& buffer = w.neighbours[tid];
+    size_t used = 0;
+    size_t begin[command_batch + 1];
+    for (int k = k0; k < k1; ++k) {
+      begin[k - k0] = used;
+      used += gather_neighbours(s, g, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, used);
+    }
+    begin[k1 - k0] = used;
+    // Built in place (no default values written first).
+    union Batch {
+      Observation obs[command_batch];
+      Batch() {}
+    } batch;
+    Observation* obs = batch.obs;
+    for (int k = k0; k < k1; ++k)
+      new (obs + (k - k0)) Observation{s.id[k], s.position(k), s.velocity(k), s.target[k],
+                                       std::span<const NeighbourView>(buffer.data() + begin[k - k0], begin[k - k0 + 1] - begin[k - k0]),
+                                       w.targets, &c.scene, std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
+                                       w.step_values};
+    Command cmds[command_batch];
+    c.controller.commands(std::span<const Observation>(obs, k1 - k0),
                           std::span<double>(w.next_memory.data() + static_cast<size_t>(k0) * mem, static_cast<size_t>(k1 - k0) * mem),
                           std::span<Command>(cmds, k1 - k0));
-      for (int k = k0; k < k1; ++k) {
-        const Command& cmd = cmds[k - k0];
-        w.desired[k] = cmd.velocity;
-        w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
-      }
-      // A short loop of the batch's velocity chains (three roots and
-      // divisions each), which the processor overlaps.
-      if (!differential) {
-        int k = k0;
-#if defined(__SSE2__)
-        // Two agents per register: the velocity chain's roots and divisions
-        // are what the processor is short of.
-        const __m128d vl = _mm_set1_pd(v_limit), am = _mm_set1_pd(a_max);
-        for (; k + 1 < k1; k += 2) {
-          const Vec2 want0 = finite_wish(k, tid), want1 = finite_wish(k + 1, tid);
-          __m128d x = _mm_set_pd(want1.x, want0.x), y = _mm_set_pd(want1.y, want0.y);
-          lanes::clip_norm(x, y, vl);
-          const __m128d vx = _mm_loadu_pd(s.vx.data() + k), vy = _mm_loadu_pd(s.vy.data() + k);
-          __m128d dx = _mm_sub_pd(x, vx), dy = _mm_sub_pd(y, vy);
-          lanes::clip_norm(dx, dy, am);
-          x = _mm_add_pd(vx, dx);
-          y = _mm_add_pd(vy, dy);
-          lanes::clip_norm(x, y, vl);
-          _mm_storeu_pd(&w.desired[k].x, lanes::first_of(x, y));
-          _mm_storeu_pd(&w.desired[k + 1].x, lanes::second_of(x, y));
-        }
-#endif
-        for (; k < k1; ++k) accelerate(k, tid);
-      }
-    }, true);
-    w.balance.adapt();
-  }
+    for (int k = k0; k < k1; ++k) {
+      const Command& cmd = cmds[k - k0];
+      w.desired[k] = cmd.velocity;
+      w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
+    }
+    if (!c.differential) chain.accelerate_batch(k0, k1, tid);
+  }, true);
+  w.balance.adapt();
+}
 
-  // Phase 2: motion. Each slot again touches only its own entries.
-  const DiffDriveParams& drive = scene.agent.drive;
-  const double dt = scene.control_period;
-  const bool track_cells = use_grid;
-  // The new pose: the move swept against walls and obstacles (it stops at
-  // the first contact and slides); after a contact the velocity is the
-  // displacement actually made.
+// Phase 2: every agent's move, swept against walls and obstacles (it stops
+// at the first contact and slides; after a contact the velocity is the
+// displacement actually made). Each slot touches only its own entries.
+void move_agents(const StepContext& c, const VelocityChain& chain) {
+  State& s = c.s;
+  StepWorkspace& w = c.w;
+  const Scene& scene = c.scene;
+  const bool track_cells = c.use_grid;
   auto settle = [&](int k, int tid, Vec2 p, Vec2 p_new, Vec2 v_new) __attribute__((always_inline)) {
     const SweptMove m = scene.sweep(p, p_new);
     if (m.contact) {
@@ -675,13 +692,15 @@ void Simulation::step() {
     // The next step's sort starts from these cells.
     if (track_cells) w.grid.cell_of[k] = w.grid.cell(m.end.x, m.end.y);
   };
-  if (differential) {
-    parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
-      const Vec2 want = wish(k, tid);
+  if (c.differential) {
+    const DiffDriveParams& drive = scene.agent.drive;
+    const double dt = scene.control_period;
+    parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+      const Vec2 want = chain.wish(k, tid);
       const Vec2 p = s.position(k);
       // Wheels from the heading the robot knows (measured, with sensing);
       // the true pose moves.
-      const double known = sensing ? w.seen_heading[k] : s.heading[k];
+      const double known = c.sensing ? w.seen_heading[k] : s.heading[k];
       const WheelSpeeds ws = wheels_for(drive, twist_for(drive, want, known, dt));
       double left = ws.left, right = ws.right;
       if (drive.wheel_noise > 0.0) {
@@ -695,12 +714,22 @@ void Simulation::step() {
     });
   } else {
     // The velocities came from phase 1: the moves.
-    parallel_for(w.threads, n, 1, w.balance, command_batch, [&](int k, int tid) {
+    parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
       const Vec2 p = s.position(k);
       settle(k, tid, p, p + w.desired[k], w.desired[k]);
     });
   }
   w.grid.cells_known = track_cells;
+}
+
+// The per-thread counters, zeroed before a step and summed into the state after it.
+void clear_counters(StepWorkspace& w) {
+  std::fill(w.contacts.begin(), w.contacts.end(), 0);
+  std::fill(w.held.begin(), w.held.end(), 0);
+  std::fill(w.penetration.begin(), w.penetration.end(), 0.0);
+  std::fill(w.warnings.begin(), w.warnings.end(), 0);
+}
+void add_counters(const StepWorkspace& w, State& s) {
   for (int t = 0; t < w.threads; ++t) {
     s.contacts += w.contacts[t];
     s.held_moves += w.held[t];
@@ -708,10 +737,40 @@ void Simulation::step() {
     s.max_penetration = std::max(s.max_penetration, w.penetration[t]);
     s.numeric_warnings += w.warnings[t];
   }
+}
+
+}  // namespace
+
+void Simulation::step() {
+  const Scene& scene = *scene_;
+  const Controller& controller = *scene.controller;
+  State& s = state_;
+  Workspace& w = *work_;
+  const int n = s.agent_count();
+  const double range = controller.sensing_range();
+  // Small swarms are scanned pair by pair even in grid mode: it is faster,
+  // and both searches give the same neighbours in the same order.
+  const StepContext c{scene, controller, s, w, n, static_cast<int>(s.targets.size()), controller.memory_per_agent(), range * range,
+                      options_.search == NeighbourSearch::grid && n > small_swarm, n > small_swarm, !s.sensed.empty(),
+                      scene.agent.kind == AgentKind::differential};
+  const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
+
+  if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
+  count_targets(c);                                                  // committed and nearby agents per target
+  controller.prepare_step(scene, w.targets, w.step_values);          // the controller's per-step values
+  if (c.sensing) record_packet(scene, s);                            // this step's packet of measured poses
+  clear_counters(w);
+  // Phase 1: commands from the frozen snapshot (each slot writes only its
+  // own entries; neighbours in the canonical (cell, id) order, so the grid
+  // and the all-pairs scan give the same bits), with the velocity chain.
+  if (c.sensing) commands_from_packets(c, chain);
+  else commands_in_batches(c, chain);
+  move_agents(c, chain);                                             // phase 2: the swept moves
+  add_counters(w, s);
   s.target.swap(w.next_target);
   s.memory.swap(w.next_memory);
-  if (sensing) s.pose_age.swap(w.next_age);
-  for (auto& t : s.targets) move_target(scene, t);
+  if (c.sensing) s.pose_age.swap(w.next_age);
+  for (auto& t : s.targets) move_target(scene, t);                   // then the targets
   ++s.step;
 }
 

@@ -7,7 +7,7 @@
 #include <unordered_map>
 
 #include "entrap/controller.hpp"
-#include "entrap/format.hpp"
+#include "internal/format.hpp"
 
 namespace entrap {
 

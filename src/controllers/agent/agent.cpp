@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "entrap/lanes.hpp"
+#include "internal/lanes.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
 
@@ -300,7 +300,17 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
   batch_commands(batch, out);
 }
 
-[[gnu::flatten, gnu::target_clones("arch=x86-64-v3", "default")]] void AgentController::batch_commands(std::span<const Observation> batch,
+// Compiled twice on x86-64 with GCC (the wider instruction set chosen at
+// load time); the same correctly rounded operations either way.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(ENTRAP_NO_CLONES)
+#define ENTRAP_BATCH_ATTRIBUTES [[gnu::flatten, gnu::target_clones("arch=x86-64-v3", "default")]]
+#elif defined(__GNUC__)
+#define ENTRAP_BATCH_ATTRIBUTES [[gnu::flatten]]
+#else
+#define ENTRAP_BATCH_ATTRIBUTES
+#endif
+
+ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Observation> batch,
                                                                                              std::span<Command> out) const {
   const AgentParams& P = params_;
   const SeqWeights& W = weights_;

@@ -1,14 +1,25 @@
-// The per-step trace of a run (CSV) and the run folder it lives in.
+// The run folder format, written and read here only: trace.csv (the
+// per-step trace), run.json (version, seed, hash, counters, the resolved
+// scenario), metrics.json and metrics.csv (the indicators), and the atomic
+// folder they are written into.
 #pragma once
+
+#include "entrap/export.hpp"
 
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <ostream>
+#include <functional>
 #include <string>
+#include <vector>
 
+#include "entrap/json.hpp"
 #include "entrap/params.hpp"
+#include "entrap/scenario.hpp"
 #include "entrap/state.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -61,7 +72,24 @@ class RunFolder {
 // and "max_penetration_m" (metres), see State.
 Json contact_counters(const State& state);
 
+// Reads a trace written by TraceWriter back into states, one per step, and
+// calls fn(state) for each in order. Throws std::runtime_error naming the
+// file and line on a malformed row.
+void read_trace(const std::string& path, int agents, int targets, const std::function<void(const State&)>& fn);
+
+// run.json of a run of `scenario` with `seed` that ended in `final_state`
+// (its step is the number of steps run), listing `files` written beside it.
+Json make_run_json(const LoadedScenario& scenario, std::uint64_t seed, const State& final_state, const std::vector<std::string>& files);
+// run.json of the run folder `dir`, checked to hold a scenario. Throws
+// std::runtime_error naming the file.
+Json read_run_json(const std::filesystem::path& dir);
+// The resolved scenario of the run folder `dir`, loaded again (throws
+// ScenarioError naming run.json, std::runtime_error as read_run_json).
+LoadedScenario read_run_scenario(const std::filesystem::path& dir);
+
 // Writes `json` to `path` with 2-space indentation and a final newline.
 void write_json(const std::filesystem::path& path, const Json& json);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

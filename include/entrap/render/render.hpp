@@ -5,6 +5,8 @@
 // Reads only what a run wrote (run.json and trace.csv).
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <filesystem>
 #include <memory>
 #include <vector>
@@ -12,6 +14,8 @@
 #include "entrap/indicators.hpp"
 #include "entrap/scene.hpp"
 #include "entrap/state.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -49,3 +53,5 @@ void render_png(const RunRecord& run, const RenderOptions& o, const std::filesys
 void render_svg(const RunRecord& run, const RenderOptions& o, const std::filesystem::path& out);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

@@ -5,11 +5,15 @@
 // moments marked.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "entrap/render.hpp"
+#include "entrap/render/render.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -21,3 +25,5 @@ void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<s
                   const std::filesystem::path& out);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

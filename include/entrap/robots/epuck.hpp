@@ -3,6 +3,8 @@
 // and the robots file. Pure encoding and decoding: no sockets here.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -13,6 +15,8 @@
 
 #include "entrap/params.hpp"
 #include "entrap/vec2.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -136,3 +140,5 @@ RobotsFile parse_robots_file(const std::string& text, const std::string& file);
 RobotsFile load_robots_file(const std::string& path);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

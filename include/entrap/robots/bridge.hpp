@@ -10,13 +10,17 @@
 // The library prints nothing: what happens is reported through `on_event`.
 #pragma once
 
+#include "entrap/export.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
 
-#include "entrap/epuck.hpp"
+#include "entrap/robots/epuck.hpp"
 #include "entrap/scenario.hpp"
+
+ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
@@ -62,3 +66,5 @@ BridgeResult run_bridge(const LoadedScenario& scenario, const RobotsFile& robots
                         const std::function<void(const BridgeEvent&)>& on_event, const std::function<bool()>& should_stop);
 
 }  // namespace entrap
+
+ENTRAP_PUBLIC_END

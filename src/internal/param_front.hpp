@@ -1,0 +1,31 @@
+// The YAML front end of ParamReader (private: yaml-cpp is not part of the
+// public interface). Scenario files, robots files and --set overrides are
+// read through it.
+#pragma once
+
+#include <memory>
+#include <set>
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "entrap/json.hpp"
+#include "entrap/params.hpp"
+
+namespace entrap {
+
+// Where the nodes being read came from.
+struct SourceInfo {
+  std::string file;                 // shown in messages
+  std::set<std::string> overridden; // key paths set by --set
+};
+
+// The YAML document in `text` (an empty map when it is empty); a syntax
+// error throws ScenarioError at its line and column in `file`.
+YAML::Node parse_yaml(const std::string& text, const std::string& file);
+
+// A reader of the YAML map `node` found at key path `path` ("" at the top),
+// recording resolved values into `*out` (made an object; null: nothing).
+ParamReader yaml_reader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out);
+
+}  // namespace entrap
