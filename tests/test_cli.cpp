@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+
+#include "helpers.hpp"
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <sys/wait.h>
@@ -17,7 +19,7 @@ struct Result {
   std::string output;  // stdout and stderr together
 };
 
-Result entrap(const std::string& args) {
+Result run_cli(const std::string& args) {
   const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
@@ -28,19 +30,8 @@ Result entrap(const std::string& args) {
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) / ("entrap_cli_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+fs::path scratch(const std::string& name) { return entrap::test::scratch("entrap_cli_", name); }
+std::string read(const fs::path& p) { return entrap::test::slurp(p); }
 
 // A scenario file with `text`, and the folder a run of it would write.
 struct BadCase {
@@ -82,14 +73,14 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       std::ofstream(dir / "s.yaml") << c.text;
       args = "run " + (dir / "s.yaml").string() + " " + c.args;
     }
-    const Result r = entrap(args + " --out " + out.string());
+    const Result r = run_cli(args + " --out " + out.string());
     EXPECT_EQ(r.status, 2) << c.name << ": " << r.output;
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.name << ": " << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << c.name << ": " << r.output;
     EXPECT_FALSE(fs::exists(out)) << c.name;
     // validate gives the same verdict.
     if (!c.text.empty()) {
-      EXPECT_EQ(entrap("validate " + (dir / "s.yaml").string()).status, 2) << c.name;
+      EXPECT_EQ(run_cli("validate " + (dir / "s.yaml").string()).status, 2) << c.name;
     }
   }
   // No temporary folders were left behind either.
@@ -98,10 +89,10 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
 
 TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   const fs::path dir = scratch("run");
-  const Result a = entrap("run paper-two-targets --steps 200 --out " + (dir / "a").string());
+  const Result a = run_cli("run paper-two-targets --steps 200 --out " + (dir / "a").string());
   ASSERT_EQ(a.status, 0) << a.output;
   EXPECT_NE(a.output.find("paper-two-targets, seed 1, 200 steps, 12 agents, 2 targets, controller agent"), std::string::npos);
-  const Result b = entrap("run paper-two-targets --steps 200 --threads 2 --out " + (dir / "b").string());
+  const Result b = run_cli("run paper-two-targets --steps 200 --threads 2 --out " + (dir / "b").string());
   ASSERT_EQ(b.status, 0) << b.output;
   const std::string trace = read(dir / "a" / "trace.csv");
   EXPECT_EQ(trace, read(dir / "b" / "trace.csv"));
@@ -111,13 +102,13 @@ TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   // The snapshot of the last step is in the folder.
   EXPECT_EQ(read(dir / "a" / "snapshot.png").substr(1, 3), "PNG");
   EXPECT_NE(read(dir / "a" / "snapshot.svg").find("<svg"), std::string::npos);
-  const Result multi = entrap("render " + (dir / "a").string() + " --steps 0,14,200");
+  const Result multi = run_cli("render " + (dir / "a").string() + " --steps 0,14,200");
   EXPECT_EQ(multi.status, 0) << multi.output;
   EXPECT_TRUE(fs::exists(dir / "a" / "snapshots-0-14-200.png"));
-  const Result beyond = entrap("render " + (dir / "a").string() + " --steps 0,500");
+  const Result beyond = run_cli("render " + (dir / "a").string() + " --steps 0,500");
   EXPECT_EQ(beyond.status, 2);
   EXPECT_NE(beyond.output.find("--steps: step 500 is not in the run (steps 0 to 200)"), std::string::npos) << beyond.output;
-  EXPECT_EQ(entrap("render " + (dir / "nothing-here").string()).status, 2);
+  EXPECT_EQ(run_cli("render " + (dir / "nothing-here").string()).status, 2);
   EXPECT_EQ(trace.substr(0, 30), "step,kind,id,x,y,vx,vy,target\n");
   const auto run = nlohmann::json::parse(read(dir / "a" / "run.json"));
   EXPECT_EQ(run["seed"], 1);
@@ -125,13 +116,13 @@ TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   EXPECT_EQ(run["scenario"]["steps"], 200);
   EXPECT_EQ(run["scenario"]["controller"]["agent"]["wall_form"], "vasarhelyi");
   // A second run into the same folder replaces the earlier run.
-  EXPECT_EQ(entrap("run paper-two-targets --steps 10 -q --out " + (dir / "a").string()).status, 0);
+  EXPECT_EQ(run_cli("run paper-two-targets --steps 10 -q --out " + (dir / "a").string()).status, 0);
   EXPECT_EQ(nlohmann::json::parse(read(dir / "a" / "run.json"))["steps"], 10);
 }
 
 TEST(Cli, SetBeforeTheScenarioTakesOneValue) {
   const fs::path dir = scratch("setfirst");
-  const Result r = entrap("run --set agents.count=5 --set steps=3 scene1-obstacles --out " + (dir / "o").string());
+  const Result r = run_cli("run --set agents.count=5 --set steps=3 scene1-obstacles --out " + (dir / "o").string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("scene1-obstacles, seed 1, 3 steps, 5 agents"), std::string::npos) << r.output;
   const auto run = nlohmann::json::parse(read(dir / "o" / "run.json"));
@@ -140,8 +131,8 @@ TEST(Cli, SetBeforeTheScenarioTakesOneValue) {
 
 TEST(Cli, AgentAndGrnTracesHaveTheSameTargetRows) {
   const fs::path dir = scratch("targets");
-  ASSERT_EQ(entrap("run paper-two-targets --seed 4 -q --out " + (dir / "agent").string()).status, 0);
-  ASSERT_EQ(entrap("run paper-two-targets --seed 4 -q --set controller.name=grn --set agents.a_max=8 --out " +
+  ASSERT_EQ(run_cli("run paper-two-targets --seed 4 -q --out " + (dir / "agent").string()).status, 0);
+  ASSERT_EQ(run_cli("run paper-two-targets --seed 4 -q --set controller.name=grn --set agents.a_max=8 --out " +
                    (dir / "grn").string())
                 .status,
             0);
@@ -162,8 +153,8 @@ TEST(Cli, AgentAndGrnTracesHaveTheSameTargetRows) {
 TEST(Cli, CompareWritesRowsAggregatesAndTestsWhateverTheThreads) {
   const fs::path dir = scratch("compare");
   const std::string base = "compare paper-two-targets --seeds 3 --steps 200 --set grn:agents.a_max=8 -q";
-  ASSERT_EQ(entrap(base + " --threads 1 --out " + (dir / "one").string()).status, 0);
-  ASSERT_EQ(entrap(base + " --threads 2 --out " + (dir / "two").string()).status, 0);
+  ASSERT_EQ(run_cli(base + " --threads 1 --out " + (dir / "one").string()).status, 0);
+  ASSERT_EQ(run_cli(base + " --threads 2 --out " + (dir / "two").string()).status, 0);
   for (const char* f : {"runs.csv", "aggregate.csv", "tests.csv", "compare.json"}) {
     ASSERT_TRUE(fs::exists(dir / "one" / f)) << f;
     EXPECT_EQ(read(dir / "one" / f), read(dir / "two" / f)) << f;
@@ -177,16 +168,16 @@ TEST(Cli, CompareWritesRowsAggregatesAndTestsWhateverTheThreads) {
   EXPECT_EQ(summary["resolved"]["agent"]["agents"]["a_max"], 1.0);
   EXPECT_TRUE(summary["tests"]["min_inter_agent_distance_m"]["agent vs grn"]["p"].is_number());
   // A second comparison replaces the first; a run folder is not replaced by one.
-  EXPECT_EQ(entrap("compare paper-two-targets --seeds 2 --steps 50 -q --out " + (dir / "one").string()).status, 0);
+  EXPECT_EQ(run_cli("compare paper-two-targets --seeds 2 --steps 50 -q --out " + (dir / "one").string()).status, 0);
   const std::string again = read(dir / "one" / "runs.csv");
   EXPECT_EQ(std::count(again.begin(), again.end(), '\n'), 1 + 2 * 2);
-  ASSERT_EQ(entrap("run --steps 3 -q --out " + (dir / "arun").string()).status, 0);
-  EXPECT_EQ(entrap(base + " --out " + (dir / "arun").string()).status, 2);
-  const Result bad = entrap("compare --controllers agent,gnr --seeds 2 --out " + (dir / "bad").string());
+  ASSERT_EQ(run_cli("run --steps 3 -q --out " + (dir / "arun").string()).status, 0);
+  EXPECT_EQ(run_cli(base + " --out " + (dir / "arun").string()).status, 2);
+  const Result bad = run_cli("compare --controllers agent,gnr --seeds 2 --out " + (dir / "bad").string());
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.output.find("unknown controller 'gnr'; did you mean 'grn'?"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(dir / "bad"));
-  const Result bad_set = entrap("compare --seeds 2 --set grn:agents.a_max=-1 --out " + (dir / "bad2").string());
+  const Result bad_set = run_cli("compare --seeds 2 --set grn:agents.a_max=-1 --out " + (dir / "bad2").string());
   EXPECT_EQ(bad_set.status, 2);
   EXPECT_NE(bad_set.output.find("--set: agents.a_max: must be > 0, got -1"), std::string::npos) << bad_set.output;
   EXPECT_FALSE(fs::exists(dir / "bad2"));
@@ -195,9 +186,9 @@ TEST(Cli, CompareWritesRowsAggregatesAndTestsWhateverTheThreads) {
 TEST(Report, FiguresAndReportFromACompareAndTwoRuns) {
   if (std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) GTEST_SKIP() << "python3-matplotlib not installed";
   const fs::path dir = scratch("report");
-  ASSERT_EQ(entrap("compare --seeds 3 --steps 150 -q --set grn:agents.a_max=8 --out " + (dir / "cmp").string()).status, 0);
-  ASSERT_EQ(entrap("run --steps 150 -q --out " + (dir / "a").string()).status, 0);
-  ASSERT_EQ(entrap("run --steps 150 -q --set controller.name=grn --set agents.a_max=8 --out " + (dir / "g").string()).status, 0);
+  ASSERT_EQ(run_cli("compare --seeds 3 --steps 150 -q --set grn:agents.a_max=8 --out " + (dir / "cmp").string()).status, 0);
+  ASSERT_EQ(run_cli("run --steps 150 -q --out " + (dir / "a").string()).status, 0);
+  ASSERT_EQ(run_cli("run --steps 150 -q --set controller.name=grn --set agents.a_max=8 --out " + (dir / "g").string()).status, 0);
   const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "cmp").string() + " " +
                           (dir / "a").string() + " " + (dir / "g").string() + " --out " + (dir / "rep").string() + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
@@ -234,15 +225,15 @@ TEST(Cli, InterruptedCommandsLeaveNothing) {
 TEST(Cli, AnimationThroughFfmpeg) {
   if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg not installed";
   const fs::path dir = scratch("video");
-  ASSERT_EQ(entrap("run --steps 30 -q --out " + (dir / "r").string()).status, 0);
-  Result r = entrap("render " + (dir / "r").string() + " --video " + (dir / "a.mp4").string() + " --width 300");
+  ASSERT_EQ(run_cli("run --steps 30 -q --out " + (dir / "r").string()).status, 0);
+  Result r = run_cli("render " + (dir / "r").string() + " --video " + (dir / "a.mp4").string() + " --width 300");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(31 frames at 20 per second)"), std::string::npos) << r.output;
   EXPECT_EQ(read(dir / "a.mp4").substr(4, 4), "ftyp");
-  r = entrap("render " + (dir / "r").string() + " --video " + (dir / "a.gif").string() + " --width 200 --every 3");
+  r = run_cli("render " + (dir / "r").string() + " --video " + (dir / "a.gif").string() + " --width 200 --every 3");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(read(dir / "a.gif").substr(0, 6), "GIF89a");
-  r = entrap("render " + (dir / "r").string() + " --video " + (dir / "a.avi").string());
+  r = run_cli("render " + (dir / "r").string() + " --video " + (dir / "a.avi").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("--video: the file must end in .mp4 or .gif"), std::string::npos) << r.output;
   // No frame folders or temporary files are left.
@@ -252,28 +243,28 @@ TEST(Cli, AnimationThroughFfmpeg) {
 TEST(Cli, RefusesToOverwriteAFolderThatIsNotARun) {
   const fs::path dir = scratch("keep");
   std::ofstream(dir / "notes.txt") << "mine";
-  const Result r = entrap("run paper-two-targets --steps 5 --out " + dir.string());
+  const Result r = run_cli("run paper-two-targets --steps 5 --out " + dir.string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("is not an entrap output folder (no run.json)"), std::string::npos) << r.output;
   EXPECT_EQ(read(dir / "notes.txt"), "mine");
 }
 
 TEST(Cli, ValidateListVersionHelp) {
-  Result r = entrap("validate scene1-obstacles");
+  Result r = run_cli("validate scene1-obstacles");
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.output.find("builtin:scene1-obstacles: valid (12 agents, 1 targets, 7 obstacles"), std::string::npos) << r.output;
-  r = entrap("validate " + std::string(ENTRAP_SOURCE_DIR) + "/scenarios/open-arena.yaml");
+  r = run_cli("validate " + std::string(ENTRAP_SOURCE_DIR) + "/scenarios/open-arena.yaml");
   EXPECT_EQ(r.status, 0) << r.output;
-  r = entrap("list");
+  r = run_cli("list");
   EXPECT_EQ(r.status, 0);
   for (const char* n : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "agent"})
     EXPECT_NE(r.output.find(n), std::string::npos) << n;
-  r = entrap("--version");
+  r = run_cli("--version");
   EXPECT_EQ(r.status, 0);
   EXPECT_EQ(r.output.rfind("entrap ", 0), 0u);
-  r = entrap("run --help");
+  r = run_cli("run --help");
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.output.find("--seed"), std::string::npos);
-  r = entrap("");
+  r = run_cli("");
   EXPECT_EQ(r.status, 2);
 }

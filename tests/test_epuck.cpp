@@ -2,21 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include "helpers.hpp"
+
 #include <cmath>
 #include <limits>
 
 using namespace entrap;
 
 namespace {
+using test::contains;
 std::string error_of(const std::string& text) {
-  try {
-    parse_robots_file(text, "robots.yaml");
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "";
+  return test::scenario_error([&] { parse_robots_file(text, "robots.yaml"); }, "");
 }
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 const std::string two_robots =
     "robots:\n  - {id: a, address: 10.0.0.5, marker: 1}\n  - {id: b, address: \"10.0.0.6:1001\", marker: 2}\n"
     "targets:\n  - {marker: 7}\n";

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "helpers.hpp"
+
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -79,17 +81,8 @@ int wait_for(pid_t pid, double seconds) {
   return -1;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-Json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return Json::parse(in);
-}
+using entrap::test::read_json;
+using entrap::test::slurp;
 
 // One loopback run: fake_world with `faults`, then `entrap robots` with `args`.
 struct Loopback {

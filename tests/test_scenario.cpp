@@ -2,20 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include "helpers.hpp"
+
 #include "entrap/agent.hpp"
 
 using namespace entrap;
 
 namespace {
+using test::contains;
 std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
-  try {
-    parse_scenario(text, "s.yaml", sets);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::scenario_error([&] { parse_scenario(text, "s.yaml", sets); });
 }
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 }  // namespace
 
 TEST(Scenario, EmptyFileGetsEveryDefault) {

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+
+#include "helpers.hpp"
 #include <sstream>
 
 using namespace entrap;
@@ -62,11 +64,7 @@ TEST(TraceWriter, RowsInIdOrderWhateverTheSlots) {
 }
 
 namespace {
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) / ("entrap_trace_" + name);
-  fs::remove_all(p);
-  return p;
-}
+fs::path scratch(const std::string& name) { return test::scratch("entrap_trace_", name, false); }
 }  // namespace
 
 TEST(RunFolder, NothingWithoutCommit) {
