@@ -5,15 +5,14 @@
 #include <memory>
 #include <sstream>
 
-
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/render/replay.hpp"
+#include "entrap/run_folder.hpp"
+#include "entrap/runner.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/statistics.hpp"
-#include "entrap/run_folder.hpp"
-#include "entrap/runner.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
 
@@ -52,8 +51,9 @@ int compare(const CompareOptions& o) {
       std::vector<std::string> all;
       for (const auto& e : controller_registry()) all.push_back(e.name);
       const std::string near = closest_word(name, all);
-      throw ScenarioError("--controllers", 0, 0, "", "unknown controller '" + name + "'" +
-                                                         (near.empty() ? "" : "; did you mean '" + near + "'?") + " (see `entrap list`)");
+      throw ScenarioError(
+          "--controllers", 0, 0, "",
+          "unknown controller '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (see `entrap list`)");
     }
     std::vector<std::string> sets;
     for (const auto& s : o.sets) {
@@ -147,7 +147,8 @@ int compare(const CompareOptions& o) {
         append_number(cells, x);
       }
       agg << cells << '\n';
-      summary["aggregate"][key][names[c]] = {{"runs_with_value", have}, {"mean", a.mean}, {"median", a.median}, {"ci95", {a.ci95.lo, a.ci95.hi}}};
+      summary["aggregate"][key][names[c]] = {
+          {"runs_with_value", have}, {"mean", a.mean}, {"median", a.median}, {"ci95", {a.ci95.lo, a.ci95.hi}}};
       if (!o.quiet)
         std::printf("    %-8s %.4g [%.4g, %.4g] (%zu of %lld)\n", names[c].c_str(), a.mean, a.ci95.lo, a.ci95.hi, have,
                     static_cast<long long>(o.seeds));

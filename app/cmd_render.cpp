@@ -96,8 +96,8 @@ int render(const RenderCommand& o) {
   if (!o.video.empty()) return render_video(run, o);
   for (const auto k : ro.steps)
     if (k > run.states.back().step)
-      throw ScenarioError("--steps", 0, 0, "", "step " + std::to_string(k) + " is not in the run (steps 0 to " +
-                                                   std::to_string(run.states.back().step) + ")");
+      throw ScenarioError("--steps", 0, 0, "",
+                          "step " + std::to_string(k) + " is not in the run (steps 0 to " + std::to_string(run.states.back().step) + ")");
   std::string name = o.name;
   if (name.empty()) {
     name = ro.steps.empty() ? "snapshot" : "snapshots";
@@ -107,8 +107,10 @@ int render(const RenderCommand& o) {
   for (const char* ext : {".png", ".svg"}) {
     const fs::path final_path = fs::path(o.dir) / (name + ext);
     const fs::path tmp = fs::path(o.dir) / ("." + name + ext + ".tmp");
-    if (std::string(ext) == ".png") render_png(run, ro, tmp);
-    else render_svg(run, ro, tmp);
+    if (std::string(ext) == ".png")
+      render_png(run, ro, tmp);
+    else
+      render_svg(run, ro, tmp);
     fs::rename(tmp, final_path);
     std::printf("wrote %s\n", final_path.string().c_str());
   }

@@ -56,12 +56,12 @@ std::function<int()> add_robots(CLI::App& app) {
         },
         [] { return interrupted(); });
     if (!quiet)
-      std::printf("entrap robots: %lld control periods, %lld commands (%lld stops), %lld poses, %lld reconnects, %lld malformed datagrams, "
-                  "%lld malformed and %lld truncated replies; wrote %s/\n",
-                  static_cast<long long>(r.ticks), static_cast<long long>(r.commands_sent), static_cast<long long>(r.stop_commands_sent),
-                  static_cast<long long>(r.poses_received), static_cast<long long>(r.reconnects),
-                  static_cast<long long>(r.malformed_datagrams), static_cast<long long>(r.malformed_replies),
-                  static_cast<long long>(r.truncated_replies), b.out.string().c_str());
+      std::printf(
+          "entrap robots: %lld control periods, %lld commands (%lld stops), %lld poses, %lld reconnects, %lld malformed datagrams, "
+          "%lld malformed and %lld truncated replies; wrote %s/\n",
+          static_cast<long long>(r.ticks), static_cast<long long>(r.commands_sent), static_cast<long long>(r.stop_commands_sent),
+          static_cast<long long>(r.poses_received), static_cast<long long>(r.reconnects), static_cast<long long>(r.malformed_datagrams),
+          static_cast<long long>(r.malformed_replies), static_cast<long long>(r.truncated_replies), b.out.string().c_str());
     if (r.exit_code != 0) std::fprintf(stderr, "entrap: %s\n", r.message.c_str());
     return r.exit_code;
   };

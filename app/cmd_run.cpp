@@ -8,9 +8,9 @@
 #include "entrap/indicators.hpp"
 #include "entrap/render/render.hpp"
 #include "entrap/render/replay.hpp"
+#include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
-#include "entrap/run_folder.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
 
@@ -100,7 +100,7 @@ int run(const RunOptions& o) {
 
   const State& s = sim->state();
   const std::vector<std::string> files =
-      o.no_trace ? std::vector<std::string>{"metrics.json", "metrics.csv"}
+      o.no_trace    ? std::vector<std::string>{"metrics.json", "metrics.csv"}
       : o.no_render ? std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv"}
                     : std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg", "replay.html"};
   const Json run_json = make_run_json(l, seed, s, files);
@@ -122,9 +122,9 @@ int run(const RunOptions& o) {
   folder->commit();
 
   if (!o.quiet) {
-    std::printf("entrap %s: %s, seed %llu, %lld steps, %d agents, %zu targets, controller %s\n", version,
-                scene.name.c_str(), static_cast<unsigned long long>(seed), static_cast<long long>(scene.steps),
-                s.agent_count(), s.targets.size(), l.resolved["controller"]["name"].get<std::string>().c_str());
+    std::printf("entrap %s: %s, seed %llu, %lld steps, %d agents, %zu targets, controller %s\n", version, scene.name.c_str(),
+                static_cast<unsigned long long>(seed), static_cast<long long>(scene.steps), s.agent_count(), s.targets.size(),
+                l.resolved["controller"]["name"].get<std::string>().c_str());
     // Final grouping, from the indicators of the last step.
     for (size_t k = 0; k < s.targets.size(); ++k)
       std::printf("  target %zu: %d agents committed, %d within %g m at the last step\n", k, indicators.last().committed[k],

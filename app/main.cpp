@@ -43,8 +43,9 @@ int guarded(const std::function<int()>& body) {
 
 int main(int argc, char** argv) {
   using namespace entrap::app;
-  CLI::App app{"entrap: swarms that split into groups and entrap moving targets (AGENT method)\n"
-               "Run `entrap list` for the built-in scenarios, `entrap run` for the paper's two-target experiment."};
+  CLI::App app{
+      "entrap: swarms that split into groups and entrap moving targets (AGENT method)\n"
+      "Run `entrap list` for the built-in scenarios, `entrap run` for the paper's two-target experiment."};
   app.set_version_flag("--version", std::string("entrap ") + entrap::version);
   app.require_subcommand(1);
   std::function<int()> action;

@@ -24,8 +24,8 @@
 #include <regex>
 #include <sstream>
 
-#include "entrap/simulation.hpp"
 #include "entrap/run_folder.hpp"
+#include "entrap/simulation.hpp"
 #include "scenes.hpp"
 
 using namespace entrap;
@@ -163,7 +163,7 @@ class Collector : public benchmark::ConsoleReporter {
     for (const Run& r : runs)
       if (r.run_type == Run::RT_Aggregate && r.aggregate_name == "median" && r.iterations > 0)
         seconds[r.run_name.function_name] = r.real_accumulated_time / static_cast<double>(r.iterations) /
-                                           (r.run_name.function_name.rfind("step/", 0) == 0 ? steps_per_iteration : 1);
+                                            (r.run_name.function_name.rfind("step/", 0) == 0 ? steps_per_iteration : 1);
     ConsoleReporter::ReportRuns(runs);
   }
 };
@@ -205,11 +205,16 @@ int main(int argc, char** argv) {
   std::vector<char*> args{argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--reps" && i + 1 < argc) reps = std::stoi(argv[++i]);
-    else if (a == "--csv" && i + 1 < argc) csv_path = argv[++i];
-    else if (a == "--markdown" && i + 1 < argc) md_path = argv[++i];
-    else if (a == "--only" && i + 1 < argc) only = argv[++i];
-    else args.push_back(argv[i]);
+    if (a == "--reps" && i + 1 < argc)
+      reps = std::stoi(argv[++i]);
+    else if (a == "--csv" && i + 1 < argc)
+      csv_path = argv[++i];
+    else if (a == "--markdown" && i + 1 < argc)
+      md_path = argv[++i];
+    else if (a == "--only" && i + 1 < argc)
+      only = argv[++i];
+    else
+      args.push_back(argv[i]);
   }
   // The repetitions of all benchmarks in random order, so that a ratio of
   // two (the grid against the reference, 2 threads against 1) compares
@@ -243,8 +248,16 @@ int main(int argc, char** argv) {
         ->UseRealTime();
   const bool paper_runs = std::regex_search("paper", only_re);
   if (paper_runs) {
-    benchmark::RegisterBenchmark("run/paper/no_output", bm_paper_run, false)->Repetitions(reps)->ReportAggregatesOnly(true)->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark("run/paper/trace", bm_paper_run, true)->Repetitions(reps)->ReportAggregatesOnly(true)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("run/paper/no_output", bm_paper_run, false)
+        ->Repetitions(reps)
+        ->ReportAggregatesOnly(true)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("run/paper/trace", bm_paper_run, true)
+        ->Repetitions(reps)
+        ->ReportAggregatesOnly(true)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   }
   int bargc = static_cast<int>(args.size());
   benchmark::Initialize(&bargc, args.data());
@@ -259,7 +272,8 @@ int main(int argc, char** argv) {
   csv << "scene,agents,obstacles,threads,search,seconds_per_step,agent_steps_per_second,ns_per_agent_step,"
          "speedup_vs_all_pairs,speedup_2_vs_1_threads,cost_vs_swarm_1k,peak_bytes_per_agent\n";
   std::ostringstream md;
-  md << "| scene | agents | obstacles | threads | search | s/step | agent-steps/s | ns/agent-step | vs all-pairs | 2 vs 1 thread | cost vs 1k | peak B/agent |\n"
+  md << "| scene | agents | obstacles | threads | search | s/step | agent-steps/s | ns/agent-step | vs all-pairs | 2 vs 1 thread | cost vs "
+        "1k | peak B/agent |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   const auto sec = [&](const std::string& b) {
     auto it = collector.seconds.find(b);
@@ -284,11 +298,10 @@ int main(int argc, char** argv) {
     const std::string cost = grid && k1 > 0 ? fmt(ns / (1e9 * k1 / 1000.0)) : "";
     const std::string mem = grid && c.threads == 2 ? fmt(memory[c.scene], 5) : "";
     const char* search = grid ? "grid" : "all_pairs";
-    csv << c.scene << ',' << n << ',' << l.scene->obstacles.size() << ',' << c.threads << ',' << search << ',' << t << ','
-        << n / t << ',' << ns << ',' << speedup << ',' << scaling << ',' << cost << ',' << mem << '\n';
-    md << "| " << c.scene << " | " << n << " | " << l.scene->obstacles.size() << " | " << c.threads << " | " << search << " | "
-       << fmt(t) << " | " << fmt(n / t, 3) << " | " << fmt(ns, 3) << " | " << speedup << " | " << scaling << " | " << cost
-       << " | " << mem << " |\n";
+    csv << c.scene << ',' << n << ',' << l.scene->obstacles.size() << ',' << c.threads << ',' << search << ',' << t << ',' << n / t << ','
+        << ns << ',' << speedup << ',' << scaling << ',' << cost << ',' << mem << '\n';
+    md << "| " << c.scene << " | " << n << " | " << l.scene->obstacles.size() << " | " << c.threads << " | " << search << " | " << fmt(t)
+       << " | " << fmt(n / t, 3) << " | " << fmt(ns, 3) << " | " << speedup << " | " << scaling << " | " << cost << " | " << mem << " |\n";
   }
   if (paper_runs) {
     md << "\n| paper-two-targets, 1000 steps | median seconds per run |\n|---|---|\n";

@@ -28,8 +28,8 @@ std::string swarm_yaml(int agents, int obstacles) {
     if (k % 2 == 0) {
       y << "  - circle: {center: [" << x << ", " << yy << "], radius: 6}\n";
     } else {
-      y << "  - polygon: [[" << x - 5 << ", " << yy - 5 << "], [" << x + 5 << ", " << yy - 5 << "], [" << x + 5 << ", "
-        << yy + 5 << "], [" << x - 5 << ", " << yy + 5 << "]]\n";
+      y << "  - polygon: [[" << x - 5 << ", " << yy - 5 << "], [" << x + 5 << ", " << yy - 5 << "], [" << x + 5 << ", " << yy + 5 << "], ["
+        << x - 5 << ", " << yy + 5 << "]]\n";
     }
   }
   if (obstacles == 0) y << "  []\n";

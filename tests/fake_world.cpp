@@ -25,9 +25,9 @@
 
 #include "entrap/diff_drive.hpp"
 #include "entrap/robots/epuck.hpp"
+#include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/state.hpp"
-#include "entrap/run_folder.hpp"
 
 using namespace entrap;
 
@@ -112,21 +112,36 @@ int main(int argc, char** argv) {
     if (a == "--ports") {
       std::stringstream ss(next());
       for (std::string p; std::getline(ss, p, ',');) ports.push_back(std::stoi(p));
-    } else if (a == "--mocap-port") mocap_port = std::stoi(next());
-    else if (a == "--scenario") scenario = next();
-    else if (a == "--seed") seed = std::stoull(next());
-    else if (a == "--speedup") speedup = std::stod(next());
-    else if (a == "--ready") ready = next();
-    else if (a == "--report") report = next();
-    else if (a == "--duration") duration = std::stod(next());
-    else if (a == "--pose-hz") pose_hz = std::stod(next());
-    else if (a == "--drop") drops.push_back(parse_fault(next()));
-    else if (a == "--stop-poses-at") stop_poses_at = std::stod(next());
-    else if (a == "--silent") silent.push_back(std::stoi(next()));
-    else if (a == "--absent") absent.push_back(std::stoi(next()));
-    else if (a == "--garbage-every") garbage_every = std::stoi(next());
-    else if (a == "--bad-reply") bad_replies.push_back(parse_fault(next()));
-    else if (a == "--truncate") truncates.push_back(parse_fault(next()));
+    } else if (a == "--mocap-port")
+      mocap_port = std::stoi(next());
+    else if (a == "--scenario")
+      scenario = next();
+    else if (a == "--seed")
+      seed = std::stoull(next());
+    else if (a == "--speedup")
+      speedup = std::stod(next());
+    else if (a == "--ready")
+      ready = next();
+    else if (a == "--report")
+      report = next();
+    else if (a == "--duration")
+      duration = std::stod(next());
+    else if (a == "--pose-hz")
+      pose_hz = std::stod(next());
+    else if (a == "--drop")
+      drops.push_back(parse_fault(next()));
+    else if (a == "--stop-poses-at")
+      stop_poses_at = std::stod(next());
+    else if (a == "--silent")
+      silent.push_back(std::stoi(next()));
+    else if (a == "--absent")
+      absent.push_back(std::stoi(next()));
+    else if (a == "--garbage-every")
+      garbage_every = std::stoi(next());
+    else if (a == "--bad-reply")
+      bad_replies.push_back(parse_fault(next()));
+    else if (a == "--truncate")
+      truncates.push_back(parse_fault(next()));
     else {
       usage();
       return 2;
@@ -180,7 +195,8 @@ int main(int argc, char** argv) {
         const Pose next = integrate(r.pose, twist_of(drive, r.left, r.right), dt);
         r.steps_left += r.left * dt;
         r.steps_right += r.right * dt;
-        if (scene.is_free(next.position)) r.pose = next;
+        if (scene.is_free(next.position))
+          r.pose = next;
         else {
           r.pose.heading = next.heading;
           ++r.bumps;

@@ -14,7 +14,17 @@ test -f "$work/prefix/lib/cmake/entrap/entrapConfig.cmake"
 test -f "$work/prefix/include/entrap/entrap.hpp"
 test ! -e "$work/prefix/include/entrap/lanes.hpp"   # private headers stay private
 # Static or shared, as the build was made.
-shared=$(grep -q '^BUILD_SHARED_LIBS:BOOL=ON' "$build/CMakeCache.txt" && echo 1 || echo 0)
+shared=$(grep -Eq '^BUILD_SHARED_LIBS:[A-Z]+=(ON|1|TRUE|YES)$' "$build/CMakeCache.txt" && echo 1 || echo 0)
+if [ "$shared" = 1 ]; then
+  # Hidden symbols: the public interface is exported, the private front end is not.
+  lib="$work/prefix/lib/libentrap_core.so"
+  nm -DC "$lib" > "$work/symbols"
+  grep -q ' T entrap::parse_scenario(' "$work/symbols"
+  if grep -Eq ' T entrap::(yaml_reader|parse_yaml)\(' "$work/symbols"; then
+    echo "install.sh: private symbols are exported from $lib" >&2
+    exit 1
+  fi
+fi
 
 # 1. find_package(entrap) in a project of its own.
 cmake -S "$src/examples/embed" -B "$work/cmake-build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null

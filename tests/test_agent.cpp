@@ -1,10 +1,10 @@
 #include "entrap/agent.hpp"
 
+#include <gtest/gtest.h>
 #include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
-#include <gtest/gtest.h>
 
 #include "entrap/random.hpp"
 #include "entrap/scenario.hpp"
@@ -16,8 +16,8 @@ TEST(BrakingCurve, EveryBranchAndTheJoint) {
   const double a = 0.5, p = 0.2;  // joint at r = a / p^2 = 12.5, where D = a / p = 2.5
   EXPECT_EQ(braking_curve(-3.0, a, p), 0.0);
   EXPECT_EQ(braking_curve(0.0, a, p), 0.0);
-  EXPECT_DOUBLE_EQ(braking_curve(5.0, a, p), 1.0);  // linear: r p
-  EXPECT_DOUBLE_EQ(braking_curve(12.5, a, p), 2.5);  // joint, linear side
+  EXPECT_DOUBLE_EQ(braking_curve(5.0, a, p), 1.0);           // linear: r p
+  EXPECT_DOUBLE_EQ(braking_curve(12.5, a, p), 2.5);          // joint, linear side
   EXPECT_NEAR(braking_curve(12.5 + 1e-9, a, p), 2.5, 1e-6);  // joint, square-root side: continuous
   EXPECT_DOUBLE_EQ(braking_curve(20.0, a, p), std::sqrt(2 * a * 20.0 - a * a / (p * p)));
   // Monotone, and braking_distance is its inverse.
@@ -114,9 +114,7 @@ namespace {
 struct SeqCase {
   Scene scene;
   std::vector<TargetView> targets;
-  Observation obs(Vec2 pos, int current) const {
-    return Observation{0, pos, {0, 0}, current, {}, targets, &scene, {}, {}};
-  }
+  Observation obs(Vec2 pos, int current) const { return Observation{0, pos, {0, 0}, current, {}, targets, &scene, {}, {}}; }
 };
 }  // namespace
 
@@ -229,8 +227,12 @@ TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
         const int nt = std::array{1, 5, 16, 17, 40}[trial % 5];
         std::vector<TargetView> targets;
         for (int t = 0; t < nt; ++t)
-          targets.push_back({t, {rng.uniform(0, 400), rng.uniform(0, 400)}, {}, std::floor(rng.uniform(0, 3)),
-                             static_cast<std::int32_t>(rng.uniform(0, 8)), static_cast<std::int32_t>(rng.uniform(0, 8))});
+          targets.push_back({t,
+                             {rng.uniform(0, 400), rng.uniform(0, 400)},
+                             {},
+                             std::floor(rng.uniform(0, 3)),
+                             static_cast<std::int32_t>(rng.uniform(0, 8)),
+                             static_cast<std::int32_t>(rng.uniform(0, 8))});
         std::vector<double> step_values(ctl.step_values_size(static_cast<int>(targets.size())));
         ctl.prepare_step(scene, targets, step_values);
         const Vec2 p{rng.uniform(0, 400), rng.uniform(0, 400)};
@@ -255,8 +257,12 @@ struct RandomObservations {
     Rng rng(seed);
     const double w = scene.arena.width, h = scene.arena.height, range = ctl.sensing_range();
     for (int t = 0; t < nt; ++t)
-      targets.push_back({t, {rng.uniform(0, w), rng.uniform(0, h)}, {}, std::floor(rng.uniform(0, 3)),
-                         static_cast<std::int32_t>(rng.uniform(0, 6)), static_cast<std::int32_t>(rng.uniform(0, 6))});
+      targets.push_back({t,
+                         {rng.uniform(0, w), rng.uniform(0, h)},
+                         {},
+                         std::floor(rng.uniform(0, 3)),
+                         static_cast<std::int32_t>(rng.uniform(0, 6)),
+                         static_cast<std::int32_t>(rng.uniform(0, 6))});
     step_values.resize(ctl.step_values_size(nt));
     ctl.prepare_step(scene, targets, step_values);
     neighbours.resize(count);
@@ -266,11 +272,20 @@ struct RandomObservations {
       const int m = static_cast<int>(rng.uniform(0, 9));
       for (int j = 0; j < m; ++j) {
         const double a = rng.uniform(0, 6.283185307179586), r = j == 0 && i % 7 == 0 ? 0.0 : rng.uniform(0, range);
-        neighbours[i].push_back({p + Vec2{r * std::cos(a), r * std::sin(a)}, {rng.uniform(-2, 2), rng.uniform(-2, 2)},
-                                 count + j, static_cast<std::int32_t>(rng.uniform(-1, nt))});
+        neighbours[i].push_back({p + Vec2{r * std::cos(a), r * std::sin(a)},
+                                 {rng.uniform(-2, 2), rng.uniform(-2, 2)},
+                                 count + j,
+                                 static_cast<std::int32_t>(rng.uniform(-1, nt))});
       }
-      obs.push_back({i, p, {rng.uniform(-4, 4), rng.uniform(-4, 4)}, static_cast<std::int32_t>(rng.uniform(-1, nt)),
-                     neighbours[i], targets, &scene, memory[i], step_values});
+      obs.push_back({i,
+                     p,
+                     {rng.uniform(-4, 4), rng.uniform(-4, 4)},
+                     static_cast<std::int32_t>(rng.uniform(-1, nt)),
+                     neighbours[i],
+                     targets,
+                     &scene,
+                     memory[i],
+                     step_values});
     }
   }
 };

@@ -1,14 +1,14 @@
 // End-to-end tests of the entrap command: what a user sees and what it writes.
+#include <gtest/gtest.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <gtest/gtest.h>
 
-#include "helpers.hpp"
+#include <sys/wait.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <sys/wait.h>
+#include "helpers.hpp"
 
 namespace fs = std::filesystem;
 
@@ -54,7 +54,8 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       {"zero_agents", "agents: {count: 0}\n", "", "s.yaml:1:17: agents.count: must be an integer in [1, 100000000], got 0"},
       {"zero_arena", "arena: {width: 250, height: 0}\n", "", "s.yaml:1:29: arena.height: must be > 0, got 0"},
       {"non_finite", "agents: {a_max: .nan}\n", "", "s.yaml:1:17: agents.a_max: must be a finite number > 0, got .nan"},
-      {"degenerate", "obstacles:\n  - polygon: [[10, 10], [20, 20], [30, 30]]\n", "", "s.yaml:2:14: obstacles[0].polygon: the polygon has zero area"},
+      {"degenerate", "obstacles:\n  - polygon: [[10, 10], [20, 20], [30, 30]]\n", "",
+       "s.yaml:2:14: obstacles[0].polygon: the polygon has zero area"},
       {"self_intersecting", "obstacles:\n  - polygon: [[10, 10], [20, 20], [20, 10], [10, 20]]\n", "",
        "obstacles[0].polygon: edges 0 and 2 intersect (self-intersecting polygon)"},
       {"obstacle_outside", "obstacles:\n  - circle: {center: [10, 10], radius: 20}\n", "",
@@ -132,10 +133,9 @@ TEST(Cli, SetBeforeTheScenarioTakesOneValue) {
 TEST(Cli, AgentAndGrnTracesHaveTheSameTargetRows) {
   const fs::path dir = scratch("targets");
   ASSERT_EQ(run_cli("run paper-two-targets --seed 4 -q --out " + (dir / "agent").string()).status, 0);
-  ASSERT_EQ(run_cli("run paper-two-targets --seed 4 -q --set controller.name=grn --set agents.a_max=8 --out " +
-                   (dir / "grn").string())
-                .status,
-            0);
+  ASSERT_EQ(
+      run_cli("run paper-two-targets --seed 4 -q --set controller.name=grn --set agents.a_max=8 --out " + (dir / "grn").string()).status,
+      0);
   auto target_rows = [&](const fs::path& p) {
     std::istringstream in(read(p / "trace.csv"));
     std::string rows, line;
@@ -213,8 +213,8 @@ TEST(Cli, InterruptedCommandsLeaveNothing) {
   };
   for (const auto& [args, signal] : cases) {
     const fs::path out = dir / ("out_" + signal);
-    const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " --out " + out.string() + " > /dev/null 2>&1 & pid=$!; sleep 1; kill -" +
-                            signal + " $pid; wait $pid; exit $?";
+    const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " --out " + out.string() +
+                            " > /dev/null 2>&1 & pid=$!; sleep 1; kill -" + signal + " $pid; wait $pid; exit $?";
     const int st = std::system(("bash -c '" + cmd + "'").c_str());
     EXPECT_EQ(WEXITSTATUS(st), 130) << args;
     EXPECT_FALSE(fs::exists(out)) << args;

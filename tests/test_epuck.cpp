@@ -40,8 +40,7 @@ TEST(EpuckCommand, EveryField) {
   c.rgb[3] = {1, 2, 3};
   c.sound = 0x20;
   const auto b = encode_command(c);
-  const std::array<std::uint8_t, 21> want{0x80, 0x01, 0x04, 0xff, 0xff, 0xe8, 0x03, 0x21, 100, 0, 50,
-                                          0,    0,    0,    0,    0,    0,    1,    2,    3,   0x20};
+  const std::array<std::uint8_t, 21> want{0x80, 0x01, 0x04, 0xff, 0xff, 0xe8, 0x03, 0x21, 100, 0, 50, 0, 0, 0, 0, 0, 0, 1, 2, 3, 0x20};
   EXPECT_EQ(b, want);
   EXPECT_EQ(decode_command(b), c);
 }
@@ -58,9 +57,9 @@ TEST(EpuckSensors, HandComputedOffsets) {
   s.accelerometer = {-2, 0, 0x0102};
   s.proximity[7] = 4095;  // 0x0fff
   s.tof_mm = 0x1234;
-  s.left_steps = -2;      // 0xfffe
+  s.left_steps = -2;  // 0xfffe
   s.right_steps = 0x0506;
-  s.battery_raw = 3700;   // 0x0e74
+  s.battery_raw = 3700;  // 0x0e74
   const auto b = encode_sensors(s);
   EXPECT_EQ(b.size(), 104u);
   EXPECT_EQ(b[0], 0xfe);
@@ -162,7 +161,8 @@ TEST(RobotsFile, EveryBadInput) {
   EXPECT_TRUE(contains(error_of("robots: [{id: a, address: h}]\ntargets: [{marker: 3}]\n"), "robots[0].marker: is required"));
   EXPECT_TRUE(contains(error_of("robots: [{id: a, address: h, marker: -1}]\ntargets: [{marker: 3}]\n"), "robots[0].marker:"));
   EXPECT_TRUE(contains(error_of("robots: [{id: a, address: h, marker: 1}]\n"), "targets: is required"));
-  EXPECT_TRUE(contains(error_of("robots: [{id: a, address: h, marker: 1}]\ntargets: [{marker: 1}]\n"), "targets[0].marker: 1 is used twice"));
+  EXPECT_TRUE(
+      contains(error_of("robots: [{id: a, address: h, marker: 1}]\ntargets: [{marker: 1}]\n"), "targets[0].marker: 1 is used twice"));
   EXPECT_TRUE(contains(error_of(two_robots + "safety: {pose_timeout: 0}\n"), "safety.pose_timeout:"));
   EXPECT_TRUE(contains(error_of(two_robots + "safety: {pose_timout: 1}\n"), "did you mean 'pose_timeout'?"));
   EXPECT_TRUE(contains(error_of(two_robots + "mocap: {port: 70000}\n"), "mocap.port:"));

@@ -134,7 +134,7 @@ TEST(FirstContact, CircleHeadOnGrazingAndMiss) {
   EXPECT_FALSE(first_contact(c, {-5, 0}, {-2.5, 0}));   // stops short
   EXPECT_FALSE(first_contact(c, {-5, 2.5}, {5, 2.5}));  // passes by
   EXPECT_FALSE(first_contact(c, {3, 0}, {6, 0}));       // moving away
-  h = first_contact(c, {-5, 1}, {5, 1});  // a chord: enters at (-sqrt 3, 1)
+  h = first_contact(c, {-5, 1}, {5, 1});                // a chord: enters at (-sqrt 3, 1)
   ASSERT_TRUE(h);
   EXPECT_NEAR(h->t, (5 - std::sqrt(3.0)) / 10, 1e-15);
   EXPECT_NEAR(h->normal.y, 0.5, 1e-15);
@@ -146,7 +146,7 @@ TEST(FirstContact, PolygonThinWallEdgeAndVertex) {
   auto h = first_contact(wall, {5, 8}, {5, 12});
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, 0.5);
-  EXPECT_DOUBLE_EQ(h->normal.y, -1);  // the face it came from
+  EXPECT_DOUBLE_EQ(h->normal.y, -1);         // the face it came from
   h = first_contact(wall, {5, 13}, {5, 9});  // from above: the top face
   ASSERT_TRUE(h);
   EXPECT_DOUBLE_EQ(h->t, 2.5 / 4);
@@ -172,11 +172,11 @@ TEST(FirstContact, NonConvexNotch) {
 
 TEST(SegmentTouches, ExactClosedTests) {
   const Circle c{{0, 0}, 1};
-  EXPECT_TRUE(segment_touches(c, {-2, 1}, {2, 1}));   // tangent: touches
+  EXPECT_TRUE(segment_touches(c, {-2, 1}, {2, 1}));  // tangent: touches
   EXPECT_FALSE(segment_touches(c, {-2, 1.0000001}, {2, 1.0000001}));
   EXPECT_TRUE(segment_touches(square(), {5, -1}, {5, 0}));  // ends on an edge
   EXPECT_FALSE(segment_touches(square(), {5, -1}, {5, -1e-9}));
-  EXPECT_TRUE(segment_touches(square(), {2, 2}, {3, 3}));   // wholly inside
-  EXPECT_TRUE(segment_touches(square(), {-1, -1}, {0, 0})); // a vertex
-  EXPECT_FALSE(segment_touches(ell(), {7, 6}, {9, 9}));     // in the notch
+  EXPECT_TRUE(segment_touches(square(), {2, 2}, {3, 3}));    // wholly inside
+  EXPECT_TRUE(segment_touches(square(), {-1, -1}, {0, 0}));  // a vertex
+  EXPECT_FALSE(segment_touches(ell(), {7, 6}, {9, 9}));      // in the notch
 }

@@ -1,7 +1,7 @@
 #include "entrap/grn.hpp"
 
-#include <cmath>
 #include <gtest/gtest.h>
+#include <cmath>
 #include <numbers>
 
 #include "entrap/scenario.hpp"

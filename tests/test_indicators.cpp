@@ -1,14 +1,14 @@
 #include "entrap/indicators.hpp"
 
+#include <gtest/gtest.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <gtest/gtest.h>
 #include <numbers>
 
+#include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
-#include "entrap/run_folder.hpp"
 
 using namespace entrap;
 
@@ -16,8 +16,8 @@ namespace {
 
 // A state with agents at `pos` (velocities `vel`, committed targets `tgt`)
 // and targets at `targets`.
-State make_state(std::int64_t step, const std::vector<Vec2>& pos, const std::vector<Vec2>& targets,
-                 const std::vector<Vec2>& vel = {}, const std::vector<int>& tgt = {}) {
+State make_state(std::int64_t step, const std::vector<Vec2>& pos, const std::vector<Vec2>& targets, const std::vector<Vec2>& vel = {},
+                 const std::vector<int>& tgt = {}) {
   State s;
   s.step = step;
   for (size_t i = 0; i < pos.size(); ++i) {

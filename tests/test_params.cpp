@@ -39,15 +39,11 @@ TEST(ParamReader, ErrorsNameLineColumnPathAndAllowed) {
   Doc d("agents:\n  count: 0\n  speed: -1\n  name: [1]\n  v: .nan\n  w: abc\n");
   auto top = d.reader();
   auto a = top.child("agents");
-  EXPECT_EQ(error_of([&] { a.integer("count", 1, 1, 100); }),
-            "f.yaml:2:10: agents.count: must be an integer in [1, 100], got 0");
-  EXPECT_EQ(error_of([&] { a.number("speed", 1, Range::non_negative()); }),
-            "f.yaml:3:10: agents.speed: must be >= 0, got -1");
+  EXPECT_EQ(error_of([&] { a.integer("count", 1, 1, 100); }), "f.yaml:2:10: agents.count: must be an integer in [1, 100], got 0");
+  EXPECT_EQ(error_of([&] { a.number("speed", 1, Range::non_negative()); }), "f.yaml:3:10: agents.speed: must be >= 0, got -1");
   EXPECT_EQ(error_of([&] { a.text("name", ""); }), "f.yaml:4:9: agents.name: expected a text, got a list");
-  EXPECT_EQ(error_of([&] { a.number("v", 1, Range::positive()); }),
-            "f.yaml:5:6: agents.v: must be a finite number > 0, got .nan");
-  EXPECT_EQ(error_of([&] { a.number("w", 1, Range::closed(0, 1)); }),
-            "f.yaml:6:6: agents.w: expected a number in [0, 1], got 'abc'");
+  EXPECT_EQ(error_of([&] { a.number("v", 1, Range::positive()); }), "f.yaml:5:6: agents.v: must be a finite number > 0, got .nan");
+  EXPECT_EQ(error_of([&] { a.number("w", 1, Range::closed(0, 1)); }), "f.yaml:6:6: agents.w: expected a number in [0, 1], got 'abc'");
 }
 
 TEST(ParamReader, UnknownKeySuggestsClosest) {
@@ -55,14 +51,15 @@ TEST(ParamReader, UnknownKeySuggestsClosest) {
   auto r = d.reader();
   r.integer("count", 1, 1, 10);
   r.number("radius", 1, Range::positive());
-  EXPECT_EQ(error_of([&] { r.finish(); }),
-            "f.yaml:1:1: cuont: unknown key; did you mean 'count'? (allowed here: count, radius)");
+  EXPECT_EQ(error_of([&] { r.finish(); }), "f.yaml:1:1: cuont: unknown key; did you mean 'count'? (allowed here: count, radius)");
 }
 
 TEST(ParamReader, ChoiceSuggests) {
   Doc d("motion: levvy\n");
   auto r = d.reader();
-  EXPECT_EQ(error_of([&] { r.choice("motion", "levy", {"levy", "stationary"}); }),
+  EXPECT_EQ(error_of([&] {
+              r.choice("motion", "levy", {"levy", "stationary"});
+            }),
             "f.yaml:1:9: motion: unknown value 'levvy'; did you mean 'levy'? (allowed: levy, stationary)");
 }
 

@@ -1,7 +1,7 @@
 #include "entrap/random.hpp"
 
-#include <cmath>
 #include <gtest/gtest.h>
+#include <cmath>
 #include <numbers>
 
 using namespace entrap;

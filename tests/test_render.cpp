@@ -2,13 +2,13 @@
 
 #include <cairo.h>
 
+#include <gtest/gtest.h>
 #include <filesystem>
 #include <fstream>
-#include <gtest/gtest.h>
 #include <sstream>
 
-#include "entrap/scenario.hpp"
 #include "entrap/run_folder.hpp"
+#include "entrap/scenario.hpp"
 
 using namespace entrap;
 namespace fs = std::filesystem;
@@ -97,7 +97,8 @@ TEST(Render, SvgIsValidXmlWithOneShapePerAgentAndPanel) {
   EXPECT_NE(svg.find("class=\"obstacle\""), std::string::npos);
   EXPECT_NE(svg.find(">step 1</text>"), std::string::npos);
   // Well-formed XML (Python's parser, from the standard library).
-  const std::string check = "/usr/bin/python3 -c \"import xml.dom.minidom,sys; xml.dom.minidom.parse(sys.argv[1])\" " + (dir / "s.svg").string();
+  const std::string check =
+      "/usr/bin/python3 -c \"import xml.dom.minidom,sys; xml.dom.minidom.parse(sys.argv[1])\" " + (dir / "s.svg").string();
   EXPECT_EQ(std::system(check.c_str()), 0);
 }
 

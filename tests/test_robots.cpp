@@ -20,9 +20,9 @@
 #include <sstream>
 #include <thread>
 
-#include "entrap/robots/bridge.hpp"
 #include "entrap/controller.hpp"
 #include "entrap/params.hpp"
+#include "entrap/robots/bridge.hpp"
 #include "entrap/scenario.hpp"
 
 extern char** environ;
@@ -127,8 +127,19 @@ struct Loopback {
         if (!list.empty()) list += ',';
         list += std::to_string(p);
       }
-      std::vector<std::string> args{FAKE_WORLD_BIN, "--ports", list, "--mocap-port", std::to_string(mocap), "--speedup", speedup,
-                                    "--report", (dir / "report.json").string(), "--ready", (dir / "ready").string(), "--duration", "120"};
+      std::vector<std::string> args{FAKE_WORLD_BIN,
+                                    "--ports",
+                                    list,
+                                    "--mocap-port",
+                                    std::to_string(mocap),
+                                    "--speedup",
+                                    speedup,
+                                    "--report",
+                                    (dir / "report.json").string(),
+                                    "--ready",
+                                    (dir / "ready").string(),
+                                    "--duration",
+                                    "120"};
       args.insert(args.end(), faults.begin(), faults.end());
       const pid_t pid = spawn(args, dir / "world.out", dir / "world.err");
       int status = 0;
@@ -147,8 +158,8 @@ struct Loopback {
   }
 
   std::vector<std::string> bridge_args(const std::vector<std::string>& extra) const {
-    std::vector<std::string> args{ENTRAP_BIN, "robots", "--robots", (dir / "robots.yaml").string(), "--speedup", speedup, "--out",
-                                  (dir / "log").string()};
+    std::vector<std::string> args{ENTRAP_BIN,  "robots", "--robots", (dir / "robots.yaml").string(),
+                                  "--speedup", speedup,  "--out",    (dir / "log").string()};
     args.insert(args.end(), extra.begin(), extra.end());
     return args;
   }
@@ -329,7 +340,8 @@ TEST(RobotsLoopback, ControllerFailureStopsEveryRobot) {
   o.speedup = 10;
   o.out = lb.dir / "log";
   std::vector<std::string> events;
-  const entrap::BridgeResult r = entrap::run_bridge(l, file, o, [&](const entrap::BridgeEvent& e) { events.push_back(e.what); }, [] { return false; });
+  const entrap::BridgeResult r = entrap::run_bridge(
+      l, file, o, [&](const entrap::BridgeEvent& e) { events.push_back(e.what); }, [] { return false; });
   lb.finish(world);
   EXPECT_EQ(r.exit_code, 4);
   EXPECT_EQ(r.message, "controller failed: test failure at command 200; every robot stopped");

@@ -42,8 +42,9 @@ TEST(Scenario, EveryBuiltinLoads) {
 }
 
 TEST(Scenario, OverridesApplyAndAreResolved) {
-  const LoadedScenario l = parse_scenario("agents: {count: 5}\n", "s.yaml",
-                                          {"agents.count=7", "controller.agent.wall.C_d=2", "obstacles=[{circle: {center: [50, 50], radius: 5}}]"});
+  const LoadedScenario l =
+      parse_scenario("agents: {count: 5}\n", "s.yaml",
+                     {"agents.count=7", "controller.agent.wall.C_d=2", "obstacles=[{circle: {center: [50, 50], radius: 5}}]"});
   EXPECT_EQ(l.scene->agent_count(), 7);
   EXPECT_EQ(l.resolved["controller"]["agent"]["wall"]["C_d"], 2.0);
   EXPECT_EQ(l.resolved["controller"]["agent"]["obstacle"]["C_d"], 2.0);  // obstacles default to the wall's values
@@ -131,15 +132,16 @@ TEST(ScenarioErrors, OutsideTheArena) {
   EXPECT_TRUE(contains(error_of("obstacles:\n  - circle: {center: [245, 100], radius: 10}\n"),
                        "s.yaml:2:13: obstacles[0].circle: the obstacle reaches outside the arena [0, 250] x [0, 250]"));
   EXPECT_TRUE(contains(error_of("obstacles:\n  - polygon: [[-1, 0], [10, 0], [10, 10]]\n"), "reaches outside the arena"));
-  EXPECT_TRUE(contains(error_of("agents: {region: {min: [0, 0], max: [300, 10]}}\n"),
-                       "agents.region: the region must lie inside the arena"));
+  EXPECT_TRUE(
+      contains(error_of("agents: {region: {min: [0, 0], max: [300, 10]}}\n"), "agents.region: the region must lie inside the arena"));
   EXPECT_TRUE(contains(error_of("targets: {region: {min: [50, 50], max: [40, 60]}}\n"),
                        "targets.region.max: must be above and to the right of min"));
 }
 
 TEST(ScenarioErrors, ConflictsAndCounts) {
   EXPECT_TRUE(contains(error_of("agents: {count: 2, positions: [[1, 1], [5, 5]]}\n"), "agents.count: give either count"));
-  EXPECT_TRUE(contains(error_of("targets: {count: 2, priorities: [1]}\n"), "targets.priorities: must have one value per target (2), got 1"));
+  EXPECT_TRUE(
+      contains(error_of("targets: {count: 2, priorities: [1]}\n"), "targets.priorities: must have one value per target (2), got 1"));
   EXPECT_TRUE(contains(error_of("targets: {speed: 4, clearance: 1}\n"), "targets.clearance: must be at least half of targets.speed"));
 }
 

@@ -2,8 +2,8 @@
 // stop a margin off it, and the slide along it.
 #include "entrap/scene.hpp"
 
-#include <cmath>
 #include <gtest/gtest.h>
+#include <cmath>
 
 using namespace entrap;
 

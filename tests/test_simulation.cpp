@@ -1,11 +1,11 @@
 #include "entrap/simulation.hpp"
 
-#include <cmath>
 #include <gtest/gtest.h>
+#include <cmath>
 
 #include "entrap/controller.hpp"
-#include "internal/format.hpp"
 #include "entrap/scenario.hpp"
+#include "internal/format.hpp"
 
 using namespace entrap;
 
@@ -49,7 +49,8 @@ void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t s
       vy[i] = v.y;
       was[i] = p;
     }
-    ASSERT_LE(jolts, s.contacts - contacts_before) << scene->name << " seed " << seed << " step " << k << ": a_max broken without a contact";
+    ASSERT_LE(jolts, s.contacts - contacts_before)
+        << scene->name << " seed " << seed << " step " << k << ": a_max broken without a contact";
     for (size_t t = 0; t < s.targets.size(); ++t) {
       ASSERT_TRUE(scene->is_free(s.targets[t].position));
       ASSERT_TRUE(scene->segment_clear(target_was[t], s.targets[t].position)) << scene->name << " seed " << seed << " target " << t;
@@ -174,9 +175,11 @@ class Recorder final : public Controller {
 };
 
 std::shared_ptr<Scene> recorder_scene(const std::string& sensing) {
-  auto l = parse_scenario("arena: {width: 100, height: 100}\nagents: {count: 5, v_limit: 0.5, a_max: 0.5}\n"
-                          "targets: {count: 1, speed: 1, clearance: 1}\nsensing: " + sensing + "\n",
-                          "rec.yaml");
+  auto l = parse_scenario(
+      "arena: {width: 100, height: 100}\nagents: {count: 5, v_limit: 0.5, a_max: 0.5}\n"
+      "targets: {count: 1, speed: 1, clearance: 1}\nsensing: " +
+          sensing + "\n",
+      "rec.yaml");
   auto scene = std::make_shared<Scene>(*l.scene);
   scene->controller = std::make_shared<Recorder>();
   scene->finalize();
@@ -281,9 +284,8 @@ TEST(Determinism, GridSizedBuiltinEqualsAllPairs) {
 
 TEST(Determinism, DenseRandomSceneGridEqualsAllPairs) {
   // 600 agents packed in a small arena: many neighbours per cell.
-  const auto scene = parse_scenario("arena: {width: 150, height: 150}\nagents: {count: 600, min_spacing: 3}\ntargets: {count: 4}\n",
-                                    "dense.yaml")
-                         .scene;
+  const auto scene =
+      parse_scenario("arena: {width: 150, height: 150}\nagents: {count: 600, min_spacing: 3}\ntargets: {count: 4}\n", "dense.yaml").scene;
   const auto ref = final_hash(scene, 2, 150, {1, NeighbourSearch::all_pairs});
   EXPECT_EQ(final_hash(scene, 2, 150, {1, NeighbourSearch::grid}), ref);
   EXPECT_EQ(final_hash(scene, 2, 150, {2, NeighbourSearch::grid}), ref);
@@ -360,8 +362,8 @@ TEST(SweptMoves, NoMoveCrossesThinWallsAtFullSpeed) {
   // Holonomic agents at 4 m/step (AGENT's limit) and 3.6 (GRN's), with an
   // a_max that reaches full speed at once, against walls 0.5 to 6 m thick.
   for (const char* v : {"4", "3.6"}) {
-    const auto scene = with_ram(parse_scenario(thin_walls_yaml(1.0) + "agents: {count: 60, clearance: 0.5, v_limit: " + v + ", a_max: 8}\n",
-                                               "thin.yaml").scene);
+    const auto scene = with_ram(
+        parse_scenario(thin_walls_yaml(1.0) + "agents: {count: 60, clearance: 0.5, v_limit: " + v + ", a_max: 8}\n", "thin.yaml").scene);
     std::int64_t contacts = 0, shortened = 0;
     for (std::uint64_t seed = 1; seed <= 20; ++seed) {
       check_invariants(scene, seed, 300, false);
@@ -382,11 +384,11 @@ TEST(SweptMoves, NoMoveCrossesThinWallsAtFullSpeed) {
 TEST(SweptMoves, DifferentialRobotsAtTopSpeedDoNotCrossThinWalls) {
   // E-puck2 robots (top speed about 0.013 m per 10 Hz period, with wheel
   // noise) against the same walls at a hundredth of the size: 5 to 60 mm.
-  const auto scene = with_ram(parse_scenario(thin_walls_yaml(0.01) +
-                                                 "time: {control_rate: 10}\n"
-                                                 "agents: {model: differential, count: 16, drive: {wheel_noise: 0.05}}\n",
-                                             "thin-epuck.yaml")
-                                  .scene);
+  const auto scene =
+      with_ram(parse_scenario(thin_walls_yaml(0.01) + "time: {control_rate: 10}\n"
+                                                      "agents: {model: differential, count: 16, drive: {wheel_noise: 0.05}}\n",
+                              "thin-epuck.yaml")
+                   .scene);
   std::int64_t contacts = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     check_invariants(scene, seed, 400, false);
@@ -403,8 +405,10 @@ TEST(Properties, GrnOnEveryBuiltinNeverCrossesABoundary) {
   for (const char* name : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "epuck-arena"}) {
     std::vector<std::string> set{"controller.name=grn"};
     // (On the E-puck2 scene GRN runs at 90 % of the robots' top speed.)
-    if (std::string(name) != "epuck-arena") set.push_back("agents.a_max=8");
-    else set.push_back("controller.grn.speed=0.0116");
+    if (std::string(name) != "epuck-arena")
+      set.push_back("agents.a_max=8");
+    else
+      set.push_back("controller.grn.speed=0.0116");
     const auto scene = load_scenario(name, set).scene;
     for (std::uint64_t seed = 1; seed <= 20; ++seed) check_invariants(scene, seed, 1000, false);
   }

@@ -50,8 +50,9 @@ TEST(Placement, Errors) {
   EXPECT_EQ(placement_error("obstacles: [{circle: {center: [50, 50], radius: 10}}]\nagents: {positions: [[10, 10], [50, 55]]}\n"),
             "agents.positions[1]: point (50, 55) is inside an obstacle");
   // On a boundary: every move from there would touch it.
-  EXPECT_EQ(placement_error("obstacles: [{polygon: [[40, 40], [60, 40], [60, 60], [40, 60]]}]\nagents: {positions: [[10, 10], [40, 50]]}\n"),
-            "agents.positions[1]: point (40, 50) is on an obstacle's boundary (allowed: a point off it, in free space)");
+  EXPECT_EQ(
+      placement_error("obstacles: [{polygon: [[40, 40], [60, 40], [60, 60], [40, 60]]}]\nagents: {positions: [[10, 10], [40, 50]]}\n"),
+      "agents.positions[1]: point (40, 50) is on an obstacle's boundary (allowed: a point off it, in free space)");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [10.5, 10]]}\n"),
             "agents.positions[1]: agent overlaps an earlier agent (bodies of radius 0.5 m)");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [300, 10]]}\n"), "agents.positions[1]: point (300, 10) is outside the arena");
@@ -87,14 +88,13 @@ TEST(LevyTarget, StaysInFreeSpaceAtItsSpeed) {
 TEST(LevyTarget, TrajectoryDoesNotDependOnAgentsOrController) {
   // Same seed, very different swarms and controller settings: same targets.
   const LoadedScenario a = load_scenario("paper-two-targets");
-  const LoadedScenario b = load_scenario("paper-two-targets", {"agents.count=40", "controller.agent.r_arep=5",
-                                                               "controller.agent.decision.count_mode=committed"});
+  const LoadedScenario b = load_scenario(
+      "paper-two-targets", {"agents.count=40", "controller.agent.r_arep=5", "controller.agent.decision.count_mode=committed"});
   Simulation sa(a.scene, 11), sb(b.scene, 11);
   for (int k = 0; k < 300; ++k) {
     sa.step();
     sb.step();
-    for (size_t j = 0; j < sa.state().targets.size(); ++j)
-      ASSERT_EQ(sa.state().targets[j].position, sb.state().targets[j].position) << k;
+    for (size_t j = 0; j < sa.state().targets.size(); ++j) ASSERT_EQ(sa.state().targets[j].position, sb.state().targets[j].position) << k;
   }
 }
 

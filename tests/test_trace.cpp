@@ -1,12 +1,12 @@
 #include "entrap/run_folder.hpp"
 
+#include <gtest/gtest.h>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
-#include <gtest/gtest.h>
 
-#include "helpers.hpp"
 #include <sstream>
+#include "helpers.hpp"
 
 using namespace entrap;
 namespace fs = std::filesystem;

@@ -55,11 +55,11 @@ enum class WallForm {
 
 // Parameters of one virtual-agent interaction (walls, or obstacles).
 struct VirtualAgentParams {
-  double r_wall = 8.0;    // safe distance r_wall, metres
-  double C = 3.0;         // C^d, dimensionless
-  double a = 0.8;         // a^d, m/step^2
-  double p = 0.4;         // p^d, 1/step
-  double v_shill = 4.0;   // speed of the virtual agent, m/step
+  double r_wall = 8.0;   // safe distance r_wall, metres
+  double C = 3.0;        // C^d, dimensionless
+  double a = 0.8;        // a^d, m/step^2
+  double p = 0.4;        // p^d, 1/step
+  double v_shill = 4.0;  // speed of the virtual agent, m/step
 };
 
 // How N_itn, the number of agents around target n, is counted.
@@ -79,11 +79,11 @@ struct AgentParams {
   // from a target D grows like sqrt(2 a r) and would drown the wall terms).
   bool clip_approach = true;
   // Eq. 3: agent-agent repulsion.
-  double r_arep = 22.0;    // metres
-  double p_arep = 0.5;     // 1/step
+  double r_arep = 22.0;  // metres
+  double p_arep = 0.5;   // 1/step
   // Eq. 4: agent-target repulsion (every target).
-  double r_trep = 20.0;    // metres
-  double p_trep = 0.5;     // 1/step
+  double r_trep = 20.0;  // metres
+  double p_trep = 0.5;   // 1/step
   // Eq. 6: walls and obstacles.
   WallForm wall_form = WallForm::vasarhelyi;
   VirtualAgentParams wall;
@@ -143,9 +143,7 @@ class AgentController final : public Controller {
   explicit AgentController(AgentParams params);
   std::string_view name() const override { return "agent"; }
   double sensing_range() const override { return params_.r_arep; }
-  double count_radius() const override {
-    return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0;
-  }
+  double count_radius() const override { return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0; }
   Command command(const Observation& obs, std::span<double> next_memory) const override;
   void commands(std::span<const Observation> batch, std::span<double> next_memory, std::span<Command> out) const override;
   // Per target (four arrays indexed by target id, padded to whole blocks):

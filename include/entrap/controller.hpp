@@ -26,8 +26,8 @@ class ParamReader;
 
 // Another agent as agent i sees it.
 struct NeighbourView {
-  Vec2 position;        // m
-  Vec2 velocity;        // m/step
+  Vec2 position;  // m
+  Vec2 velocity;  // m/step
   std::int32_t id;
   std::int32_t target;  // the target it has committed to (broadcast), -1 for none
 };
@@ -35,11 +35,11 @@ struct NeighbourView {
 // A target as every agent sees it, with the step's per-target reductions.
 struct TargetView {
   std::int32_t id;
-  Vec2 position;          // m
-  Vec2 velocity;          // m/step
-  double priority;        // larger is more important
-  std::int32_t committed; // agents whose committed target is this one (all agents)
-  std::int32_t nearby;    // agents within the controller's count_radius() of it
+  Vec2 position;           // m
+  Vec2 velocity;           // m/step
+  double priority;         // larger is more important
+  std::int32_t committed;  // agents whose committed target is this one (all agents)
+  std::int32_t nearby;     // agents within the controller's count_radius() of it
 };
 
 // What agent `id` observes at the start of a step.
@@ -89,8 +89,7 @@ class Controller {
   // Computes, once per step and before any command, values that every
   // agent's command would otherwise recompute from what all agents observe
   // alike (the targets, the scene's geometry).
-  virtual void prepare_step(const Scene& /*scene*/, std::span<const TargetView> /*targets*/,
-                            std::span<double> /*values*/) const {}
+  virtual void prepare_step(const Scene& /*scene*/, std::span<const TargetView> /*targets*/, std::span<double> /*values*/) const {}
   // The command for one agent; writes its next memory to `next_memory`.
   virtual Command command(const Observation& obs, std::span<double> next_memory) const = 0;
   // The commands of several agents at once: out[i] is command(batch[i]),
@@ -108,8 +107,7 @@ class Controller {
 // reader, which records every value for the resolved scenario) for the
 // given scene's agent model. The scene is complete but for its controller
 // and derived data (Scene::finalize runs after the factory).
-using ControllerFactory =
-    std::function<std::unique_ptr<Controller>(ParamReader& params, const Scene& scene)>;
+using ControllerFactory = std::function<std::unique_ptr<Controller>(ParamReader& params, const Scene& scene)>;
 
 struct ControllerEntry {
   std::string name;

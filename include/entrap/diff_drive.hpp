@@ -24,12 +24,12 @@ ENTRAP_PUBLIC_BEGIN
 namespace entrap {
 
 struct DiffDriveParams {
-  double wheel_radius = 0.0205;      // m (E-puck2)
-  double wheel_separation = 0.053;   // m, axle length (E-puck2: 53 mm, 57 mm effective when calibrated)
-  double steps_per_turn = 1000.0;    // motor steps per wheel revolution
-  double max_wheel_speed = 1000.0;   // steps/s, |left| and |right| at most this (the firmware allows up to ~1100)
-  double heading_gain = 0.8;         // fraction of the heading error turned away in one control period (0, 1]
-  double wheel_noise = 0.0;          // relative standard deviation of each wheel's actual speed (0: exact)
+  double wheel_radius = 0.0205;     // m (E-puck2)
+  double wheel_separation = 0.053;  // m, axle length (E-puck2: 53 mm, 57 mm effective when calibrated)
+  double steps_per_turn = 1000.0;   // motor steps per wheel revolution
+  double max_wheel_speed = 1000.0;  // steps/s, |left| and |right| at most this (the firmware allows up to ~1100)
+  double heading_gain = 0.8;        // fraction of the heading error turned away in one control period (0, 1]
+  double wheel_noise = 0.0;         // relative standard deviation of each wheel's actual speed (0: exact)
 
   // Metres travelled per motor step.
   double metres_per_step() const;

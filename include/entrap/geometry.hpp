@@ -43,9 +43,9 @@ struct Polygon {
 
 // The answer to "where is the boundary nearest to p".
 struct BoundaryPoint {
-  Vec2 point;          // closest point on the boundary, metres
-  Vec2 outward;        // unit vector from the obstacle into free space at that point
-  double distance;     // signed distance in metres: > 0 outside, < 0 inside
+  Vec2 point;       // closest point on the boundary, metres
+  Vec2 outward;     // unit vector from the obstacle into free space at that point
+  double distance;  // signed distance in metres: > 0 outside, < 0 inside
 };
 
 BoundaryPoint closest_boundary_point(const Circle& c, Vec2 p);

@@ -53,17 +53,17 @@ class ImplicitFunction {
 
 struct GrnParams {
   // Upper layer (pattern).
-  double R_entrap = 20.0;        // entrapping radius, metres (boundary points, h = 0)
-  int n_boundary = 16;           // boundary points per target
-  double group_distance = 60.0;  // targets closer than this (linked) share one curve, metres
-  double shape_h = -1.5;         // value at shape points between grouped targets
-  double shape_offset = 10.0;    // metres beyond the waist of two grouped circles
-  double obstacle_h = -1.0;      // value at obstacle points near a target
-  double obstacle_margin = 10.0; // obstacles within R_entrap + this of a target bend the curve, metres
-  int max_obstacle_points = 8;   // per target
-  double outer_radius = 2.0;     // outer points at this many R_entrap around each target (reconstruction)
-  double outer_h = -1.0;         // value at the outer points
-  int n_outer = 8;               // outer points per target
+  double R_entrap = 20.0;         // entrapping radius, metres (boundary points, h = 0)
+  int n_boundary = 16;            // boundary points per target
+  double group_distance = 60.0;   // targets closer than this (linked) share one curve, metres
+  double shape_h = -1.5;          // value at shape points between grouped targets
+  double shape_offset = 10.0;     // metres beyond the waist of two grouped circles
+  double obstacle_h = -1.0;       // value at obstacle points near a target
+  double obstacle_margin = 10.0;  // obstacles within R_entrap + this of a target bend the curve, metres
+  int max_obstacle_points = 8;    // per target
+  double outer_radius = 2.0;      // outer points at this many R_entrap around each target (reconstruction)
+  double outer_h = -1.0;          // value at the outer points
+  int n_outer = 8;                // outer points per target
   // Lower layer (dynamics), published values (Peng et al.).
   double a = 8.5688;
   double m = 4.7916;
@@ -71,11 +71,11 @@ struct GrnParams {
   double k = 52.2443;
   double b = 39.0;
   double d = 39.0;
-  double dt = 0.05;        // GRN time per simulation step
-  double z_gain = 20.0;    // scale of z = z_gain grad(s^2), metres (reconstruction)
-  double z_clip = 1.0;     // each component of z clipped to [-z_clip, z_clip]
-  double d_n = 25.0;       // neighbours closer than this repel, metres (tuned, docs/grn.md)
-  double d_obs = 10.0;     // walls and obstacles closer than this repel, metres
+  double dt = 0.05;      // GRN time per simulation step
+  double z_gain = 20.0;  // scale of z = z_gain grad(s^2), metres (reconstruction)
+  double z_clip = 1.0;   // each component of z clipped to [-z_clip, z_clip]
+  double d_n = 25.0;     // neighbours closer than this repel, metres (tuned, docs/grn.md)
+  double d_obs = 10.0;   // walls and obstacles closer than this repel, metres
   // Beyond outer_radius R_entrap from every target the fitted function is not
   // trusted (a thin-plate spline grows without bound): there z points away
   // from the nearest target with the full clip, so agents head for its curve.

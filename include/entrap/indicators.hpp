@@ -20,22 +20,22 @@ ENTRAP_PUBLIC_BEGIN
 namespace entrap {
 
 struct IndicatorParams {
-  double count_radius = 32.0;   // R_count: "agents near a target", metres
-  int sectors = 6;              // world-fixed sectors around each target
-  double sector_radius = 32.0;  // radius of the sector circle, metres
-  double body_radius = 0.5;     // collisions: two agents closer than twice this, metres
+  double count_radius = 32.0;     // R_count: "agents near a target", metres
+  int sectors = 6;                // world-fixed sectors around each target
+  double sector_radius = 32.0;    // radius of the sector circle, metres
+  double body_radius = 0.5;       // collisions: two agents closer than twice this, metres
   double seconds_per_step = 0.0;  // the scene's control period (0: no times in seconds)
 };
 
 // What one step shows.
 struct StepIndicators {
   std::int64_t step = 0;
-  std::vector<int> near;           // per target: agents within count_radius
-  std::vector<int> committed;      // per target: agents committed to it
-  std::vector<int> near_committed; // per target: both
-  std::vector<int> occupied;       // per target: occupied sectors
-  double min_distance = 0.0;       // smallest inter-agent distance, metres (inf with < 2 agents)
-  int collisions = 0;              // agent pairs closer than 2 body_radius
+  std::vector<int> near;                   // per target: agents within count_radius
+  std::vector<int> committed;              // per target: agents committed to it
+  std::vector<int> near_committed;         // per target: both
+  std::vector<int> occupied;               // per target: occupied sectors
+  double min_distance = 0.0;               // smallest inter-agent distance, metres (inf with < 2 agents)
+  int collisions = 0;                      // agent pairs closer than 2 body_radius
   double mean_velocity_correlation = 1.0;  // over agents, from step 1 on
 };
 

@@ -8,9 +8,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <ostream>
-#include <functional>
 #include <string>
 #include <vector>
 

@@ -20,9 +20,9 @@ namespace entrap {
 
 struct LoadedScenario {
   std::shared_ptr<const Scene> scene;
-  Json resolved;       // the scenario with every default filled in
+  Json resolved;               // the scenario with every default filled in
   IndicatorParams indicators;  // the scenario's `metrics` block
-  std::string source;  // file path, or "builtin:NAME"
+  std::string source;          // file path, or "builtin:NAME"
 };
 
 // A scenario compiled into the program.
@@ -37,8 +37,7 @@ std::string builtin_description(const BuiltinScenario& b);
 
 // Parses scenario text. `file` names it in messages; `overrides` are
 // "key.path=value" strings applied before validation. Throws ScenarioError.
-LoadedScenario parse_scenario(const std::string& text, const std::string& file,
-                              const std::vector<std::string>& overrides = {});
+LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides = {});
 
 // Loads a built-in scenario by name, or a file by path. Throws ScenarioError
 // (missing file, YAML syntax, validation).

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -72,10 +72,10 @@ enum class AgentKind {
 // How every agent moves, with a body radius.
 struct AgentModel {
   AgentKind kind = AgentKind::holonomic;
-  double radius = 0.5;   // body radius in metres, used for collision counting and placement
-  double v_limit = 4.0;  // speed limit in m/step (Eq. 8)
-  double a_max = 1.0;    // largest velocity change per step in m/step^2 (holonomic only)
-  DiffDriveParams drive; // wheels, for AgentKind::differential
+  double radius = 0.5;    // body radius in metres, used for collision counting and placement
+  double v_limit = 4.0;   // speed limit in m/step (Eq. 8)
+  double a_max = 1.0;     // largest velocity change per step in m/step^2 (holonomic only)
+  DiffDriveParams drive;  // wheels, for AgentKind::differential
 };
 
 // What an agent's received poses suffer on their way from the tracker
@@ -109,12 +109,12 @@ enum class TargetMotionKind { levy, stationary };
 // How targets wander: Levy flights (Mantegna) at a constant speed.
 struct TargetMotion {
   TargetMotionKind kind = TargetMotionKind::levy;
-  double speed = 1.8;         // m/step
-  double beta = 1.5;          // Levy index
-  double flight_scale = 20.0; // metres per unit Mantegna step
-  double max_flight = 0.0;    // longest flight in metres (0: the arena diagonal)
-  double clearance = 5.0;     // metres kept from walls and obstacles
-  double sigma_u = 0.6966;    // Mantegna's sigma for beta (set by Scene::finalize)
+  double speed = 1.8;          // m/step
+  double beta = 1.5;           // Levy index
+  double flight_scale = 20.0;  // metres per unit Mantegna step
+  double max_flight = 0.0;     // longest flight in metres (0: the arena diagonal)
+  double clearance = 5.0;      // metres kept from walls and obstacles
+  double sigma_u = 0.6966;     // Mantegna's sigma for beta (set by Scene::finalize)
 };
 
 struct TargetSpec {
@@ -174,8 +174,7 @@ struct Scene {
   std::uint64_t seed = 1;     // default seed
 
   int agent_count() const {
-    return agent_placement.positions.empty() ? agent_placement.count
-                                             : static_cast<int>(agent_placement.positions.size());
+    return agent_placement.positions.empty() ? agent_placement.count : static_cast<int>(agent_placement.positions.size());
   }
   int target_count() const { return static_cast<int>(target_placement.targets.size()); }
 

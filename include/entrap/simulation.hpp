@@ -20,7 +20,7 @@ namespace entrap {
 int resolve_threads(int requested);
 
 struct SimulationOptions {
-  int threads = 1;  // threads for phase 1 (0: all cores); results never depend on it
+  int threads = 1;                                 // threads for phase 1 (0: all cores); results never depend on it
   NeighbourSearch search = NeighbourSearch::grid;  // all_pairs is the reference
 };
 
@@ -34,9 +34,8 @@ void complete_packet(const Scene& scene, PoseSnapshot& packet);
 // range in id order. `own_target` is the agent's committed target; memory
 // and next_memory its controller memory; `buffer` is scratch space. Used by
 // the sensing model and by `entrap robots`.
-Command command_from_packet(const Scene& scene, const PoseSnapshot& packet, int self, int own_target,
-                            std::span<const double> memory, std::span<double> next_memory,
-                            std::vector<NeighbourView>& buffer);
+Command command_from_packet(const Scene& scene, const PoseSnapshot& packet, int self, int own_target, std::span<const double> memory,
+                            std::span<double> next_memory, std::vector<NeighbourView>& buffer);
 
 class Simulation {
  public:

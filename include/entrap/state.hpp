@@ -42,13 +42,13 @@ struct TargetState {
 struct State {
   std::int64_t step = 0;
   // Agents, one entry per slot.
-  std::vector<double> x, y;    // m
-  std::vector<double> vx, vy;  // m/step
+  std::vector<double> x, y;          // m
+  std::vector<double> vx, vy;        // m/step
   std::vector<std::int32_t> target;  // committed target, -1 for none
-  std::vector<double> memory;  // controller memory, memory_per_agent() values per slot
-  std::vector<std::int32_t> id;    // agent id of each slot
-  std::vector<std::int32_t> slot;  // slot of each agent id
-  std::vector<double> heading;     // rad, per slot; the differential model only (empty otherwise)
+  std::vector<double> memory;        // controller memory, memory_per_agent() values per slot
+  std::vector<std::int32_t> id;      // agent id of each slot
+  std::vector<std::int32_t> slot;    // slot of each agent id
+  std::vector<double> heading;       // rad, per slot; the differential model only (empty otherwise)
   // The sensing model's ring of measured poses (empty when it is inactive),
   // and the age in steps of the packet each agent (by id) is using.
   std::vector<PoseSnapshot> sensed;

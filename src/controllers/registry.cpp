@@ -37,19 +37,22 @@ Registry& registry() {
 
 // Names that work as YAML keys and file names alike.
 bool valid_name(const std::string& n) {
-  return !n.empty() && std::all_of(n.begin(), n.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-'; });
+  return !n.empty() &&
+         std::all_of(n.begin(), n.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-'; });
 }
 
 }  // namespace
 
 void register_controller(ControllerEntry entry) {
   if (!valid_name(entry.name))
-    throw std::invalid_argument("register_controller: '" + entry.name + "' is not a controller name (lowercase letters, digits, '_' and '-')");
+    throw std::invalid_argument("register_controller: '" + entry.name +
+                                "' is not a controller name (lowercase letters, digits, '_' and '-')");
   if (!entry.create) throw std::invalid_argument("register_controller: '" + entry.name + "' has no factory");
   Registry& r = registry();
   const std::lock_guard<std::mutex> hold(r.lock);
   for (const auto& e : r.entries)
-    if (e.name == entry.name) throw std::invalid_argument("register_controller: a controller named '" + entry.name + "' is already registered");
+    if (e.name == entry.name)
+      throw std::invalid_argument("register_controller: a controller named '" + entry.name + "' is already registered");
   r.entries.push_back(std::move(entry));
 }
 

@@ -35,8 +35,8 @@ bool inside(const Polygon& poly, Vec2 p) {
     const Vec2 a = v[j];
     const Vec2 b = v[i];
     // On the edge: collinear with it and within its box.
-    if (cross(b - a, p - a) == 0.0 && std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) &&
-        std::min(a.y, b.y) <= p.y && p.y <= std::max(a.y, b.y))
+    if (cross(b - a, p - a) == 0.0 && std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= p.y &&
+        p.y <= std::max(a.y, b.y))
       return false;
     if ((a.y > p.y) != (b.y > p.y)) {
       const double xc = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
@@ -118,9 +118,7 @@ bool segment_touches(const Circle& c, Vec2 a, Vec2 b) {
   return norm2(closest_point_on_segment(a, b, c.center) - c.center) <= c.radius * c.radius;
 }
 
-Box bounding_box(const Circle& c) {
-  return {c.center - Vec2{c.radius, c.radius}, c.center + Vec2{c.radius, c.radius}};
-}
+Box bounding_box(const Circle& c) { return {c.center - Vec2{c.radius, c.radius}, c.center + Vec2{c.radius, c.radius}}; }
 
 Box bounding_box(const Polygon& poly) {
   Box b{poly.vertices[0], poly.vertices[0]};
@@ -146,16 +144,15 @@ int orient(Vec2 a, Vec2 b, Vec2 c) {
 }
 
 bool on_segment(Vec2 a, Vec2 b, Vec2 p) {
-  return std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= p.y &&
-         p.y <= std::max(a.y, b.y);
+  return std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= p.y && p.y <= std::max(a.y, b.y);
 }
 
 // Closed segments [a,b] and [c,d] share at least one point.
 bool segments_touch(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
   const int o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
   if (o1 != o2 && o3 != o4) return true;
-  return (o1 == 0 && on_segment(a, b, c)) || (o2 == 0 && on_segment(a, b, d)) ||
-         (o3 == 0 && on_segment(c, d, a)) || (o4 == 0 && on_segment(c, d, b));
+  return (o1 == 0 && on_segment(a, b, c)) || (o2 == 0 && on_segment(a, b, d)) || (o3 == 0 && on_segment(c, d, a)) ||
+         (o4 == 0 && on_segment(c, d, b));
 }
 
 }  // namespace

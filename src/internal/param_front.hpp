@@ -16,8 +16,8 @@ namespace entrap {
 
 // Where the nodes being read came from.
 struct SourceInfo {
-  std::string file;                 // shown in messages
-  std::set<std::string> overridden; // key paths set by --set
+  std::string file;                  // shown in messages
+  std::set<std::string> overridden;  // key paths set by --set
 };
 
 // The YAML document in `text` (an empty map when it is empty); a syntax

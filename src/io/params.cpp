@@ -12,8 +12,7 @@ namespace entrap {
 
 namespace {
 
-std::string format_error(const std::string& file, int line, int column, const std::string& path,
-                         const std::string& message) {
+std::string format_error(const std::string& file, int line, int column, const std::string& path, const std::string& message) {
   std::ostringstream os;
   os << file;
   if (line > 0) os << ':' << line << ':' << column;
@@ -22,7 +21,6 @@ std::string format_error(const std::string& file, int line, int column, const st
   os << message;
   return os.str();
 }
-
 
 std::string shown(const YAML::Node& n) {
   if (n.IsScalar()) return "'" + n.Scalar() + "'";
@@ -70,7 +68,8 @@ bool Range::contains(double v) const {
 
 std::string Range::describe() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
-  if (has_lo && has_hi) return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) + (hi_open ? ")" : "]");
+  if (has_lo && has_hi)
+    return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) + (hi_open ? ")" : "]");
   if (has_lo) return std::string(lo_open ? "> " : ">= ") + format_number(lo);
   if (has_hi) return std::string(hi_open ? "< " : "<= ") + format_number(hi);
   return "a finite number";
@@ -158,8 +157,7 @@ void ParamReader::finish() { impl_->finish(); }
 void ParamReader::fail(std::string_view key, const std::string& message) const { impl_->fail(key, message); }
 std::string ParamReader::path_of(std::string_view key) const { return impl_->path_of(key); }
 
-ParamReader::Impl::Impl(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source,
-                         Json* out)
+ParamReader::Impl::Impl(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out)
     : node_(std::move(node)), path_(std::move(path)), source_(std::move(source)), out_(out) {
   if (out_ && !out_->is_object()) *out_ = Json::object();
   if (node_ && !node_.IsNull() && !node_.IsMap()) fail_at(node_, "", "expected a map of keys, got " + shown(node_));
@@ -174,8 +172,7 @@ void ParamReader::Impl::fail_at(const YAML::Node& at, std::string_view key, cons
   const std::string path = path_of(key);
   // A value given with --set has no place in the file: name the option instead.
   for (const auto& o : source_->overridden) {
-    if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0)
-      throw ScenarioError("--set", 0, 0, path, message);
+    if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0) throw ScenarioError("--set", 0, 0, path, message);
   }
   int line = 0, column = 0;
   if (at) {
@@ -287,8 +284,7 @@ std::string ParamReader::Impl::choice(std::string_view key, std::string def, con
     if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
       const std::string near = closest_word(v, allowed);
       fail_at(n, key,
-              "unknown value '" + v + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-                  " (allowed: " + join(allowed) + ")");
+              "unknown value '" + v + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (allowed: " + join(allowed) + ")");
     }
   }
   if (out_) (*out_)[std::string(key)] = v;
@@ -326,8 +322,7 @@ std::vector<double> ParamReader::Impl::numbers(std::string_view key, Range range
   std::vector<double> vs;
   if (!n.IsDefined() || n.IsNull()) return vs;
   if (!n.IsSequence()) fail_at(n, key, "expected a list of numbers, got " + shown(n));
-  for (size_t i = 0; i < n.size(); ++i)
-    vs.push_back(as_number(n[i], std::string(key) + "[" + std::to_string(i) + "]", range));
+  for (size_t i = 0; i < n.size(); ++i) vs.push_back(as_number(n[i], std::string(key) + "[" + std::to_string(i) + "]", range));
   if (out_) (*out_)[std::string(key)] = vs;
   return vs;
 }
@@ -335,8 +330,7 @@ std::vector<double> ParamReader::Impl::numbers(std::string_view key, Range range
 ParamReader ParamReader::Impl::child(std::string_view key) {
   const YAML::Node n = value(key);
   Json* sub = out_ ? &(*out_)[std::string(key)] : nullptr;
-  if (n.IsDefined() && !n.IsNull() && !n.IsMap())
-    fail_at(n, key, "expected a map of keys, got " + shown(n));
+  if (n.IsDefined() && !n.IsNull() && !n.IsMap()) fail_at(n, key, "expected a map of keys, got " + shown(n));
   return yaml_reader(n.IsDefined() ? n : YAML::Node(), path_of(key), source_, sub);
 }
 
@@ -370,8 +364,7 @@ void ParamReader::Impl::finish() {
     if (known_.count(k)) continue;
     const std::string near = closest_word(k, allowed);
     fail_at(it->first, k,
-            "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") +
-                " (allowed here: " + join(allowed) + ")");
+            "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") + " (allowed here: " + join(allowed) + ")");
   }
 }
 

@@ -2,8 +2,8 @@
 
 #include <charconv>
 #include <fstream>
-#include <random>
 #include <numeric>
+#include <random>
 #include <stdexcept>
 #include <string_view>
 
@@ -145,9 +145,7 @@ void read_trace(const std::string& path, int agents, int targets, const std::fun
   std::int64_t step = -1;
   while (std::getline(in, line)) {
     ++lineno;
-    auto bad = [&](const std::string& why) {
-      throw std::runtime_error(cat({path, ":", std::to_string(lineno), ": ", why}));
-    };
+    auto bad = [&](const std::string& why) { throw std::runtime_error(cat({path, ":", std::to_string(lineno), ": ", why})); };
     // step,kind,id,x,y,vx,vy,target
     std::string_view f[8];
     size_t start = 0;

@@ -14,7 +14,6 @@ namespace entrap {
 
 namespace {
 
-
 // Applies one "a.b.c=value" override to the YAML tree; returns the key path.
 std::string apply_override(YAML::Node& root, const std::string& spec) {
   const size_t eq = spec.find('=');
@@ -52,8 +51,7 @@ std::string apply_override(YAML::Node& root, const std::string& spec) {
       cur.reset(next);
       continue;
     }
-    if (cur.IsScalar())
-      throw ScenarioError("--set " + path, 0, 0, path, "'" + keys[i - 1] + "' holds a value, not a map of keys");
+    if (cur.IsScalar()) throw ScenarioError("--set " + path, 0, 0, path, "'" + keys[i - 1] + "' holds a value, not a map of keys");
     if (last) {
       cur[k] = value;
       return path;
@@ -79,9 +77,7 @@ Box read_region(ParamReader& parent, const char* key, const Arena& arena, Box de
   return {lo, hi};
 }
 
-void record_region(Json& out, Box b) {
-  out = {{"min", {b.lo.x, b.lo.y}}, {"max", {b.hi.x, b.hi.y}}};
-}
+void record_region(Json& out, Box b) { out = {{"min", {b.lo.x, b.lo.y}}, {"max", {b.hi.x, b.hi.y}}}; }
 
 Obstacle read_obstacle(ParamReader& r, const Arena& arena) {
   const bool circle = r.has("circle");
@@ -104,8 +100,8 @@ Obstacle read_obstacle(ParamReader& r, const Arena& arena) {
   }
   r.finish();
   if (o.box.lo.x < 0 || o.box.lo.y < 0 || o.box.hi.x > arena.width || o.box.hi.y > arena.height)
-    r.fail(circle ? "circle" : "polygon", "the obstacle reaches outside the arena [0, " + format_number(arena.width) + "] x [0, " +
-                                              format_number(arena.height) + "]");
+    r.fail(circle ? "circle" : "polygon",
+           "the obstacle reaches outside the arena [0, " + format_number(arena.width) + "] x [0, " + format_number(arena.height) + "]");
   return o;
 }
 
@@ -141,8 +137,7 @@ void read_agents(ParamReader r, Scene& s) {
   }
   AgentPlacement& pl = s.agent_placement;
   const bool explicit_positions = r.has("positions");
-  if (explicit_positions && r.has("count"))
-    r.fail("count", "give either count (random placement) or positions, not both");
+  if (explicit_positions && r.has("count")) r.fail("count", "give either count (random placement) or positions, not both");
   if (explicit_positions) {
     pl.positions = r.points("positions");
     if (pl.positions.empty()) r.fail("positions", "must list at least one agent position");
@@ -172,7 +167,8 @@ void read_targets(ParamReader r, Scene& s, Json& out) {
     r.fail("clearance", "must be at least half of targets.speed (" + format_number(0.5 * m.speed) +
                             " m) so that no step can cross a thin obstacle, got " + format_number(m.clearance));
   if (m.max_flight > 0.0 && m.max_flight < m.speed)
-    r.fail("max_flight", "must be 0 (the arena diagonal) or at least targets.speed (" + format_number(m.speed) + " m), got " + format_number(m.max_flight));
+    r.fail("max_flight", "must be 0 (the arena diagonal) or at least targets.speed (" + format_number(m.speed) + " m), got " +
+                             format_number(m.max_flight));
   std::vector<Vec2> positions;
   const bool explicit_positions = r.has("positions");
   int count = 0;
@@ -289,9 +285,9 @@ LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<
     std::vector<std::string> names;
     for (const auto& b : builtin_scenarios()) names.push_back(b.name);
     const std::string near = closest_word(name_or_path, names);
-    throw ScenarioError(name_or_path, 0, 0, "",
-                        "no such file or built-in scenario" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") +
-                            " (see `entrap list`)");
+    throw ScenarioError(
+        name_or_path, 0, 0, "",
+        "no such file or built-in scenario" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") + " (see `entrap list`)");
   }
   std::ostringstream ss;
   ss << in.rdbuf();

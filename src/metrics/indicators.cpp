@@ -14,9 +14,21 @@
 namespace entrap {
 
 Indicators::Indicators(IndicatorParams params, int agents, int targets)
-    : params_(params), agents_(agents), targets_(targets), prev_vx_(agents), prev_vy_(agents), prev_x_(agents),
-      prev_y_(agents), prev_target_(agents, -1), travelled_(agents, 0.0), corr_(agents, 1.0), first_each_(targets),
-      sum_near_(targets), sum_committed_(targets), sum_occupancy_(targets), steps_entrapped_(targets),
+    : params_(params),
+      agents_(agents),
+      targets_(targets),
+      prev_vx_(agents),
+      prev_vy_(agents),
+      prev_x_(agents),
+      prev_y_(agents),
+      prev_target_(agents, -1),
+      travelled_(agents, 0.0),
+      corr_(agents, 1.0),
+      first_each_(targets),
+      sum_near_(targets),
+      sum_committed_(targets),
+      sum_occupancy_(targets),
+      steps_entrapped_(targets),
       overall_min_distance_(std::numeric_limits<double>::infinity()) {
   last_.near.resize(targets);
   last_.committed.resize(targets);
@@ -25,14 +37,6 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
 }
 
 namespace {
-
-// Concatenates pieces by appending (GCC 12 warns falsely, -Wrestrict, on
-// chains of std::string operator+).
-std::string cat(std::initializer_list<std::string_view> parts) {
-  std::string out;
-  for (const auto p : parts) out.append(p);
-  return out;
-}
 
 // Smallest pairwise distance and the number of pairs closer than `touch`,
 // by a sweep over x (exact).

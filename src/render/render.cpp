@@ -18,8 +18,7 @@ RunRecord load_run(const std::filesystem::path& dir) {
   const LoadedScenario l = read_run_scenario(dir);
   r.scene = l.scene;
   r.indicators = l.indicators;
-  read_trace((dir / "trace.csv").string(), l.scene->agent_count(), l.scene->target_count(),
-             [&](const State& s) { r.states.push_back(s); });
+  read_trace((dir / "trace.csv").string(), l.scene->agent_count(), l.scene->target_count(), [&](const State& s) { r.states.push_back(s); });
   if (r.states.empty()) throw std::runtime_error((dir / "trace.csv").string() + ": no steps");
   return r;
 }
@@ -35,17 +34,15 @@ namespace {
 
 constexpr double margin = 12.0;  // pixels around the arena
 
-double scale_of(const RunRecord& run, const RenderOptions& o) {
-  return (o.panel_width - 2 * margin) / run.scene->arena.width;
-}
+double scale_of(const RunRecord& run, const RenderOptions& o) { return (o.panel_width - 2 * margin) / run.scene->arena.width; }
 
 std::vector<std::int64_t> moments(const RunRecord& run, const RenderOptions& o) {
   std::vector<std::int64_t> m = o.steps;
   if (m.empty()) m.push_back(run.states.back().step);
   for (const auto k : m)
     if (k < 0 || k > run.states.back().step)
-      throw std::runtime_error("step " + std::to_string(k) + " is not in the run (steps 0 to " +
-                               std::to_string(run.states.back().step) + ")");
+      throw std::runtime_error("step " + std::to_string(k) + " is not in the run (steps 0 to " + std::to_string(run.states.back().step) +
+                               ")");
   return m;
 }
 
@@ -72,8 +69,7 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
                 {(panel + 1) * static_cast<double>(o.panel_width), static_cast<double>(picture_size(run, o).second)});
   // Arena and obstacles.
   c.rect(px({0, scene.arena.height}), px({scene.arena.width, 0}), {1, 1, 1});
-  c.polyline({px({0, 0}), px({scene.arena.width, 0}), px({scene.arena.width, scene.arena.height}), px({0, scene.arena.height}),
-              px({0, 0})},
+  c.polyline({px({0, 0}), px({scene.arena.width, 0}), px({scene.arena.width, scene.arena.height}), px({0, scene.arena.height}), px({0, 0})},
              {0, 0, 0}, 2.0, 1.0, "arena");
   const Rgb grey{0.6, 0.6, 0.6}, dark{0.35, 0.35, 0.35};
   for (const Obstacle& ob : scene.obstacles) {
@@ -195,8 +191,8 @@ class SvgCanvas final : public Canvas {
   std::ostringstream out;
   SvgCanvas() { out.precision(6); }
   void rect(Vec2 lo, Vec2 hi, Rgb fill) override {
-    out << "<rect x=\"" << lo.x << "\" y=\"" << lo.y << "\" width=\"" << hi.x - lo.x << "\" height=\"" << hi.y - lo.y
-        << "\" fill=\"" << rgb(fill) << "\"/>\n";
+    out << "<rect x=\"" << lo.x << "\" y=\"" << lo.y << "\" width=\"" << hi.x - lo.x << "\" height=\"" << hi.y - lo.y << "\" fill=\""
+        << rgb(fill) << "\"/>\n";
   }
   void circle(Vec2 c, double r, const Rgb* fill, const Rgb* stroke, double width, bool dashed, const char* cls) override {
     out << "<circle class=\"" << cls << "\" cx=\"" << c.x << "\" cy=\"" << c.y << "\" r=\"" << r << "\" fill=\""
@@ -209,20 +205,19 @@ class SvgCanvas final : public Canvas {
         << "\"/>\n";
   }
   void polyline(const std::vector<Vec2>& p, Rgb stroke, double width, double alpha, const char* cls) override {
-    out << "<polyline class=\"" << cls << "\" points=\"" << points(p) << "\" fill=\"none\" stroke=\"" << rgb(stroke)
-        << "\" stroke-width=\"" << width << "\" stroke-opacity=\"" << alpha << "\"/>\n";
+    out << "<polyline class=\"" << cls << "\" points=\"" << points(p) << "\" fill=\"none\" stroke=\"" << rgb(stroke) << "\" stroke-width=\""
+        << width << "\" stroke-opacity=\"" << alpha << "\"/>\n";
   }
   void begin_panel(Vec2 lo, Vec2 hi) override {
     // A nested <svg> with the same user coordinates clips to its box.
     const double w = hi.x - lo.x, h = hi.y - lo.y;
-    out << "<svg class=\"panel\" x=\"" << lo.x << "\" y=\"" << lo.y << "\" width=\"" << w << "\" height=\"" << h
-        << "\" viewBox=\"" << lo.x << " " << lo.y << " " << w << " " << h << "\">\n";
+    out << "<svg class=\"panel\" x=\"" << lo.x << "\" y=\"" << lo.y << "\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"" << lo.x
+        << " " << lo.y << " " << w << " " << h << "\">\n";
   }
   void end_panel() override { out << "</svg>\n"; }
   void text(Vec2 at, const std::string& s, double size) override {
     // Only digits, letters, spaces and '.' reach here: nothing to escape.
-    out << "<text x=\"" << at.x << "\" y=\"" << at.y << "\" font-family=\"sans-serif\" font-size=\"" << size << "\">" << s
-        << "</text>\n";
+    out << "<text x=\"" << at.x << "\" y=\"" << at.y << "\" font-family=\"sans-serif\" font-size=\"" << size << "\">" << s << "</text>\n";
   }
 
  private:
@@ -266,8 +261,8 @@ void render_svg(const RunRecord& run, const RenderOptions& o, const std::filesys
   const auto steps = moments(run, o);
   const auto [w, h] = picture_size(run, o);
   SvgCanvas canvas;
-  canvas.out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w
-             << "\" height=\"" << h << "\" viewBox=\"0 0 " << w << " " << h << "\">\n";
+  canvas.out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h
+             << "\" viewBox=\"0 0 " << w << " " << h << "\">\n";
   canvas.out << "<rect width=\"" << w << "\" height=\"" << h << "\" fill=\"rgb(237,237,237)\"/>\n";
   for (size_t k = 0; k < steps.size(); ++k) draw_panel(canvas, run, o, static_cast<int>(k), steps[k]);
   canvas.out << "</svg>\n";

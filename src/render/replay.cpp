@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "entrap/params.hpp"
 #include <stdexcept>
+#include "entrap/params.hpp"
 
 #include "entrap/run_folder.hpp"
 
@@ -290,8 +290,7 @@ std::string run_data(const RunRecord& run, const std::string& title) {
 
 }  // namespace
 
-void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<std::string>& titles,
-                  const std::filesystem::path& out) {
+void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<std::string>& titles, const std::filesystem::path& out) {
   if (runs.empty()) throw std::invalid_argument("write_replay: no run");
   std::string all = "[";
   for (size_t k = 0; k < runs.size(); ++k) {

@@ -19,11 +19,11 @@
 #include <thread>
 
 #include "entrap/controller.hpp"
-#include "internal/format.hpp"
 #include "entrap/indicators.hpp"
-#include "entrap/simulation.hpp"
 #include "entrap/run_folder.hpp"
+#include "entrap/simulation.hpp"
 #include "entrap/version.hpp"
+#include "internal/format.hpp"
 
 namespace entrap {
 
@@ -42,14 +42,14 @@ struct Link {
   RobotSpec spec;
   enum class State { idle, connecting, connected } state = State::idle;
   int fd = -1;
-  double next_attempt = 0.0;   // control time of the next connection attempt
-  double since = 0.0;          // when the current state began
-  double last_reply = -1.0;    // control time of the last complete reply
-  bool answered = false;       // ever answered a command
+  double next_attempt = 0.0;  // control time of the next connection attempt
+  double since = 0.0;         // when the current state began
+  double last_reply = -1.0;   // control time of the last complete reply
+  bool answered = false;      // ever answered a command
   int connections = 0;
   std::vector<std::uint8_t> in;
   std::string last_error = "not tried yet";
-  bool stale = false;          // stopped for an old pose (for the event on change)
+  bool stale = false;  // stopped for an old pose (for the event on change)
   EpuckSensors sensors;
 };
 
@@ -403,7 +403,8 @@ void Bridge::control_tick() {
   }
   complete_packet(scene_, packet_);
   const int mem = scene_.controller->memory_per_agent();
-  if (!targets_fresh && !stale_targets_) event("", "target poses older than " + format_seconds(file_.safety.pose_timeout) + ": every robot stopped", true);
+  if (!targets_fresh && !stale_targets_)
+    event("", "target poses older than " + format_seconds(file_.safety.pose_timeout) + ": every robot stopped", true);
   if (targets_fresh && stale_targets_) event("", "target poses back: control resumed");
   stale_targets_ = !targets_fresh;
   for (int i = 0; i < n; ++i) {
@@ -428,8 +429,8 @@ void Bridge::control_tick() {
     if (!std::isfinite(cmd.velocity.x) || !std::isfinite(cmd.velocity.y))
       throw std::runtime_error("the controller answered a non-finite velocity for robot " + k.spec.id);
     committed_[i] = cmd.target;
-    const WheelSpeeds w = wheels_for(scene_.agent.drive, twist_for(scene_.agent.drive, clip_norm(cmd.velocity, scene_.agent.v_limit),
-                                                                    tr.now.heading, dt));
+    const WheelSpeeds w =
+        wheels_for(scene_.agent.drive, twist_for(scene_.agent.drive, clip_norm(cmd.velocity, scene_.agent.v_limit), tr.now.heading, dt));
     send_command(k, w.left, w.right, "run");
   }
   memory_.swap(next_memory_);

@@ -143,7 +143,8 @@ PoseParse parse_pose_datagram(std::string_view text) {
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     for (const char c : line)
       if (static_cast<unsigned char>(c) < 0x20 && c != '\t') {
-        out.error = "line " + std::to_string(line_no) + ": control byte " + std::to_string(static_cast<int>(static_cast<unsigned char>(c))) +
+        out.error = "line " + std::to_string(line_no) + ": control byte " +
+                    std::to_string(static_cast<int>(static_cast<unsigned char>(c))) +
                     " (a pose line is ASCII text: marker x y heading time)";
         out.poses.clear();
         return out;
@@ -196,7 +197,8 @@ RobotsFile parse_robots_file(const std::string& text, const std::string& file) {
     spec.id = r.text("id", std::to_string(out.robots.size()));
     if (spec.id.empty()) r.fail("id", "must not be empty");
     if (!ids.insert(spec.id).second) r.fail("id", "'" + spec.id + "' names two robots (ids must be unique)");
-    if (!r.has("address")) r.fail("address", "is required: the robot's IPv4 address or host name, optionally host:port (port 1000 by default)");
+    if (!r.has("address"))
+      r.fail("address", "is required: the robot's IPv4 address or host name, optionally host:port (port 1000 by default)");
     std::string address = r.text("address", "");
     const size_t colon = address.rfind(':');
     if (colon != std::string::npos) {

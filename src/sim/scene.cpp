@@ -53,8 +53,7 @@ void ObstacleIndex::build(const Arena& arena, const std::vector<Obstacle>& obsta
   for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
   ids_.resize(start_.back());
   std::vector<std::int32_t> fill(start_.begin(), start_.end() - 1);
-  for (size_t k = 0; k < obstacles.size(); ++k)
-    cells_of(obstacles[k], [&](int c) { ids_[fill[c]++] = static_cast<std::int32_t>(k); });
+  for (size_t k = 0; k < obstacles.size(); ++k) cells_of(obstacles[k], [&](int c) { ids_[fill[c]++] = static_cast<std::int32_t>(k); });
 }
 
 void Scene::finalize() {
@@ -105,8 +104,10 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
     });
     if (!met) {
       // A free leg (checked exactly: a hair past a vertex is no gap).
-      if (segment_clear(at, to)) at = to;
-      else out.contact = true;
+      if (segment_clear(at, to))
+        at = to;
+      else
+        out.contact = true;
       break;
     }
     out.contact = true;
@@ -134,9 +135,7 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
 
 bool Scene::has_clearance(Vec2 p, double c) const {
   if (!(p.x >= c && p.x <= arena.width - c && p.y >= c && p.y <= arena.height - c)) return false;
-  auto clear_of = [&](const Obstacle& o) {
-    return o.box.distance(p) >= c || closest_boundary_point(o, p).distance >= c;
-  };
+  auto clear_of = [&](const Obstacle& o) { return o.box.distance(p) >= c || closest_boundary_point(o, p).distance >= c; };
   if (c <= obstacle_index.reach() && obstacle_index.size() == obstacles.size()) {
     for (const std::int32_t k : obstacle_index.near(p))
       if (!clear_of(obstacles[k])) return false;

@@ -29,15 +29,15 @@ constexpr int command_batch = 16;
 // the identity and the sort itself stays cache friendly.
 struct AgentGrid {
   static constexpr int column_split = 2;  // cells per range in x
-  double inv_w = 1.0, inv_h = 1.0;  // 1 / cell width, 1 / cell height
-  double range = 0.0;               // the neighbour range the cells are made for
+  double inv_w = 1.0, inv_h = 1.0;        // 1 / cell width, 1 / cell height
+  double range = 0.0;                     // the neighbour range the cells are made for
   int nx = 1, ny = 1;
-  std::vector<std::int32_t> cell_start;  // nx*ny + 1 slot offsets
-  std::vector<std::int32_t> cell_of;     // cell of each (old) slot
+  std::vector<std::int32_t> cell_start;         // nx*ny + 1 slot offsets
+  std::vector<std::int32_t> cell_of;            // cell of each (old) slot
   std::vector<std::vector<std::int32_t>> fill;  // per thread: counts, then cursors, per cell
-  std::vector<std::int32_t> perm;        // new slot -> old slot
-  std::vector<std::uint64_t> key;        // (cell, id) of each new slot
-  bool cells_known = false;              // cell_of holds the current positions' cells
+  std::vector<std::int32_t> perm;               // new slot -> old slot
+  std::vector<std::uint64_t> key;               // (cell, id) of each new slot
+  bool cells_known = false;                     // cell_of holds the current positions' cells
 
   void configure(const Arena& arena, double reach, int agents) {
     // Cells as high as the range and half as wide (a row's scan then spans
@@ -309,8 +309,8 @@ void record_packet(const Scene& scene, State& s) {
 // (it never shrinks: no allocation once warm), and returns their number.
 // Three searches: the grid's three rows of cells; every slot of a small swarm (slots
 // in id order); the all-pairs reference of a gridded swarm.
-size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed, double range2,
-                         std::vector<NeighbourView>& buffer, size_t offset) {
+size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed,
+                         double range2, std::vector<NeighbourView>& buffer, size_t offset) {
   const int n = s.agent_count();
   const Vec2 p = s.position(k);
   // The slot ranges to scan: three rows of the cells within a range in x, or everything.
@@ -403,8 +403,15 @@ Command command_from_packet(const Scene& scene, const PoseSnapshot& pk, int self
     if (j == self || !(norm2(q - p) < range2)) continue;
     buffer[m++] = {q, {pk.vx[j], pk.vy[j]}, j, pk.target[j]};
   }
-  const Observation obs{self, p, {pk.vx[self], pk.vy[self]}, own_target, std::span<const NeighbourView>(buffer.data(), m),
-                        pk.targets, &scene, memory, pk.step_values};
+  const Observation obs{self,
+                        p,
+                        {pk.vx[self], pk.vy[self]},
+                        own_target,
+                        std::span<const NeighbourView>(buffer.data(), m),
+                        pk.targets,
+                        &scene,
+                        memory,
+                        pk.step_values};
   Command cmd = controller.command(obs, next_memory);
   if (cmd.target < 0 || cmd.target >= static_cast<int>(pk.targets.size())) cmd.target = -1;
   return cmd;
@@ -421,10 +428,10 @@ struct StepWorkspace {
   std::vector<double> seen_heading;       // by slot: the measured heading (differential model with sensing)
   std::vector<std::int32_t> next_age;     // by id: packet ages (sensing model)
   std::vector<TargetView> targets;
-  std::vector<double> step_values;  // the controller's prepare_step() output
-  std::vector<std::int32_t> tally;  // committed-agent counts per target
+  std::vector<double> step_values;                     // the controller's prepare_step() output
+  std::vector<std::int32_t> tally;                     // committed-agent counts per target
   std::vector<std::vector<NeighbourView>> neighbours;  // one buffer per thread
-  std::vector<std::vector<std::uint64_t>> keys;         // per thread: order keys of the all-pairs reference
+  std::vector<std::vector<std::uint64_t>> keys;        // per thread: order keys of the all-pairs reference
   std::vector<std::int64_t> contacts, held, warnings;  // one counter per thread
   std::vector<double> penetration;                     // per thread: the largest avoided, m
   AgentGrid grid;
@@ -447,8 +454,7 @@ int resolve_threads(int requested) {
 }
 
 Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, SimulationOptions options)
-    : scene_(std::move(scene)), options_(options), state_(initial_state(*scene_, seed)),
-      work_(std::make_unique<Workspace>()) {
+    : scene_(std::move(scene)), options_(options), state_(initial_state(*scene_, seed)), work_(std::make_unique<Workspace>()) {
   const int n = state_.agent_count();
   Workspace& w = *work_;
   w.threads = resolve_threads(options_.threads);
@@ -486,9 +492,9 @@ Simulation& Simulation::operator=(Simulation&&) noexcept = default;
 
 void Simulation::set_state(State state) {
   if (state.agent_count() != state_.agent_count() || state.targets.size() != state_.targets.size() ||
-      state.memory.size() != state_.memory.size() || state.id.size() != state_.id.size() ||
-      state.slot.size() != state_.slot.size() || state.heading.size() != state_.heading.size() ||
-      state.sensed.size() != state_.sensed.size() || state.pose_age.size() != state_.pose_age.size())
+      state.memory.size() != state_.memory.size() || state.id.size() != state_.id.size() || state.slot.size() != state_.slot.size() ||
+      state.heading.size() != state_.heading.size() || state.sensed.size() != state_.sensed.size() ||
+      state.pose_age.size() != state_.pose_age.size())
     throw std::invalid_argument("Simulation::set_state: the state does not fit this scene");
   const int nt = static_cast<int>(state.targets.size());
   for (const std::int32_t t : state.target)
@@ -506,11 +512,11 @@ struct StepContext {
   State& s;
   StepWorkspace& w;
   int n, nt, mem;
-  double range2;     // the controller's sensing range, squared
-  bool use_grid;     // neighbours through the grid (else every slot)
-  bool keyed;        // neighbours in (cell, id) order (else id order)
-  bool sensing;      // agents act on the sensing model's packets
-  bool differential; // the differential-drive model
+  double range2;      // the controller's sensing range, squared
+  bool use_grid;      // neighbours through the grid (else every slot)
+  bool keyed;         // neighbours in (cell, id) order (else id order)
+  bool sensing;       // agents act on the sensing model's packets
+  bool differential;  // the differential-drive model
 };
 
 // The velocity limits that need only the agent's own command and velocity
@@ -614,10 +620,9 @@ void commands_from_packets(const StepContext& c, const VelocityChain& chain) {
     const int age = received ? sm.latency : std::min(s.pose_age[self] + 1, ring - 1);
     w.next_age[self] = age;
     const PoseSnapshot& pk = s.sensed[static_cast<size_t>(std::max<std::int64_t>(0, s.step - age)) % ring];
-    const Command cmd = command_from_packet(c.scene, pk, self, s.target[k],
-                                            std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
-                                            std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem),
-                                            w.neighbours[tid]);
+    const Command cmd =
+        command_from_packet(c.scene, pk, self, s.target[k], std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
+                            std::span<double>(w.next_memory.data() + static_cast<size_t>(k) * mem, mem), w.neighbours[tid]);
     w.desired[k] = cmd.velocity;
     w.next_target[k] = cmd.target;
     if (!w.seen_heading.empty()) w.seen_heading[k] = pk.heading[self];
@@ -634,38 +639,46 @@ void commands_in_batches(const StepContext& c, const VelocityChain& chain) {
   const AgentGrid& g = w.grid;
   const int n = c.n, nt = c.nt, mem = c.mem;
   const int batches = (n + command_batch - 1) / command_batch;
-  parallel_for(w.threads, batches, command_batch, w.balance, 1, [&](int bi, int tid) {
-    const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
-    std::vector<NeighbourView>& buffer = w.neighbours[tid];
-    size_t used = 0;
-    size_t begin[command_batch + 1];
-    for (int k = k0; k < k1; ++k) {
-      begin[k - k0] = used;
-      used += gather_neighbours(s, g, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, used);
-    }
-    begin[k1 - k0] = used;
-    // Built in place (no default values written first).
-    union Batch {
-      Observation obs[command_batch];
-      Batch() {}
-    } batch;
-    Observation* obs = batch.obs;
-    for (int k = k0; k < k1; ++k)
-      new (obs + (k - k0)) Observation{s.id[k], s.position(k), s.velocity(k), s.target[k],
-                                       std::span<const NeighbourView>(buffer.data() + begin[k - k0], begin[k - k0 + 1] - begin[k - k0]),
-                                       w.targets, &c.scene, std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
-                                       w.step_values};
-    Command cmds[command_batch];
-    c.controller.commands(std::span<const Observation>(obs, k1 - k0),
-                          std::span<double>(w.next_memory.data() + static_cast<size_t>(k0) * mem, static_cast<size_t>(k1 - k0) * mem),
-                          std::span<Command>(cmds, k1 - k0));
-    for (int k = k0; k < k1; ++k) {
-      const Command& cmd = cmds[k - k0];
-      w.desired[k] = cmd.velocity;
-      w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
-    }
-    if (!c.differential) chain.accelerate_batch(k0, k1, tid);
-  }, true);
+  parallel_for(
+      w.threads, batches, command_batch, w.balance, 1,
+      [&](int bi, int tid) {
+        const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
+        std::vector<NeighbourView>& buffer = w.neighbours[tid];
+        size_t used = 0;
+        size_t begin[command_batch + 1];
+        for (int k = k0; k < k1; ++k) {
+          begin[k - k0] = used;
+          used += gather_neighbours(s, g, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, used);
+        }
+        begin[k1 - k0] = used;
+        // Built in place (no default values written first).
+        union Batch {
+          Observation obs[command_batch];
+          Batch() {}
+        } batch;
+        Observation* obs = batch.obs;
+        for (int k = k0; k < k1; ++k)
+          new (obs + (k - k0)) Observation{s.id[k],
+                                           s.position(k),
+                                           s.velocity(k),
+                                           s.target[k],
+                                           std::span<const NeighbourView>(buffer.data() + begin[k - k0], begin[k - k0 + 1] - begin[k - k0]),
+                                           w.targets,
+                                           &c.scene,
+                                           std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem),
+                                           w.step_values};
+        Command cmds[command_batch];
+        c.controller.commands(std::span<const Observation>(obs, k1 - k0),
+                              std::span<double>(w.next_memory.data() + static_cast<size_t>(k0) * mem, static_cast<size_t>(k1 - k0) * mem),
+                              std::span<Command>(cmds, k1 - k0));
+        for (int k = k0; k < k1; ++k) {
+          const Command& cmd = cmds[k - k0];
+          w.desired[k] = cmd.velocity;
+          w.next_target[k] = (cmd.target >= 0 && cmd.target < nt) ? cmd.target : -1;
+        }
+        if (!c.differential) chain.accelerate_batch(k0, k1, tid);
+      },
+      true);
   w.balance.adapt();
 }
 
@@ -750,27 +763,38 @@ void Simulation::step() {
   const double range = controller.sensing_range();
   // Small swarms are scanned pair by pair even in grid mode: it is faster,
   // and both searches give the same neighbours in the same order.
-  const StepContext c{scene, controller, s, w, n, static_cast<int>(s.targets.size()), controller.memory_per_agent(), range * range,
-                      options_.search == NeighbourSearch::grid && n > small_swarm, n > small_swarm, !s.sensed.empty(),
+  const StepContext c{scene,
+                      controller,
+                      s,
+                      w,
+                      n,
+                      static_cast<int>(s.targets.size()),
+                      controller.memory_per_agent(),
+                      range * range,
+                      options_.search == NeighbourSearch::grid && n > small_swarm,
+                      n > small_swarm,
+                      !s.sensed.empty(),
                       scene.agent.kind == AgentKind::differential};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
   if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
-  count_targets(c);                                                  // committed and nearby agents per target
-  controller.prepare_step(scene, w.targets, w.step_values);          // the controller's per-step values
-  if (c.sensing) record_packet(scene, s);                            // this step's packet of measured poses
+  count_targets(c);                                                                              // committed and nearby agents per target
+  controller.prepare_step(scene, w.targets, w.step_values);                                      // the controller's per-step values
+  if (c.sensing) record_packet(scene, s);                                                        // this step's packet of measured poses
   clear_counters(w);
   // Phase 1: commands from the frozen snapshot (each slot writes only its
   // own entries; neighbours in the canonical (cell, id) order, so the grid
   // and the all-pairs scan give the same bits), with the velocity chain.
-  if (c.sensing) commands_from_packets(c, chain);
-  else commands_in_batches(c, chain);
-  move_agents(c, chain);                                             // phase 2: the swept moves
+  if (c.sensing)
+    commands_from_packets(c, chain);
+  else
+    commands_in_batches(c, chain);
+  move_agents(c, chain);  // phase 2: the swept moves
   add_counters(w, s);
   s.target.swap(w.next_target);
   s.memory.swap(w.next_memory);
   if (c.sensing) s.pose_age.swap(w.next_age);
-  for (auto& t : s.targets) move_target(scene, t);                   // then the targets
+  for (auto& t : s.targets) move_target(scene, t);  // then the targets
   ++s.step;
 }
 

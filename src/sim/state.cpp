@@ -16,7 +16,6 @@ namespace {
 // Coverage at which random sequential placement of disks jams (about 0.547).
 constexpr double jamming_coverage = 0.547;
 
-
 // A hash grid of already placed agents, for the spacing test.
 class SpacingGrid {
  public:
@@ -60,8 +59,10 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
     for (int i = 0; i < n; ++i) {
       const Vec2 p = pl.positions[i];
       const std::string key = "agents.positions[" + std::to_string(i) + "]";
-      if (!scene.arena.contains(p)) throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is outside the arena");
-      if (!scene.is_free(p)) throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is inside an obstacle");
+      if (!scene.arena.contains(p))
+        throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is outside the arena");
+      if (!scene.is_free(p))
+        throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) + ") is inside an obstacle");
       // On an obstacle's boundary every move would touch it (and be held).
       if (!scene.segment_clear(p, p))
         throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) +
@@ -111,9 +112,7 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
   for (int i = 0; i < n; ++i) s.id[i] = s.slot[i] = i;
 }
 
-bool target_may_stand(const Scene& scene, Vec2 p) {
-  return scene.has_clearance(p, scene.target_motion.clearance);
-}
+bool target_may_stand(const Scene& scene, Vec2 p) { return scene.has_clearance(p, scene.target_motion.clearance); }
 
 void place_targets(const Scene& scene, std::uint64_t seed, State& s) {
   const auto& specs = scene.target_placement.targets;
@@ -125,9 +124,9 @@ void place_targets(const Scene& scene, std::uint64_t seed, State& s) {
     if (specs[k].position) {
       t.position = *specs[k].position;
       if (!target_may_stand(scene, t.position))
-        throw PlacementError("targets.positions[" + std::to_string(k) + "]",
-                             "target must be in the arena and at least " + format_number(scene.target_motion.clearance) +
-                                 " m (targets.clearance) from every wall and obstacle");
+        throw PlacementError("targets.positions[" + std::to_string(k) + "]", "target must be in the arena and at least " +
+                                                                                 format_number(scene.target_motion.clearance) +
+                                                                                 " m (targets.clearance) from every wall and obstacle");
     } else {
       bool placed = false;
       for (int tries = 0; tries < 100000 && !placed; ++tries) {

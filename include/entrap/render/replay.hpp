@@ -21,8 +21,7 @@ namespace entrap {
 void write_replay(const RunRecord& run, const std::filesystem::path& out);
 // Writes one page showing several runs side by side on the same step (for
 // example AGENT and GRN on one seed), each with its title.
-void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<std::string>& titles,
-                  const std::filesystem::path& out);
+void write_replay(const std::vector<const RunRecord*>& runs, const std::vector<std::string>& titles, const std::filesystem::path& out);
 
 }  // namespace entrap
 

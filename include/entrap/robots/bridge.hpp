@@ -30,7 +30,7 @@ struct BridgeOptions {
   // Time runs this many times faster than the wall clock (for tests against
   // fake robots that run equally fast; never with real robots).
   double speedup = 1.0;
-  std::filesystem::path out;     // the log folder
+  std::filesystem::path out;  // the log folder
 };
 
 struct BridgeEvent {
@@ -44,17 +44,17 @@ struct BridgeEvent {
 // pose never came at start-up, 4 the controller failed, 130 interrupted.
 struct BridgeResult {
   int exit_code = 0;
-  std::string message;                  // why it stopped
-  std::int64_t ticks = 0;               // control periods run
+  std::string message;     // why it stopped
+  std::int64_t ticks = 0;  // control periods run
   std::int64_t commands_sent = 0;
   std::int64_t stop_commands_sent = 0;  // commands of zero speed
   std::int64_t poses_received = 0;
   std::int64_t malformed_datagrams = 0;
-  std::int64_t malformed_replies = 0;   // unknown reply headers
-  std::int64_t truncated_replies = 0;   // a link closed inside a reply
-  std::int64_t reconnects = 0;          // connections after a robot's first
-  std::int64_t stale_stops = 0;         // robot-periods stopped for an old pose
-  bool entrapped = false;               // every target entrapped at once at some period
+  std::int64_t malformed_replies = 0;  // unknown reply headers
+  std::int64_t truncated_replies = 0;  // a link closed inside a reply
+  std::int64_t reconnects = 0;         // connections after a robot's first
+  std::int64_t stale_stops = 0;        // robot-periods stopped for an old pose
+  bool entrapped = false;              // every target entrapped at once at some period
 };
 
 // Runs until the duration, entrapment, an interrupt (`should_stop` true) or a

@@ -22,8 +22,8 @@ namespace entrap {
 
 // ---- E-puck2 Wi-Fi protocol ----------------------------------------------
 
-constexpr std::size_t epuck_command_size = 21;   // bytes, PC -> robot
-constexpr std::size_t epuck_sensor_size = 104;   // bytes after the 0x02 header, robot -> PC
+constexpr std::size_t epuck_command_size = 21;           // bytes, PC -> robot
+constexpr std::size_t epuck_sensor_size = 104;           // bytes after the 0x02 header, robot -> PC
 constexpr std::size_t epuck_image_size = 160 * 120 * 2;  // bytes after the 0x01 header (RGB565)
 constexpr std::uint8_t epuck_command_id = 0x80;
 constexpr std::uint8_t epuck_reply_image = 0x01;
@@ -35,14 +35,14 @@ constexpr std::uint16_t epuck_default_port = 1000;
 // speed (steps/s, little-endian int16), LED1/3/5/7 + body + front LED bits,
 // the RGB LEDs 2, 4, 6 and 8 (red, green, blue, 0-100 each), sound.
 struct EpuckCommand {
-  bool request_image = false;    // request byte bit 0
-  bool request_sensors = true;   // request byte bit 1
-  std::uint8_t settings = 0;     // bit 0 calibrate IR, bit 1 obstacle avoidance, bit 2 motor steps instead of speed
-  std::int16_t left = 0;         // steps/s
-  std::int16_t right = 0;        // steps/s
-  std::uint8_t leds = 0;         // bits: LED1, LED3, LED5, LED7, body, front
+  bool request_image = false;                        // request byte bit 0
+  bool request_sensors = true;                       // request byte bit 1
+  std::uint8_t settings = 0;                         // bit 0 calibrate IR, bit 1 obstacle avoidance, bit 2 motor steps instead of speed
+  std::int16_t left = 0;                             // steps/s
+  std::int16_t right = 0;                            // steps/s
+  std::uint8_t leds = 0;                             // bits: LED1, LED3, LED5, LED7, body, front
   std::array<std::array<std::uint8_t, 3>, 4> rgb{};  // LED2, LED4, LED6, LED8
-  std::uint8_t sound = 0;        // 0 none; 0x20 stops a sound
+  std::uint8_t sound = 0;                            // 0 none; 0x20 stops a sound
 
   bool operator==(const EpuckCommand&) const = default;
 };
@@ -74,9 +74,9 @@ enum class ReplyStatus { incomplete, sensors, empty, image, malformed };
 
 struct Reply {
   ReplyStatus status = ReplyStatus::incomplete;
-  std::size_t consumed = 0;          // bytes of the buffer that this reply used
+  std::size_t consumed = 0;  // bytes of the buffer that this reply used
   std::optional<EpuckSensors> sensors;
-  std::uint8_t header = 0;           // the offending byte when malformed
+  std::uint8_t header = 0;  // the offending byte when malformed
 };
 
 // Parses the first reply at the start of `buffer` (a TCP stream): a 0x02
@@ -113,10 +113,10 @@ std::string format_pose_line(const PoseRecord& p);
 // ---- The robots file -------------------------------------------------------
 
 struct RobotSpec {
-  std::string id;            // a name for logs and messages
-  std::string host;          // IPv4 address or name
+  std::string id;    // a name for logs and messages
+  std::string host;  // IPv4 address or name
   std::uint16_t port = epuck_default_port;
-  std::int64_t marker = 0;   // its body in the pose stream
+  std::int64_t marker = 0;  // its body in the pose stream
 };
 
 struct BridgeSafety {
@@ -127,7 +127,7 @@ struct BridgeSafety {
 };
 
 struct RobotsFile {
-  std::vector<RobotSpec> robots;          // agent i is robots[i]
+  std::vector<RobotSpec> robots;             // agent i is robots[i]
   std::vector<std::int64_t> target_markers;  // target k is target_markers[k]
   std::string mocap_bind = "0.0.0.0";
   std::uint16_t mocap_port = 5005;

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <limits>
 
-#include "internal/lanes.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
+#include "internal/lanes.hpp"
 
 namespace entrap {
 
@@ -43,8 +43,7 @@ inline Vec2 approach_with(const AgentParams& P, const BrakingCurve& D, Vec2 pos,
 }
 
 // Eq. 6 with the braking curve's constants at hand.
-inline Vec2 virtual_term_with(const VirtualAgentParams& V, const BrakingCurve& curve, WallForm form, const BoundaryPoint& b,
-                              Vec2 v) {
+inline Vec2 virtual_term_with(const VirtualAgentParams& V, const BrakingCurve& curve, WallForm form, const BoundaryPoint& b, Vec2 v) {
   // The virtual agent moves away from the boundary at v_shill.
   const Vec2 v_d = b.outward * V.v_shill;
   const Vec2 diff = v_d - v;
@@ -100,9 +99,7 @@ double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_
 
 namespace {
 
-double factor_distance(const AgentParams&, const Observation& obs, const TargetView& t) {
-  return norm(t.position - obs.position);
-}
+double factor_distance(const AgentParams&, const Observation& obs, const TargetView& t) { return norm(t.position - obs.position); }
 
 double factor_priority(const AgentParams&, const Observation&, const TargetView& t) { return -t.priority; }
 
@@ -171,8 +168,7 @@ struct SeqChoice {
 }  // namespace
 
 const std::vector<SeqFactor>& seq_factors() {
-  static const std::vector<SeqFactor> factors = {
-      {"distance", factor_distance}, {"count", factor_count}, {"priority", factor_priority}};
+  static const std::vector<SeqFactor> factors = {{"distance", factor_distance}, {"count", factor_count}, {"priority", factor_priority}};
   return factors;
 }
 
@@ -201,9 +197,7 @@ constexpr int target_block = 2;
 
 namespace {
 
-int padded_targets(std::size_t targets) {
-  return static_cast<int>((targets + target_block - 1) / target_block * target_block);
-}
+int padded_targets(std::size_t targets) { return static_cast<int>((targets + target_block - 1) / target_block * target_block); }
 
 }  // namespace
 
@@ -230,8 +224,7 @@ namespace {
 // (x, y, and the two bases, `stride` apart). Two lanes at once where the compiler has SSE2: the same correctly
 // rounded operations, half the square-root unit's time.
 template <bool Committed, bool Distance>
-inline void seq_pair(const SeqWeights& W, const double* values, int stride, int first, Vec2 p, int self_target,
-                     double* seq) {
+inline void seq_pair(const SeqWeights& W, const double* values, int stride, int first, Vec2 p, int self_target, double* seq) {
   const double *tx = values + first, *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
 #if defined(__SSE2__)
   const __m128d dx = _mm_sub_pd(_mm_loadu_pd(tx), _mm_set1_pd(p.x));
@@ -310,8 +303,7 @@ void AgentController::commands(std::span<const Observation> batch, std::span<dou
 #define ENTRAP_BATCH_ATTRIBUTES
 #endif
 
-ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Observation> batch,
-                                                                                             std::span<Command> out) const {
+ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Observation> batch, std::span<Command> out) const {
   const AgentParams& P = params_;
   const SeqWeights& W = weights_;
   const double r_trep2 = P.r_trep * P.r_trep;
@@ -325,10 +317,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     // Eqs. 9, 10: the Seq decisions.
     for (int i = 0; i < count; ++i) {
       const int stride = padded_targets(obs[i].targets.size());
-      const SeqChoice choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], stride)
-                                                                : scan_targets<true, false>(W, obs[i], stride))
-                                           : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], stride)
-                                                                : scan_targets<false, false>(W, obs[i], stride));
+      const SeqChoice choice =
+          W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], stride) : scan_targets<true, false>(W, obs[i], stride))
+                      : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], stride) : scan_targets<false, false>(W, obs[i], stride));
       chosen[i] = choice.decide(P, obs[i].target);
     }
     // Eq. 2: the approaches to the chosen targets; two agents per register
@@ -348,8 +339,8 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const __m128d e = _mm_sub_pd(r, _mm_set1_pd(P.R_entrap));
       const __m128d linear = _mm_mul_pd(e, _mm_set1_pd(D.p));
       const __m128d root = _mm_sqrt_pd(_mm_sub_pd(_mm_mul_pd(_mm_set1_pd(2.0 * D.a), e), _mm_set1_pd(D.offset)));
-      const __m128d curve = lanes::select(_mm_cmple_pd(e, zero), zero,
-                                          lanes::select(_mm_cmple_pd(linear, _mm_set1_pd(D.knee)), linear, root));
+      const __m128d curve =
+          lanes::select(_mm_cmple_pd(e, zero), zero, lanes::select(_mm_cmple_pd(linear, _mm_set1_pd(D.knee)), linear, root));
       const __m128d speed = _mm_add_pd(_mm_set1_pd(P.v_f), _mm_mul_pd(_mm_set1_pd(P.C_t), curve));
       __m128d x = _mm_mul_pd(_mm_div_pd(dx, r), speed), y = _mm_mul_pd(_mm_div_pd(dy, r), speed);
       if (P.clip_approach) lanes::clip_norm(x, y, _mm_set1_pd(P.v_limit));
@@ -371,12 +362,11 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     double wall_reach[chunk];
     for (int i = 0; i < count; ++i) {
       const double speed = norm(obs[i].velocity);
-      reach[i] = P.wall_form == WallForm::literal ? obstacle_range_
-                                                  : P.obstacle.r_wall + obstacle_curve_.distance(speed + P.obstacle.v_shill);
+      reach[i] =
+          P.wall_form == WallForm::literal ? obstacle_range_ : P.obstacle.r_wall + obstacle_curve_.distance(speed + P.obstacle.v_shill);
       far2[i] = reach[i] * reach[i] * (1.0 + 1e-9);
-      wall_reach[i] = P.wall_form == WallForm::literal || speed <= P.v_limit
-                          ? wall_range_
-                          : P.wall.r_wall + wall_curve_.distance(speed + P.wall.v_shill);
+      wall_reach[i] = P.wall_form == WallForm::literal || speed <= P.v_limit ? wall_range_
+                                                                             : P.wall.r_wall + wall_curve_.distance(speed + P.wall.v_shill);
     }
     // The sums.
     for (int i = 0; i < count; ++i) {
@@ -473,8 +463,9 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   P.p_arep = r.number("p_arep", P.p_arep, Range::non_negative());
   P.r_trep = r.number("r_trep", P.r_trep, Range::non_negative());
   P.p_trep = r.number("p_trep", P.p_trep, Range::non_negative());
-  P.wall_form = r.choice("wall_form", P.wall_form == WallForm::literal ? "literal" : "vasarhelyi", {"vasarhelyi", "literal"}) == "literal" ? WallForm::literal
-                                                                                             : WallForm::vasarhelyi;
+  P.wall_form = r.choice("wall_form", P.wall_form == WallForm::literal ? "literal" : "vasarhelyi", {"vasarhelyi", "literal"}) == "literal"
+                    ? WallForm::literal
+                    : WallForm::vasarhelyi;
   P.wall = read_virtual(r.child("wall"), P.wall);
   P.obstacle = read_virtual(r.child("obstacle"), P.wall);
   ParamReader d = r.child("decision");

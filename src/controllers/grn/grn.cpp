@@ -237,8 +237,8 @@ std::size_t GrnController::step_values_size(int targets) const {
   // shape points.
   const double spacing = 2.0 * std::numbers::pi * params_.R_entrap / std::max(1, params_.n_boundary);
   const int per_link = 2 * (static_cast<int>(std::ceil(params_.group_distance / spacing)) + 1) + 3;
-  const int points = targets * (1 + params_.n_boundary + params_.n_outer + params_.max_obstacle_points) +
-                     std::max(0, targets - 1) * per_link;
+  const int points =
+      targets * (1 + params_.n_boundary + params_.n_outer + params_.max_obstacle_points) + std::max(0, targets - 1) * per_link;
   return ImplicitFunction::size_for(static_cast<size_t>(points));
 }
 
@@ -340,8 +340,7 @@ GrnParams read_grn_params(ParamReader& r, double v_limit) {
   dyn.finish();
   P.constant_speed = r.choice("speed_mode", "constant", {"constant", "variable"}) == "constant";
   P.speed = r.number("speed", P.speed, Range::positive());
-  if (P.constant_speed && P.speed > v_limit)
-    r.fail("speed", "must not exceed agents.v_limit (" + std::to_string(v_limit) + " m/step)");
+  if (P.constant_speed && P.speed > v_limit) r.fail("speed", "must not exceed agents.v_limit (" + std::to_string(v_limit) + " m/step)");
   P.velocity_gain = r.number("velocity_gain", P.velocity_gain, Range::positive());
   r.finish();
   return P;
