@@ -8,7 +8,10 @@ scripts/build.sh "$@"
 dir=build
 if [ "${1:-}" = "--sanitize" ]; then
   dir=build-sanitize
-  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+  # Full stacks for leaks (the fast unwinder can stop short in libraries
+  # built without frame pointers, and a fontconfig leak, suppressed by
+  # tests/lsan.supp, then escapes its suppression now and then).
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0
   export LSAN_OPTIONS="suppressions=$PWD/tests/lsan.supp:print_suppressions=0"
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 fi
