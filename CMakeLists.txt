@@ -84,6 +84,7 @@ entrap_library(entrap_core core
   src/geometry/geometry.cpp
   src/sim/random.cpp
   src/sim/scene.cpp
+  src/sim/scene_spec.cpp
   src/sim/state.cpp
   src/sim/simulation.cpp
   src/sim/diff_drive.cpp

@@ -4,6 +4,7 @@ include(GoogleTest)
 set(ENTRAP_TESTS_LIST
   test_geometry
   test_scene
+  test_scene_spec
   test_random
   test_agent
   test_grn

@@ -18,6 +18,7 @@
 #include "entrap/runner.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/scene.hpp"
+#include "entrap/scene_spec.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/state.hpp"
 #include "entrap/statistics.hpp"

@@ -100,8 +100,8 @@ struct AgentPlacement {
   std::vector<Vec2> positions;
   int count = 0;
   Box region;
-  double min_spacing = 1.0;
-  double clearance = 1.0;
+  double min_spacing = 2.0;  // metres (the scenario default for holonomic agents of radius 0.5)
+  double clearance = 2.0;    // metres (likewise)
 };
 
 enum class TargetMotionKind { levy, stationary };

@@ -11,21 +11,21 @@
 
 #include "entrap/json.hpp"
 #include "entrap/params.hpp"
+#include "entrap/scene_spec.hpp"
 
 namespace entrap {
 
-// Where the nodes being read came from.
-struct SourceInfo {
-  std::string file;                  // shown in messages
-  std::set<std::string> overridden;  // key paths set by --set
-};
+// Where the nodes being read came from: the file, the --set key paths, and
+// (filled as values are read) the line and column of every key path.
+using SourceInfo = SpecSource;
 
 // The YAML document in `text` (an empty map when it is empty); a syntax
 // error throws ScenarioError at its line and column in `file`.
 YAML::Node parse_yaml(const std::string& text, const std::string& file);
 
 // A reader of the YAML map `node` found at key path `path` ("" at the top),
-// recording resolved values into `*out` (made an object; null: nothing).
-ParamReader yaml_reader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out);
+// recording resolved values into `*out` (made an object; null: nothing) and
+// the place of every key path it reads into `source->marks`.
+ParamReader yaml_reader(YAML::Node node, std::string path, std::shared_ptr<SourceInfo> source, Json* out);
 
 }  // namespace entrap

@@ -100,7 +100,7 @@ std::string closest_word(std::string_view word, const std::vector<std::string>& 
 }
 
 struct ParamReader::Impl {
-  Impl(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out);
+  Impl(YAML::Node node, std::string path, std::shared_ptr<SourceInfo> source, Json* out);
   double number(std::string_view key, double def, Range range);
   double number(std::string_view key, Range range);
   std::int64_t integer(std::string_view key, std::int64_t def, std::int64_t lo, std::int64_t hi);
@@ -119,15 +119,17 @@ struct ParamReader::Impl {
   YAML::Node value(std::string_view key);
   [[noreturn]] void fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const;
   double as_number(const YAML::Node& n, std::string_view key, Range range) const;
+  // Notes where the value at `path` is in the file (SpecSource::marks).
+  void remember(const YAML::Node& n, const std::string& path);
 
   YAML::Node node_;
   std::string path_;
-  std::shared_ptr<const SourceInfo> source_;
+  std::shared_ptr<SourceInfo> source_;
   Json* out_;
   std::set<std::string> known_;
 };
 
-ParamReader yaml_reader(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out) {
+ParamReader yaml_reader(YAML::Node node, std::string path, std::shared_ptr<SourceInfo> source, Json* out) {
   return ParamReader(std::make_unique<ParamReader::Impl>(std::move(node), std::move(path), std::move(source), out));
 }
 
@@ -157,7 +159,7 @@ void ParamReader::finish() { impl_->finish(); }
 void ParamReader::fail(std::string_view key, const std::string& message) const { impl_->fail(key, message); }
 std::string ParamReader::path_of(std::string_view key) const { return impl_->path_of(key); }
 
-ParamReader::Impl::Impl(YAML::Node node, std::string path, std::shared_ptr<const SourceInfo> source, Json* out)
+ParamReader::Impl::Impl(YAML::Node node, std::string path, std::shared_ptr<SourceInfo> source, Json* out)
     : node_(std::move(node)), path_(std::move(path)), source_(std::move(source)), out_(out) {
   if (out_ && !out_->is_object()) *out_ = Json::object();
   if (node_ && !node_.IsNull() && !node_.IsMap()) fail_at(node_, "", "expected a map of keys, got " + shown(node_));
@@ -196,7 +198,15 @@ YAML::Node ParamReader::Impl::value(std::string_view key) {
   if (!node_ || !node_.IsMap()) return YAML::Node();
   // A const lookup does not insert the key into the map.
   const YAML::Node& cnode = node_;
-  return cnode[std::string(key)];
+  YAML::Node v = cnode[std::string(key)];
+  remember(v, path_of(key));
+  return v;
+}
+
+void ParamReader::Impl::remember(const YAML::Node& n, const std::string& path) {
+  if (!n.IsDefined() || n.IsNull()) return;
+  const YAML::Mark m = n.Mark();
+  if (!m.is_null()) source_->marks.emplace(path, std::make_pair(m.line + 1, m.column + 1));
 }
 
 bool ParamReader::Impl::has(std::string_view key) {
@@ -309,6 +319,7 @@ std::vector<Vec2> ParamReader::Impl::points(std::string_view key) {
   for (size_t i = 0; i < n.size(); ++i) {
     const YAML::Node q = n[i];
     const std::string item = std::string(key) + "[" + std::to_string(i) + "]";
+    remember(q, path_of(item));
     if (!q.IsSequence() || q.size() != 2) fail_at(q, item, "expected a point [x, y] in metres, got " + shown(q));
     ps.push_back({as_number(q[0], item, Range::any()), as_number(q[1], item, Range::any())});
     arr.push_back({ps.back().x, ps.back().y});
@@ -351,6 +362,7 @@ std::vector<ParamReader> ParamReader::Impl::children(std::string_view key) {
       const Impl self(YAML::Node(), path_, source_, nullptr);
       self.fail_at(n[i], std::string(key) + "[" + std::to_string(i) + "]", "expected a map of keys, got " + shown(n[i]));
     }
+    remember(n[i], item);
     items.push_back(yaml_reader(n[i], item, source_, arr ? &(*arr)[i] : nullptr));
   }
   return items;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "entrap/controller.hpp"
+#include "entrap/scene_spec.hpp"
 #include "internal/format.hpp"
 #include "internal/param_front.hpp"
 
@@ -62,7 +63,8 @@ std::string apply_override(YAML::Node& root, const std::string& spec) {
   return path;
 }
 
-Box read_region(ParamReader& parent, const char* key, const Arena& arena, Box def) {
+// A region {min, max} (checked by compile_scene), or `def` when absent.
+Box read_region(ParamReader& parent, const char* key, Box def) {
   if (!parent.has(key)) {
     parent.child(key);  // records nothing read; fill the default below
     return def;
@@ -71,38 +73,26 @@ Box read_region(ParamReader& parent, const char* key, const Arena& arena, Box de
   const Vec2 lo = r.point("min");
   const Vec2 hi = r.point("max");
   r.finish();
-  if (!(lo.x < hi.x && lo.y < hi.y)) r.fail("max", "must be above and to the right of min (the region is empty)");
-  if (lo.x < 0 || lo.y < 0 || hi.x > arena.width || hi.y > arena.height)
-    r.fail("", "the region must lie inside the arena [0, " + format_number(arena.width) + "] x [0, " + format_number(arena.height) + "]");
   return {lo, hi};
 }
 
 void record_region(Json& out, Box b) { out = {{"min", {b.lo.x, b.lo.y}}, {"max", {b.hi.x, b.hi.y}}}; }
 
-Obstacle read_obstacle(ParamReader& r, const Arena& arena) {
+// One obstacle's shape (checked and oriented by compile_scene).
+std::variant<Circle, Polygon> read_obstacle(ParamReader& r) {
   const bool circle = r.has("circle");
   const bool polygon = r.has("polygon");
   if (circle == polygon) r.fail("", "an obstacle is exactly one of 'circle: {center: [x, y], radius: r}' or 'polygon: [[x, y], ...]'");
-  Obstacle o;
+  std::variant<Circle, Polygon> shape;
   if (circle) {
     ParamReader c = r.child("circle");
-    Circle shape{c.point("center"), c.number("radius", Range::positive())};
+    shape = Circle{c.point("center"), c.number("radius", Range::positive())};
     c.finish();
-    o.shape = shape;
-    o.box = bounding_box(shape);
   } else {
-    std::vector<Vec2> v = r.points("polygon");
-    if (const auto defect = polygon_defect(v)) r.fail("polygon", *defect);
-    if (signed_area(v) < 0.0) std::reverse(v.begin(), v.end());
-    Polygon shape{v};
-    o.box = bounding_box(shape);
-    o.shape = std::move(shape);
+    shape = Polygon{r.points("polygon")};
   }
   r.finish();
-  if (o.box.lo.x < 0 || o.box.lo.y < 0 || o.box.hi.x > arena.width || o.box.hi.y > arena.height)
-    r.fail(circle ? "circle" : "polygon",
-           "the obstacle reaches outside the arena [0, " + format_number(arena.width) + "] x [0, " + format_number(arena.height) + "]");
-  return o;
+  return shape;
 }
 
 // The wheels of the differential model, E-puck2 values by default.
@@ -116,13 +106,12 @@ void read_drive(ParamReader r, DiffDriveParams& d) {
   r.finish();
 }
 
-void read_agents(ParamReader r, Scene& s) {
+void read_agents(ParamReader r, SceneSpec& s) {
   AgentModel& m = s.agent;
   const std::string model = r.choice("model", "holonomic", {"holonomic", "differential"});
   m.kind = model == "differential" ? AgentKind::differential : AgentKind::holonomic;
   if (m.kind == AgentKind::differential) {
-    if (s.control_period <= 0.0)
-      r.fail("model", "the differential model needs time.control_rate (Hz), so that wheel speeds in steps/s become metres per step");
+    // (Without time.control_rate compile_scene rejects the model.)
     if (r.has("a_max"))
       r.fail("a_max", "applies to the holonomic model only (an E-puck2 has no acceleration ramp; remove it or use model: holonomic)");
     read_drive(r.child("drive"), m.drive);
@@ -145,7 +134,7 @@ void read_agents(ParamReader r, Scene& s) {
   } else {
     pl.count = static_cast<int>(r.integer("count", 12, 1, 100000000));
   }
-  pl.region = read_region(r, "region", s.arena, {{0, 0}, {s.arena.width, s.arena.height}});
+  pl.region = read_region(r, "region", {{0, 0}, {s.arena.width, s.arena.height}});
   // Robot-sized defaults for the differential model (its scenes are metres across).
   const bool robot = m.kind == AgentKind::differential;
   pl.min_spacing = r.number("min_spacing", robot ? 4.0 * m.radius : std::max(2.0, 4.0 * m.radius), Range::non_negative());
@@ -153,7 +142,7 @@ void read_agents(ParamReader r, Scene& s) {
   r.finish();
 }
 
-void read_targets(ParamReader r, Scene& s, Json& out) {
+void read_targets(ParamReader r, SceneSpec& s, Json& out) {
   TargetMotion& m = s.target_motion;
   TargetPlacement& pl = s.target_placement;
   const std::string motion = r.choice("motion", "levy", {"levy", "stationary"});
@@ -163,12 +152,6 @@ void read_targets(ParamReader r, Scene& s, Json& out) {
   m.flight_scale = r.number("flight_scale", m.flight_scale, Range::positive());
   m.max_flight = r.number("max_flight", m.max_flight, Range::non_negative());
   m.clearance = r.number("clearance", m.clearance, Range::non_negative());
-  if (m.kind == TargetMotionKind::levy && m.clearance < 0.5 * m.speed)
-    r.fail("clearance", "must be at least half of targets.speed (" + format_number(0.5 * m.speed) +
-                            " m) so that no step can cross a thin obstacle, got " + format_number(m.clearance));
-  if (m.max_flight > 0.0 && m.max_flight < m.speed)
-    r.fail("max_flight", "must be 0 (the arena diagonal) or at least targets.speed (" + format_number(m.speed) + " m), got " +
-                             format_number(m.max_flight));
   std::vector<Vec2> positions;
   const bool explicit_positions = r.has("positions");
   int count = 0;
@@ -188,7 +171,7 @@ void read_targets(ParamReader r, Scene& s, Json& out) {
     priorities.assign(count, 0.0);
     out["priorities"] = priorities;
   }
-  pl.region = read_region(r, "region", s.arena, {{0, 0}, {s.arena.width, s.arena.height}});
+  pl.region = read_region(r, "region", {{0, 0}, {s.arena.width, s.arena.height}});
   record_region(out["region"], pl.region);
   r.finish();
   for (int k = 0; k < count; ++k) {
@@ -199,7 +182,9 @@ void read_targets(ParamReader r, Scene& s, Json& out) {
   }
 }
 
-void read_controller(ParamReader r, Scene& s) {
+void read_controller(ParamReader r, SceneSpec& s) {
+  // Factories see the scene read so far (its fields, unchecked).
+  const Scene fields = scene_fields(s);
   const std::vector<ControllerEntry> entries = controller_registry();
   std::vector<std::string> names;
   for (const auto& e : entries) names.push_back(e.name);
@@ -209,7 +194,7 @@ void read_controller(ParamReader r, Scene& s) {
   for (const auto& e : entries) {
     if (e.name != chosen && !r.has(e.name)) continue;
     ParamReader block = r.child(e.name);
-    auto c = e.create(block, s);
+    auto c = e.create(block, fields);
     if (e.name == chosen) s.controller = std::move(c);
   }
   r.finish();
@@ -223,9 +208,11 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   source->file = file;
   for (const auto& o : overrides) source->overridden.insert(apply_override(root, o));
 
+  // The file fills a spec (types and ranges checked here, at their line and
+  // column); compile_scene checks the rest and builds the scene.
   LoadedScenario out;
-  auto scene = std::make_shared<Scene>();
-  Scene& s = *scene;
+  SceneSpec s;
+  s.source = source;
   ParamReader top = yaml_reader(root, "", source, &out.resolved);
   s.name = top.text("name", std::filesystem::path(file).stem().string());
   top.text("description", "");
@@ -237,7 +224,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
     s.arena.height = a.number("height", 250.0, Range::positive());
     a.finish();
   }
-  for (ParamReader& o : top.children("obstacles")) s.obstacles.push_back(read_obstacle(o, s.arena));
+  for (ParamReader& o : top.children("obstacles")) s.obstacles.push_back(read_obstacle(o));
   if (!top.has("obstacles")) out.resolved["obstacles"] = Json::array();
   {
     // Seconds per step: only needed to talk in seconds (and by the wheels).
@@ -269,8 +256,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
     m.finish();
   }
   top.finish();
-  s.finalize();
-  out.scene = scene;
+  out.scene = compile_scene(s);
   out.source = file;
   return out;
 }
