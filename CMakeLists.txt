@@ -16,6 +16,7 @@ option(ENTRAP_CLI "Build the entrap command-line tool" ${PROJECT_IS_TOP_LEVEL})
 option(ENTRAP_TESTS "Build the tests (needs the command-line tool)" ${PROJECT_IS_TOP_LEVEL})
 option(ENTRAP_BENCH "Build the benchmark program" ${PROJECT_IS_TOP_LEVEL})
 option(ENTRAP_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
+option(ENTRAP_PYTHON "Build the Python module (needs pybind11 and numpy)" ${PROJECT_IS_TOP_LEVEL})
 option(ENTRAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ENTRAP_WERROR "Treat warnings as errors" OFF)
 if(ENTRAP_TESTS)
@@ -28,6 +29,18 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# Debian's Python (its numpy, pytest, nbclient), not a pyenv one first on PATH.
+if(ENTRAP_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development)
+  find_package(pybind11 CONFIG)
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(STATUS "entrap: no Python 3 development files or pybind11; the Python module is not built")
+    set(ENTRAP_PYTHON OFF)
+  endif()
+endif()
 
 set(ENTRAP_GNU_LIKE "$<COMPILE_LANG_AND_ID:CXX,GNU,Clang,AppleClang>")
 
@@ -73,6 +86,10 @@ function(entrap_library target export_name)
     SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON)
+  # The Python module links the static libraries into a shared object.
+  if(ENTRAP_PYTHON)
+    set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
   target_include_directories(${target}
     PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -155,6 +172,9 @@ if(ENTRAP_TESTS)
   enable_testing()
   add_subdirectory(tests)
   add_subdirectory(examples)
+endif()
+if(ENTRAP_PYTHON)
+  add_subdirectory(python)
 endif()
 if(ENTRAP_BENCH)
   find_package(benchmark QUIET)

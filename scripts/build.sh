@@ -8,7 +8,8 @@ dir=build
 flags=(-DCMAKE_BUILD_TYPE=Release)
 if [ "${1:-}" = "--sanitize" ]; then
   dir=build-sanitize
-  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENTRAP_SANITIZE=ON -DENTRAP_BENCH=OFF)
+  # (No Python module: an instrumented module cannot load into an uninstrumented python3.)
+  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENTRAP_SANITIZE=ON -DENTRAP_BENCH=OFF -DENTRAP_PYTHON=OFF)
 fi
 if [ "${CI:-}" = "true" ]; then flags+=(-DENTRAP_WERROR=ON); fi
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null

@@ -13,6 +13,10 @@ packages=(
   libbenchmark-dev                   # the benchmark program
   python3                            # tools/ scripts
   python3-matplotlib                 # figures and report (tools/report.py)
+  pybind11-dev python3-dev           # the Python module (python/)
+  python3-numpy                      # its arrays
+  python3-pytest                     # its tests
+  python3-nbclient python3-ipykernel # the notebooks, run by the tests
   chromium                           # the replay page's browser test (headless)
   ffmpeg                             # animations (entrap render --video)
 )

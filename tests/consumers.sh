@@ -11,7 +11,7 @@ out=build-consumers
 werror=()
 if [ "${CI:-}" = "true" ]; then werror=(-DENTRAP_WERROR=ON); fi
 cmake -S . -B "$out/shared" -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_SHARED_LIBS=ON \
-  -DENTRAP_TESTS=OFF -DENTRAP_BENCH=OFF -DENTRAP_CLI=OFF "${werror[@]}" >/dev/null
+  -DENTRAP_TESTS=OFF -DENTRAP_BENCH=OFF -DENTRAP_CLI=OFF -DENTRAP_PYTHON=OFF "${werror[@]}" >/dev/null
 cmake --build "$out/shared" -j "$(nproc)" >/dev/null
 tests/install.sh "$out/shared"
 cmake -S examples/subdirectory -B "$out/subdirectory" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null

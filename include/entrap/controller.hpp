@@ -97,6 +97,10 @@ class Controller {
   // (memory_per_agent() values each). A controller may override it to
   // overlap the agents' work (long chains of roots and divisions); the
   // results must be command()'s, bit for bit.
+  // True when the controller wants every agent of a step in one commands()
+  // call, on the calling thread (a controller written in another language,
+  // for which each call costs much). The results must not depend on it.
+  virtual bool whole_step() const { return false; }
   virtual void commands(std::span<const Observation> batch, std::span<double> next_memory, std::span<Command> out) const {
     const std::size_t mem = static_cast<std::size_t>(memory_per_agent());
     for (std::size_t i = 0; i < batch.size(); ++i) out[i] = command(batch[i], next_memory.subspan(i * mem, mem));

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <mutex>
+#include <stdexcept>
 
 #include "entrap/indicators.hpp"
 #include "entrap/run_folder.hpp"
@@ -57,7 +58,11 @@ std::optional<std::vector<Json>> run_many(const std::vector<LoadedScenario>& sce
       Indicators ind(l.indicators, sim.state().agent_count(), static_cast<int>(sim.state().targets.size()));
       ind.add(sim.state());
       for (std::int64_t k = 0; k < l.scene->steps; ++k) {
-        sim.step();
+        try {
+          sim.step();
+        } catch (const std::exception& e) {
+          throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
+        }
         ind.add(sim.state());
       }
       results[j] = ind.summary();

@@ -682,6 +682,37 @@ void commands_in_batches(const StepContext& c, const VelocityChain& chain) {
   w.balance.adapt();
 }
 
+// Phase 1 for controllers that take a whole step at once (whole_step()):
+// every agent's observation, one commands() call on this thread, then the
+// velocity chains in the usual batches (the same results as batch by batch).
+void commands_all_at_once(const StepContext& c, const VelocityChain& chain) {
+  const State& s = c.s;
+  StepWorkspace& w = c.w;
+  const int n = c.n, nt = c.nt, mem = c.mem;
+  std::vector<NeighbourView>& buffer = w.neighbours[0];
+  std::vector<size_t> begin(static_cast<size_t>(n) + 1);
+  size_t used = 0;
+  for (int k = 0; k < n; ++k) {
+    begin[k] = used;
+    used += gather_neighbours(s, w.grid, w.keys[0], k, c.use_grid, c.keyed, c.range2, buffer, used);
+  }
+  begin[n] = used;
+  std::vector<Observation> obs;
+  obs.reserve(n);
+  for (int k = 0; k < n; ++k)
+    obs.push_back(Observation{s.id[k], s.position(k), s.velocity(k), s.target[k],
+                              std::span<const NeighbourView>(buffer.data() + begin[k], begin[k + 1] - begin[k]), w.targets, &c.scene,
+                              std::span<const double>(s.memory.data() + static_cast<size_t>(k) * mem, mem), w.step_values});
+  std::vector<Command> cmds(n);
+  c.controller.commands(obs, w.next_memory, cmds);
+  for (int k = 0; k < n; ++k) {
+    w.desired[k] = cmds[k].velocity;
+    w.next_target[k] = (cmds[k].target >= 0 && cmds[k].target < nt) ? cmds[k].target : -1;
+  }
+  if (!c.differential)
+    for (int k0 = 0; k0 < n; k0 += command_batch) chain.accelerate_batch(k0, std::min(n, k0 + command_batch), 0);
+}
+
 // Phase 2: every agent's move, swept against walls and obstacles (it stops
 // at the first contact and slides; after a contact the velocity is the
 // displacement actually made). Each slot touches only its own entries.
@@ -787,6 +818,8 @@ void Simulation::step() {
   // and the all-pairs scan give the same bits), with the velocity chain.
   if (c.sensing)
     commands_from_packets(c, chain);
+  else if (controller.whole_step())
+    commands_all_at_once(c, chain);
   else
     commands_in_batches(c, chain);
   move_agents(c, chain);  // phase 2: the swept moves

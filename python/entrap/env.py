@@ -1,0 +1,93 @@
+"""A learning environment with the PettingZoo parallel API (no PettingZoo
+needed): entrap.env.ParallelEnv.
+
+Each agent of the scenario is a learning agent named "agent_<id>". Its
+action is its desired velocity (2 floats, m/step; the simulator clips it at
+v_limit and a_max, and every move is swept against walls and obstacles).
+Its observation is 6 floats: its position (x, y), its velocity (vx, vy),
+and the offset (dx, dy) to its nearest target, all in metres or m/step.
+Every agent commits to its nearest target (for the grouping indicators).
+
+Default reward, the same for every agent (a team reward) at every step:
+the fraction of all targets' sectors that are occupied (the paper's
+sector occupancy, from the indicators: 1 when every target is entrapped),
+minus 0.1 for each pair of agents closer than two body radii (a collision).
+Termination: every target entrapped at once (all sectors occupied).
+Truncation: the scenario's `steps` reached. `reset(seed=...)` makes the
+same episode for the same seed.
+"""
+
+import numpy as np
+
+from . import _entrap
+
+
+class ParallelEnv:
+    """PettingZoo-style parallel environment over an entrap scenario."""
+
+    metadata = {"name": "entrap_parallel_v0", "render_modes": []}
+
+    def __init__(self, scenario="paper-two-targets", set=None, max_steps=None, collision_penalty=0.1):
+        overrides = dict(set or {})
+        overrides["controller.name"] = "external"
+        self._scenario = scenario
+        self._set = overrides
+        self._sim = _entrap.Simulation(scenario, None, overrides, 1)
+        self.max_steps = int(max_steps) if max_steps is not None else int(self._sim.steps)
+        self.collision_penalty = float(collision_penalty)
+        n = len(self._sim.state["positions"])
+        self.possible_agents = [f"agent_{i}" for i in range(n)]
+        self.agents = list(self.possible_agents)
+        self._v_limit = float(self._sim.scenario["agents"]["v_limit"])
+
+    # PettingZoo's spaces without gymnasium: shapes and bounds as a dict.
+    def observation_space(self, agent):
+        return {"shape": (6,), "dtype": np.float64}
+
+    def action_space(self, agent):
+        return {"shape": (2,), "dtype": np.float64, "low": -self._v_limit, "high": self._v_limit}
+
+    def _observations(self):
+        s = self._sim.state
+        p, v, t = s["positions"], s["velocities"], s["targets"]
+        d = t[None, :, :] - p[:, None, :]
+        nearest = np.argmin((d ** 2).sum(axis=2), axis=1)
+        offset = d[np.arange(len(p)), nearest]
+        obs = np.concatenate([p, v, offset], axis=1)
+        return {a: obs[i].copy() for i, a in enumerate(self.possible_agents)}
+
+    def reset(self, seed=None, options=None):
+        """Starts an episode; the same seed gives the same episode."""
+        self._sim = _entrap.Simulation(self._scenario, seed, self._set, 1)
+        self.agents = list(self.possible_agents)
+        infos = {a: {} for a in self.agents}
+        return self._observations(), infos
+
+    def step(self, actions):
+        """actions: {agent: (vx, vy)}; agents left out keep still."""
+        n = len(self.possible_agents)
+        a = np.zeros((n, 2))
+        for i, name in enumerate(self.possible_agents):
+            if name in actions:
+                a[i] = np.asarray(actions[name], dtype=float).reshape(2)
+        self._sim.set_actions(a)
+        self._sim.step(1)
+        ind = self._sim.last_indicators()
+        sectors = ind["sectors"]
+        occupied = np.asarray(ind["occupied"], dtype=float)
+        reward = float(occupied.sum() / (sectors * len(occupied))) - self.collision_penalty * ind["collisions"]
+        entrapped = bool(np.all(occupied == sectors))
+        truncated = self._sim.step_count >= self.max_steps
+        obs = self._observations()
+        rewards = {a: reward for a in self.agents}
+        terminations = {a: entrapped for a in self.agents}
+        truncations = {a: truncated and not entrapped for a in self.agents}
+        infos = {a: {"step": self._sim.step_count, "occupied": occupied.tolist()} for a in self.agents}
+        if entrapped or truncated:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    @property
+    def simulation(self):
+        """The underlying entrap Simulation (state, metrics)."""
+        return self._sim

@@ -1,0 +1,518 @@
+// The Python module entrap._entrap (pybind11): scenarios, simulations with
+// their state as numpy arrays, the indicators, runs and comparisons, and
+// controllers written in Python. The package python/entrap wraps it.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "entrap/entrap.hpp"
+#include "entrap/render/replay.hpp"
+
+namespace py = pybind11;
+using namespace entrap;
+
+namespace {
+
+// ---------------------------------------------------------------- helpers
+
+py::object to_python(const Json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+
+// "key.path=value" overrides from a dict (values written as JSON, which is YAML).
+std::vector<std::string> overrides_of(const py::object& set) {
+  std::vector<std::string> out;
+  if (set.is_none()) return out;
+  const py::object dumps = py::module_::import("json").attr("dumps");
+  for (const auto& item : py::dict(set)) out.push_back(py::str(item.first).cast<std::string>() + "=" + dumps(item.second).cast<std::string>());
+  return out;
+}
+
+// A built-in name, a file path, or a dict (JSON is YAML).
+LoadedScenario load_any(const py::object& scenario, const std::vector<std::string>& sets) {
+  if (py::isinstance<py::dict>(scenario)) {
+    const std::string text = py::module_::import("json").attr("dumps")(scenario).cast<std::string>();
+    return parse_scenario(text, "<dict>", sets);
+  }
+  return load_scenario(py::str(scenario).cast<std::string>(), sets);
+}
+
+py::array_t<double> array2(std::size_t rows, std::size_t cols) {
+  return py::array_t<double>(std::vector<py::ssize_t>{static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(cols)});
+}
+
+// ------------------------------------------------------- Python controllers
+
+// A controller whose commands come from a Python object's
+// `commands(obs)`, called once per step with every agent (whole_step()).
+class PyController : public Controller {
+ public:
+  PyController(std::string name, py::object impl, double range, double count_radius)
+      : name_(std::move(name)), impl_(std::move(impl)), range_(range), count_radius_(count_radius) {}
+  ~PyController() override {
+    py::gil_scoped_acquire gil;
+    impl_ = py::object();
+  }
+  std::string_view name() const override { return name_; }
+  double sensing_range() const override { return range_; }
+  double count_radius() const override { return count_radius_; }
+  bool whole_step() const override { return true; }
+  Command command(const Observation& obs, std::span<double> next_memory) const override {
+    Command out;
+    commands(std::span<const Observation>(&obs, 1), next_memory, std::span<Command>(&out, 1));
+    return out;
+  }
+  void commands(std::span<const Observation> batch, std::span<double>, std::span<Command> out) const override {
+    py::gil_scoped_acquire gil;
+    const std::size_t n = batch.size();
+    try {
+      py::object ns = observations(batch);
+      const py::object result = impl_.attr("commands")(ns);
+      if (!py::isinstance<py::tuple>(result) || py::len(result) != 2)
+        throw std::runtime_error("commands() must return a tuple (velocities, targets)");
+      const auto v = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(result[py::int_(0)]);
+      const auto t = py::array_t<long long, py::array::c_style | py::array::forcecast>::ensure(result[py::int_(1)]);
+      const std::string want = "velocities of shape (" + std::to_string(n) + ", 2) and targets of shape (" + std::to_string(n) + ",)";
+      if (!v || v.ndim() != 2 || v.shape(0) != static_cast<py::ssize_t>(n) || v.shape(1) != 2 || !t || t.ndim() != 1 ||
+          t.shape(0) != static_cast<py::ssize_t>(n))
+        throw std::runtime_error("commands() must return " + want + ", got " + py::repr(result).cast<std::string>().substr(0, 200));
+      const auto vv = v.unchecked<2>();
+      const auto tt = t.unchecked<1>();
+      for (std::size_t i = 0; i < n; ++i) out[i] = {{vv(i, 0), vv(i, 1)}, static_cast<std::int32_t>(tt(i))};
+    } catch (py::error_already_set& e) {
+      // One line: the exception, and where in the controller's code it rose.
+      std::string m = e.what();
+      const size_t at = m.find("\n\nAt:\n");
+      std::string where;
+      if (at != std::string::npos) {
+        const size_t from = m.find_first_not_of(' ', at + 7), to = m.find('\n', at + 7);
+        where = " (at " + m.substr(from, to == std::string::npos ? std::string::npos : to - from) + ")";
+        m.resize(at);
+      }
+      throw std::runtime_error("controller '" + name_ + "': " + m + where);
+    } catch (const std::runtime_error& e) {
+      const std::string m = e.what();
+      if (m.rfind("controller '", 0) == 0) throw;
+      throw std::runtime_error("controller '" + name_ + "': " + m);
+    }
+  }
+
+ private:
+  // The step's observations as flat numpy arrays (neighbours in CSR form).
+  static py::object observations(std::span<const Observation> batch) {
+    const std::size_t n = batch.size();
+    std::size_t m = 0;
+    for (const auto& o : batch) m += o.neighbours.size();
+    const std::size_t nt = n ? batch[0].targets.size() : 0;
+    py::array_t<long long> ids(n), committed(n), nb_start(n + 1), nb_ids(m), nb_committed(m), t_committed(nt), t_nearby(nt);
+    py::array_t<double> pos = array2(n, 2), vel = array2(n, 2), nb_pos = array2(m, 2), nb_vel = array2(m, 2), t_pos = array2(nt, 2),
+                        t_vel = array2(nt, 2), t_priority(nt);
+    auto I = ids.mutable_unchecked<1>();
+    auto C = committed.mutable_unchecked<1>();
+    auto S = nb_start.mutable_unchecked<1>();
+    auto NI = nb_ids.mutable_unchecked<1>();
+    auto NC = nb_committed.mutable_unchecked<1>();
+    auto P = pos.mutable_unchecked<2>();
+    auto V = vel.mutable_unchecked<2>();
+    auto NP = nb_pos.mutable_unchecked<2>();
+    auto NV = nb_vel.mutable_unchecked<2>();
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Observation& o = batch[i];
+      I(i) = o.id;
+      C(i) = o.target;
+      P(i, 0) = o.position.x;
+      P(i, 1) = o.position.y;
+      V(i, 0) = o.velocity.x;
+      V(i, 1) = o.velocity.y;
+      S(i) = static_cast<long long>(at);
+      for (const NeighbourView& nb : o.neighbours) {
+        NI(at) = nb.id;
+        NC(at) = nb.target;
+        NP(at, 0) = nb.position.x;
+        NP(at, 1) = nb.position.y;
+        NV(at, 0) = nb.velocity.x;
+        NV(at, 1) = nb.velocity.y;
+        ++at;
+      }
+    }
+    S(n) = static_cast<long long>(at);
+    auto TP = t_pos.mutable_unchecked<2>();
+    auto TV = t_vel.mutable_unchecked<2>();
+    auto TC = t_committed.mutable_unchecked<1>();
+    auto TN = t_nearby.mutable_unchecked<1>();
+    auto TR = t_priority.mutable_unchecked<1>();
+    for (std::size_t t = 0; t < nt; ++t) {
+      const TargetView& tv = batch[0].targets[t];
+      TP(t, 0) = tv.position.x;
+      TP(t, 1) = tv.position.y;
+      TV(t, 0) = tv.velocity.x;
+      TV(t, 1) = tv.velocity.y;
+      TC(t) = tv.committed;
+      TN(t) = tv.nearby;
+      TR(t) = tv.priority;
+    }
+    const Scene* scene = n ? batch[0].scene : nullptr;
+    return py::module_::import("types").attr("SimpleNamespace")(
+        py::arg("ids") = ids, py::arg("positions") = pos, py::arg("velocities") = vel, py::arg("committed") = committed,
+        py::arg("nb_start") = nb_start, py::arg("nb_ids") = nb_ids, py::arg("nb_positions") = nb_pos, py::arg("nb_velocities") = nb_vel,
+        py::arg("nb_committed") = nb_committed, py::arg("target_positions") = t_pos, py::arg("target_velocities") = t_vel,
+        py::arg("target_committed") = t_committed, py::arg("target_nearby") = t_nearby, py::arg("target_priority") = t_priority,
+        py::arg("arena") = scene ? py::make_tuple(scene->arena.width, scene->arena.height) : py::make_tuple(0.0, 0.0),
+        py::arg("v_limit") = scene ? scene->agent.v_limit : 0.0);
+  }
+
+  std::string name_;
+  py::object impl_;
+  double range_, count_radius_;
+};
+
+// Registers a Python controller class: its `parameters` dict gives the
+// keys of its scenario block (with their defaults and types); its instance,
+// made as cls(params, scene_info), has `sensing_range`, optionally
+// `count_radius`, and `commands(obs)`. The factories live in a Python dict
+// (nothing Python is kept in C++ static storage).
+void register_python_controller(const std::string& name, py::object cls, const std::string& summary) {
+  py::module_ m = py::module_::import("entrap._entrap");
+  py::dict factories = m.attr("_factories");
+  if (factories.contains(py::str(name)) || find_controller(name)) throw std::invalid_argument("a controller named '" + name + "' is already registered");
+  factories[py::str(name)] = cls;
+  register_controller({name, summary, [name](ParamReader& p, const Scene& scene) -> std::unique_ptr<Controller> {
+                         py::gil_scoped_acquire gil;
+                         py::object cls = py::module_::import("entrap._entrap").attr("_factories")[py::str(name)];
+                         py::dict params;
+                         if (py::hasattr(cls, "parameters")) {
+                           for (const auto& item : py::dict(cls.attr("parameters"))) {
+                             const std::string key = py::str(item.first);
+                             const py::handle def = item.second;
+                             if (py::isinstance<py::bool_>(def)) params[py::str(key)] = p.boolean(key, def.cast<bool>());
+                             else if (py::isinstance<py::int_>(def))
+                               params[py::str(key)] = p.integer(key, def.cast<std::int64_t>(), -(std::int64_t{1} << 53), std::int64_t{1} << 53);
+                             else if (py::isinstance<py::float_>(def)) params[py::str(key)] = p.number(key, def.cast<double>(), Range::any());
+                             else params[py::str(key)] = p.text(key, py::str(def).cast<std::string>());
+                           }
+                         }
+                         p.finish();
+                         py::dict info;
+                         info["v_limit"] = scene.agent.v_limit;
+                         info["a_max"] = scene.agent.a_max;
+                         info["arena"] = py::make_tuple(scene.arena.width, scene.arena.height);
+                         info["agents"] = scene.agent_count();
+                         info["targets"] = scene.target_count();
+                         py::object impl;
+                         try {
+                           impl = cls(params, info);
+                         } catch (py::error_already_set& e) {
+                           p.fail("", std::string("the controller could not be made: ") + e.what());
+                         }
+                         const double range = py::hasattr(impl, "sensing_range") ? impl.attr("sensing_range").cast<double>() : 0.0;
+                         const double count = py::hasattr(impl, "count_radius") ? impl.attr("count_radius").cast<double>() : 0.0;
+                         return std::make_unique<PyController>(name, impl, range, count);
+                       }});
+}
+
+// ---------------------------------------------- actions from outside (env)
+
+// The controller of entrap.env: every agent's command is the action the
+// environment set for it before the step; each agent commits to its
+// nearest target.
+class ExternalController : public Controller {
+ public:
+  std::string_view name() const override { return "external"; }
+  double sensing_range() const override { return 0.0; }
+  Command command(const Observation& o, std::span<double>) const override {
+    int best = -1;
+    double best_d2 = 0.0;
+    for (const TargetView& t : o.targets) {
+      const double d2 = norm2(t.position - o.position);
+      if (best < 0 || d2 < best_d2) best = t.id, best_d2 = d2;
+    }
+    const Vec2 a = static_cast<std::size_t>(o.id) < actions.size() ? actions[o.id] : Vec2{};
+    return {a, best};
+  }
+  mutable std::vector<Vec2> actions;  // by agent id, m/step
+};
+
+void register_builtin_python_controllers() {
+  if (find_controller("external")) return;
+  register_controller({"external", "commands set from outside (entrap.env.ParallelEnv's actions)",
+                       [](ParamReader& p, const Scene&) -> std::unique_ptr<Controller> {
+                         p.finish();
+                         return std::make_unique<ExternalController>();
+                       }});
+}
+
+// ---------------------------------------------------------- a simulation
+
+struct PySimulation {
+  LoadedScenario scenario;
+  std::unique_ptr<Simulation> sim;
+  std::unique_ptr<Indicators> indicators;
+
+  PySimulation(LoadedScenario l, std::uint64_t seed, int threads) : scenario(std::move(l)) {
+    // Python controllers are called on one thread.
+    if (scenario.scene->controller->whole_step()) threads = 1;
+    try {
+      sim = std::make_unique<Simulation>(scenario.scene, seed, SimulationOptions{threads, NeighbourSearch::grid});
+    } catch (const PlacementError& e) {
+      throw ScenarioError(scenario.source, 0, 0, e.path(), e.message());
+    }
+    indicators = std::make_unique<Indicators>(scenario.indicators, sim->state().agent_count(), scenario.scene->target_count());
+    indicators->add(sim->state());
+  }
+
+  // n steps, the indicators fed after each; the GIL released meanwhile.
+  void step(std::int64_t n) {
+    py::gil_scoped_release free;
+    for (std::int64_t k = 0; k < n; ++k) {
+      const std::int64_t at = sim->state().step;
+      try {
+        sim->step();
+      } catch (const std::exception& e) {
+        throw std::runtime_error("step " + std::to_string(at) + ": " + e.what());
+      }
+      indicators->add(sim->state());
+    }
+  }
+};
+
+// The state as copies in agent-id order: the step re-sorts its slots, so a
+// view would be in slot order and change under the caller at the next step.
+py::dict state_of(const State& s) {
+  const int n = s.agent_count();
+  const std::size_t nt = s.targets.size();
+  py::array_t<double> pos = array2(n, 2), vel = array2(n, 2), tpos = array2(nt, 2), tvel = array2(nt, 2);
+  py::array_t<long long> committed(n);
+  auto P = pos.mutable_unchecked<2>();
+  auto V = vel.mutable_unchecked<2>();
+  auto C = committed.mutable_unchecked<1>();
+  for (int i = 0; i < n; ++i) {
+    const Vec2 p = s.position_of(i), v = s.velocity_of(i);
+    P(i, 0) = p.x;
+    P(i, 1) = p.y;
+    V(i, 0) = v.x;
+    V(i, 1) = v.y;
+    C(i) = s.target_of(i);
+  }
+  auto TP = tpos.mutable_unchecked<2>();
+  auto TV = tvel.mutable_unchecked<2>();
+  for (std::size_t t = 0; t < nt; ++t) {
+    TP(t, 0) = s.targets[t].position.x;
+    TP(t, 1) = s.targets[t].position.y;
+    TV(t, 0) = s.targets[t].velocity.x;
+    TV(t, 1) = s.targets[t].velocity.y;
+  }
+  py::dict d;
+  d["step"] = s.step;
+  d["positions"] = pos;
+  d["velocities"] = vel;
+  d["committed"] = committed;
+  d["targets"] = tpos;
+  d["target_velocities"] = tvel;
+  return d;
+}
+
+py::object metrics_of(const PySimulation& ps) {
+  Json m = ps.indicators->summary();
+  m.update(contact_counters(ps.sim->state()));
+  return to_python(m);
+}
+
+// The last step's indicators (for the environment's reward).
+py::dict step_indicators(const PySimulation& ps) {
+  const StepIndicators& s = ps.indicators->last();
+  py::dict d;
+  d["step"] = s.step;
+  d["near"] = s.near;
+  d["committed"] = s.committed;
+  d["occupied"] = s.occupied;
+  d["min_distance"] = s.min_distance;
+  d["collisions"] = s.collisions;
+  d["sectors"] = ps.scenario.indicators.sectors;
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_entrap, m) {
+  m.doc() = "entrap: adaptive grouping entrapping of multiple targets by swarms (C++ core)";
+  m.attr("__version__") = entrap::version;
+  m.attr("_factories") = py::dict();
+  register_builtin_python_controllers();
+  py::register_exception<ScenarioError>(m, "ScenarioError", PyExc_ValueError);
+
+  py::class_<PySimulation>(m, "Simulation", "One run: a scene, its state, the indicators so far")
+      .def(py::init([](const py::object& scenario, py::object seed, py::object set, int threads) {
+             LoadedScenario l = load_any(scenario, overrides_of(set));
+             const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
+             return std::make_unique<PySimulation>(std::move(l), s, threads);
+           }),
+           py::arg("scenario") = "paper-two-targets", py::arg("seed") = py::none(), py::arg("set") = py::none(), py::arg("threads") = 1)
+      .def("step", &PySimulation::step, py::arg("n") = 1, "Advance n steps (the GIL released meanwhile)")
+      .def_property_readonly("state", [](const PySimulation& p) { return state_of(p.sim->state()); },
+                             "The state as numpy arrays (copies, in agent-id order)")
+      .def_property_readonly("step_count", [](const PySimulation& p) { return p.sim->state().step; })
+      .def_property_readonly("steps", [](const PySimulation& p) { return p.scenario.scene->steps; }, "The scenario's run length")
+      .def_property_readonly("seed", [](const PySimulation& p) { return p.sim->state().seed; })
+      .def_property_readonly("scenario", [](const PySimulation& p) { return to_python(p.scenario.resolved); },
+                             "The resolved scenario (every default filled in)")
+      .def_property_readonly("hash", [](const PySimulation& p) { return state_hash(p.sim->state()); }, "The state hash (as run.json's)")
+      .def("metrics", &metrics_of, "The indicators so far, as metrics.json holds them")
+      .def("last_indicators", &step_indicators, "The per-step indicators of the last step")
+      .def(
+          "set_actions",
+          [](PySimulation& p, py::array_t<double, py::array::c_style | py::array::forcecast> a) {
+            auto* ext = dynamic_cast<const ExternalController*>(p.scenario.scene->controller.get());
+            if (!ext) throw std::invalid_argument("set_actions needs controller.name: external");
+            const int n = p.sim->state().agent_count();
+            if (a.ndim() != 2 || a.shape(0) != n || a.shape(1) != 2)
+              throw std::invalid_argument("actions must have shape (" + std::to_string(n) + ", 2)");
+            auto A = a.unchecked<2>();
+            ext->actions.resize(n);
+            for (int i = 0; i < n; ++i) ext->actions[i] = {A(i, 0), A(i, 1)};
+          },
+          py::arg("actions"), "The next step's desired velocities by agent id (the external controller)");
+
+  m.def(
+      "_run",
+      [](const py::object& scenario, py::object seed, py::object set, bool trace) {
+        LoadedScenario l = load_any(scenario, overrides_of(set));
+        const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
+        PySimulation ps(std::move(l), s, 1);
+        const std::int64_t steps = ps.scenario.scene->steps;
+        const int n = ps.sim->state().agent_count(), nt = ps.scenario.scene->target_count();
+        std::vector<double> xs, vs, ts;
+        std::vector<long long> cs;
+        auto record = [&](const State& st) {
+          for (int i = 0; i < n; ++i) {
+            const Vec2 p = st.position_of(i), v = st.velocity_of(i);
+            xs.insert(xs.end(), {p.x, p.y});
+            vs.insert(vs.end(), {v.x, v.y});
+            cs.push_back(st.target_of(i));
+          }
+          for (const auto& t : st.targets) ts.insert(ts.end(), {t.position.x, t.position.y});
+        };
+        {
+          py::gil_scoped_release free;
+          if (trace) record(ps.sim->state());
+          for (std::int64_t k = 0; k < steps; ++k) {
+            try {
+              ps.sim->step();
+            } catch (const std::exception& e) {
+              throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
+            }
+            ps.indicators->add(ps.sim->state());
+            if (trace) record(ps.sim->state());
+          }
+        }
+        py::dict out;
+        out["metrics"] = metrics_of(ps);
+        out["hash"] = state_hash(ps.sim->state());
+        out["seed"] = s;
+        out["scenario"] = to_python(ps.scenario.resolved);
+        if (trace) {
+          const auto rows = static_cast<py::ssize_t>(steps + 1);
+          py::array_t<double> X({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}), V({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}),
+              T({rows, static_cast<py::ssize_t>(nt), py::ssize_t{2}});
+          py::array_t<long long> C({rows, static_cast<py::ssize_t>(n)});
+          std::copy(xs.begin(), xs.end(), X.mutable_data());
+          std::copy(vs.begin(), vs.end(), V.mutable_data());
+          std::copy(ts.begin(), ts.end(), T.mutable_data());
+          std::copy(cs.begin(), cs.end(), C.mutable_data());
+          out["trace"] = py::dict(py::arg("positions") = X, py::arg("velocities") = V, py::arg("committed") = C, py::arg("targets") = T);
+        }
+        return out;
+      },
+      py::arg("scenario"), py::arg("seed") = py::none(), py::arg("set") = py::none(), py::arg("trace") = false);
+
+  m.def(
+      "_compare",
+      [](const py::object& scenario, std::vector<std::string> controllers, std::int64_t seeds, std::int64_t first_seed, py::object set,
+         int threads) {
+        if (controllers.empty()) throw std::invalid_argument("name at least one controller");
+        // "grn:agents.a_max" keys apply to one controller, as with the CLI's --set.
+        std::vector<LoadedScenario> scenes;
+        for (const auto& name : controllers) {
+          py::dict mine;
+          if (!set.is_none())
+            for (const auto& item : py::dict(set)) {
+              const std::string key = py::str(item.first);
+              const size_t colon = key.find(':');
+              if (colon == std::string::npos) mine[py::str(key)] = item.second;
+              else if (key.substr(0, colon) == name) mine[py::str(key.substr(colon + 1))] = item.second;
+            }
+          mine["controller.name"] = py::str(name);
+          scenes.push_back(load_any(scenario, overrides_of(mine)));
+        }
+        bool python = false;
+        for (const auto& l : scenes) python = python || l.scene->controller->whole_step();
+        std::vector<Json> runs;
+        {
+          py::gil_scoped_release free;
+          ManyRunsOptions o;
+          o.threads = python ? 1 : threads;
+          runs = *run_many(scenes, first_seed, seeds, o);
+        }
+        const auto columns = compared_indicators(scenes[0].scene->control_period > 0.0);
+        Json out;
+        out["controllers"] = controllers;
+        out["seeds"] = {first_seed, first_seed + seeds - 1};
+        out["runs"] = Json::array();
+        for (std::size_t j = 0; j < runs.size(); ++j) {
+          Json r = runs[j];
+          r["controller"] = controllers[j / seeds];
+          r["seed"] = first_seed + static_cast<std::int64_t>(j) % seeds;
+          out["runs"].push_back(r);
+        }
+        for (const auto& ic : compare_runs(runs, static_cast<int>(controllers.size()), seeds, columns)) {
+          for (std::size_t c = 0; c < controllers.size(); ++c) {
+            Json a = {{"runs_with_value", ic.values[c].size()}};
+            if (ic.aggregate[c]) {
+              a["mean"] = ic.aggregate[c]->mean;
+              a["median"] = ic.aggregate[c]->median;
+              a["ci95"] = {ic.aggregate[c]->ci95.lo, ic.aggregate[c]->ci95.hi};
+            }
+            out["aggregate"][ic.column.key][controllers[c]] = a;
+          }
+          for (const auto& t : ic.tests)
+            out["tests"][ic.column.key][controllers[t.a] + " vs " + controllers[t.b]] = {
+                {"u", t.result.u}, {"z", t.result.z}, {"p", t.result.p}};
+        }
+        return to_python(out);
+      },
+      py::arg("scenario"), py::arg("controllers"), py::arg("seeds") = 20, py::arg("first_seed") = 1, py::arg("set") = py::none(),
+      py::arg("threads") = 0);
+
+  m.def(
+      "_write_replay",
+      [](const py::object& scenario, py::object seed, py::object set, const std::string& path) {
+        LoadedScenario l = load_any(scenario, overrides_of(set));
+        const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
+        PySimulation ps(l, s, 1);
+        RunRecord record{l.scene, l.indicators, {ps.sim->state()}};
+        {
+          py::gil_scoped_release free;
+          for (std::int64_t k = 0; k < l.scene->steps; ++k) {
+            ps.sim->step();
+            record.states.push_back(ps.sim->state());
+          }
+          write_replay(record, path);
+        }
+      },
+      py::arg("scenario"), py::arg("seed"), py::arg("set"), py::arg("path"));
+  m.def("_register", &register_python_controller, py::arg("name"), py::arg("cls"), py::arg("summary") = "a controller written in Python");
+  m.def("controllers", [] {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto& e : controller_registry()) out.emplace_back(e.name, e.summary);
+    return out;
+  });
+  m.def("builtin_scenarios", [] {
+    std::vector<std::string> out;
+    for (const auto& b : builtin_scenarios()) out.push_back(b.name);
+    return out;
+  });
+}

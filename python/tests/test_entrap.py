@@ -1,0 +1,186 @@
+"""The Python module against the entrap command, and controllers in Python."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+import entrap
+from entrap.env import ParallelEnv
+
+OPEN = {
+    "arena": {"width": 200, "height": 200},
+    "agents": {"positions": [[50, 50], [50, 80], [80, 50]], "a_max": 1},
+    "targets": {"positions": [[150, 150]], "motion": "stationary"},
+    "steps": 20,
+}
+
+
+def read_trace(path, agents):
+    rows = list(csv.DictReader(open(path)))
+    steps = max(int(r["step"]) for r in rows) + 1
+    pos = np.zeros((steps, agents, 2))
+    for r in rows:
+        if r["kind"] == "agent":
+            pos[int(r["step"]), int(r["id"])] = (float(r["x"]), float(r["y"]))
+    return pos
+
+
+def test_state_and_metrics_equal_the_cli_run(cli, tmp_path):
+    out = tmp_path / "run"
+    cli("run", "scene1-obstacles", "--seed", "3", "--steps", "300", "--no-render", "-q", "--out", str(out))
+    r = entrap.run("scene1-obstacles", seed=3, set={"steps": 300}, trace=True)
+    # Positions bit for bit (the trace is written in shortest round-trip form).
+    assert np.array_equal(r.trace["positions"], read_trace(out / "trace.csv", 12))
+    assert r.metrics == json.load(open(out / "metrics.json"))
+    assert format(r.hash, "016x") == json.load(open(out / "run.json"))["final_state_hash"]
+    # Stepping by hand gives the same state and indicators.
+    sim = entrap.load("scene1-obstacles", seed=3, set={"steps": 300})
+    sim.step(150)
+    sim.step(150)
+    assert sim.hash == r.hash
+    assert sim.metrics() == r.metrics
+    assert np.array_equal(sim.state["positions"], r.trace["positions"][-1])
+
+
+def test_state_arrays_are_copies_in_id_order():
+    sim = entrap.load("scene2-passages", seed=2, set={"agents.count": 100, "agents.region": {"min": [5, 5], "max": [245, 245]}})
+    before = sim.state
+    p = before["positions"].copy()
+    sim.step(5)
+    assert np.array_equal(before["positions"], p)  # the copy did not move
+    assert sim.state["positions"].shape == (100, 2)
+    assert sim.state["committed"].dtype.kind == "i"
+
+
+def test_compare_equals_the_cli(cli, tmp_path):
+    out = tmp_path / "cmp"
+    cli("compare", "paper-two-targets", "--seeds", "4", "--steps", "200", "--set", "grn:agents.a_max=8", "-q", "--no-replay", "--out", str(out))
+    py = entrap.compare("paper-two-targets", ["agent", "grn"], seeds=4, set={"steps": 200, "grn:agents.a_max": 8})
+    rows = {(r["indicator"], r["controller"]): r for r in csv.DictReader(open(out / "aggregate.csv"))}
+    for key, per in py["aggregate"].items():
+        for ctl, a in per.items():
+            row = rows[(key, ctl)]
+            assert int(row["runs_with_value"]) == a["runs_with_value"]
+            if a["runs_with_value"]:
+                assert float(row["mean"]) == a["mean"], key
+
+
+def test_bad_input_is_one_clear_error():
+    with pytest.raises(entrap.ScenarioError, match=r"agents.cuont: unknown key; did you mean 'count'\?"):
+        entrap.load(set={"agents.cuont": 3})
+    with pytest.raises(entrap.ScenarioError, match="no such file or built-in scenario"):
+        entrap.load("no-such-scene")
+
+
+@entrap.register_controller("test-constant", "wants the same velocity for every agent")
+class Constant(entrap.Controller):
+    parameters = {"vx": 10.0, "vy": 0.0}
+
+    def commands(self, obs):
+        v = np.tile([self.params["vx"], self.params["vy"]], (len(obs.ids), 1))
+        return v, np.full(len(obs.ids), -1)
+
+
+def test_python_controller_matches_a_hand_computed_run():
+    # v_limit 4, a_max 1: the speed ramps 1, 2, 3, 4, 4 ... m/step in x.
+    sim = entrap.load({**OPEN, "controller": {"name": "test-constant"}})
+    sim.step(6)
+    x = sim.state["positions"][:, 0]
+    assert np.array_equal(x, np.array([50, 50, 80]) + (1 + 2 + 3 + 4 + 4 + 4))
+    assert np.array_equal(sim.state["velocities"][0], [4.0, 0.0])
+
+
+def test_python_controller_equals_the_same_rule_in_cpp():
+    # The C++ "external" controller with the same constant actions.
+    py = entrap.load({**OPEN, "controller": {"name": "test-constant", "test-constant": {"vx": 0.7, "vy": -0.4}}})
+    cpp = entrap.load({**OPEN, "controller": {"name": "external"}})
+    for _ in range(15):
+        cpp.set_actions(np.tile([0.7, -0.4], (3, 1)))
+        cpp.step()
+        py.step()
+        assert np.array_equal(py.state["positions"], cpp.state["positions"])
+
+
+def test_python_controller_parameters_are_checked():
+    with pytest.raises(entrap.ScenarioError, match=r"controller.test-constant.vz: unknown key; did you mean 'vx'\?"):
+        entrap.load({**OPEN, "controller": {"name": "test-constant", "test-constant": {"vz": 1}}})
+    with pytest.raises(ValueError, match="already registered"):
+        entrap.register_controller("agent")(Constant)
+
+
+@entrap.register_controller("test-boom")
+class Boom(entrap.Controller):
+    def commands(self, obs):
+        if obs.positions[0, 0] > 52:
+            raise ZeroDivisionError("the controller divided by zero")
+        return np.tile([1.0, 0.0], (len(obs.ids), 1)), np.zeros(len(obs.ids), dtype=int)
+
+
+@entrap.register_controller("test-shape")
+class BadShape(entrap.Controller):
+    def commands(self, obs):
+        return np.zeros((len(obs.ids), 3)), np.zeros(len(obs.ids))
+
+
+def test_errors_in_python_controllers_name_the_controller_and_the_step():
+    sim = entrap.load({**OPEN, "controller": {"name": "test-boom"}})
+    with pytest.raises(RuntimeError, match=r"^step 3: controller 'test-boom': ZeroDivisionError: the controller divided by zero \(at .*test_entrap.py\(\d+\): commands\)$"):
+        sim.step(10)
+    with pytest.raises(RuntimeError, match=r"controller 'test-shape': commands\(\) must return velocities of shape \(3, 2\)"):
+        entrap.load({**OPEN, "controller": {"name": "test-shape"}}).step()
+    with pytest.raises(ValueError, match=r"seed 1: step 3: controller 'test-boom'"):
+        entrap.compare(OPEN, ["test-boom"], seeds=2)
+
+
+@entrap.register_controller("test-nearest")
+class Nearest(entrap.Controller):
+    """Each agent heads for its nearest target and keeps off its neighbours."""
+    parameters = {"spacing": 12.0}
+    sensing_range = 12.0
+
+    def commands(self, obs):
+        d = obs.target_positions[None, :, :] - obs.positions[:, None, :]
+        nearest = np.argmin((d ** 2).sum(axis=2), axis=1)
+        to = d[np.arange(len(obs.ids)), nearest]
+        v = to / np.maximum(np.linalg.norm(to, axis=1, keepdims=True), 1e-9) * obs.v_limit
+        for i in range(len(obs.ids)):
+            rows = entrap.neighbours_of(obs, i)
+            away = obs.positions[i] - obs.nb_positions[rows]
+            v[i] += (away / np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-9)).sum(axis=0)
+        return v, nearest
+
+
+def test_python_controller_races_agent_and_grn_on_the_same_targets():
+    table = entrap.compare("paper-two-targets", ["test-nearest", "agent", "grn"], seeds=3,
+                           set={"steps": 200, "grn:agents.a_max": 8})
+    assert table["controllers"] == ["test-nearest", "agent", "grn"]
+    occ = table["aggregate"]["mean_sector_occupancy"]
+    assert set(occ) == {"test-nearest", "agent", "grn"}
+    assert all(0 <= occ[c]["mean"] <= 1 for c in occ)
+    assert "test-nearest vs agent" in table["tests"]["mean_sector_occupancy"]
+
+
+def test_env_follows_the_parallel_api_and_reset_reproduces():
+    env = ParallelEnv("paper-two-targets", set={"steps": 50})
+    rng = np.random.default_rng(0)
+    actions = [{a: rng.uniform(-4, 4, 2) for a in env.possible_agents} for _ in range(50)]
+
+    def episode(seed):
+        obs, infos = env.reset(seed=seed)
+        assert set(obs) == set(env.possible_agents) and obs["agent_0"].shape == (6,)
+        trail = []
+        for k in range(60):
+            if not env.agents:
+                break
+            obs, rew, term, trunc, info = env.step(actions[k])
+            trail.append((obs["agent_3"].copy(), rew["agent_3"], term["agent_3"], trunc["agent_3"]))
+        return trail
+
+    a, b, c = episode(4), episode(4), episode(5)
+    assert len(a) == 50 and a[-1][3]  # truncated at the step limit
+    assert all(np.array_equal(x[0], y[0]) and x[1:] == y[1:] for x, y in zip(a, b))
+    assert not all(np.array_equal(x[0], y[0]) for x, y in zip(a, c))
+    assert all(-10 < r[1] <= 1 for r in a)
