@@ -26,8 +26,13 @@ if [ "$shared" = 1 ]; then
   fi
 fi
 
+# A sanitizer build's libraries need the sanitizers in the program too.
+san=()
+if grep -Eq '^ENTRAP_SANITIZE:[A-Z]+=(ON|1|TRUE|YES)$' "$build/CMakeCache.txt"; then san=(-fsanitize=address,undefined); fi
+
 # 1. find_package(entrap) in a project of its own.
-cmake -S "$src/examples/embed" -B "$work/cmake-build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+cmake -S "$src/examples/embed" -B "$work/cmake-build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DCMAKE_CXX_FLAGS="${san[*]:-}" -DCMAKE_EXE_LINKER_FLAGS="${san[*]:-}" >/dev/null
 cmake --build "$work/cmake-build" >/dev/null
 LD_LIBRARY_PATH="$work/prefix/lib" "$work/cmake-build/embed" > "$work/cmake.out"
 grep -q "entrap .*: ok" "$work/cmake.out"
@@ -37,7 +42,7 @@ export PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig"
 static=""
 [ "$shared" = 1 ] || static="--static"
 # shellcheck disable=SC2046
-g++ -O2 -o "$work/embed-pc" "$src/examples/embed/main.cpp" $(pkg-config --cflags --libs $static entrap)
+g++ -O2 "${san[@]}" -o "$work/embed-pc" "$src/examples/embed/main.cpp" $(pkg-config --cflags --libs $static entrap)
 LD_LIBRARY_PATH="$work/prefix/lib" "$work/embed-pc" > "$work/pc.out"
 grep -q "entrap .*: ok" "$work/pc.out"
 # Both builds ran the same simulation: the same lines.
