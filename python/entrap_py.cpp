@@ -47,6 +47,18 @@ py::array_t<double> array2(std::size_t rows, std::size_t cols) {
 
 // ------------------------------------------------------- Python controllers
 
+// A Python exception in one line: the exception, and where in the Python
+// code it rose (the innermost frame of pybind11's traceback).
+std::string one_line(const py::error_already_set& e) {
+  std::string m = e.what();
+  const size_t at = m.find("\n\nAt:\n");
+  if (at == std::string::npos) return m;
+  const size_t from = m.find_first_not_of(' ', at + 7), to = m.find('\n', from);
+  const std::string where = " (at " + m.substr(from, to == std::string::npos ? std::string::npos : to - from) + ")";
+  m.resize(at);
+  return m + where;
+}
+
 // A controller whose commands come from a Python object's
 // `commands(obs)`, called once per step with every agent (whole_step()).
 class PyController : public Controller {
@@ -84,16 +96,7 @@ class PyController : public Controller {
       const auto tt = t.unchecked<1>();
       for (std::size_t i = 0; i < n; ++i) out[i] = {{vv(i, 0), vv(i, 1)}, static_cast<std::int32_t>(tt(i))};
     } catch (py::error_already_set& e) {
-      // One line: the exception, and where in the controller's code it rose.
-      std::string m = e.what();
-      const size_t at = m.find("\n\nAt:\n");
-      std::string where;
-      if (at != std::string::npos) {
-        const size_t from = m.find_first_not_of(' ', at + 7), to = m.find('\n', at + 7);
-        where = " (at " + m.substr(from, to == std::string::npos ? std::string::npos : to - from) + ")";
-        m.resize(at);
-      }
-      throw std::runtime_error("controller '" + name_ + "': " + m + where);
+      throw std::runtime_error("controller '" + name_ + "': " + one_line(e));
     } catch (const std::runtime_error& e) {
       const std::string m = e.what();
       if (m.rfind("controller '", 0) == 0) throw;
@@ -207,7 +210,7 @@ void register_python_controller(const std::string& name, py::object cls, const s
                          try {
                            impl = cls(params, info);
                          } catch (py::error_already_set& e) {
-                           p.fail("", std::string("the controller could not be made: ") + e.what());
+                           p.fail("", "the controller could not be made: " + one_line(e));
                          }
                          const double range = py::hasattr(impl, "sensing_range") ? impl.attr("sensing_range").cast<double>() : 0.0;
                          const double count = py::hasattr(impl, "count_radius") ? impl.attr("count_radius").cast<double>() : 0.0;

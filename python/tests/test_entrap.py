@@ -184,3 +184,15 @@ def test_env_follows_the_parallel_api_and_reset_reproduces():
     assert all(np.array_equal(x[0], y[0]) and x[1:] == y[1:] for x, y in zip(a, b))
     assert not all(np.array_equal(x[0], y[0]) for x, y in zip(a, c))
     assert all(-10 < r[1] <= 1 for r in a)
+
+
+@entrap.register_controller("test-unmakeable")
+class Unmakeable(entrap.Controller):
+    def __init__(self, params, scene):
+        raise ValueError("no good")
+
+
+def test_a_controller_that_cannot_be_made_is_a_scenario_error():
+    with pytest.raises(entrap.ScenarioError, match=r"^builtin:paper-two-targets: controller.test-unmakeable: the controller could not be made: "
+                                                   r"ValueError: no good \(at .*test_entrap.py\(\d+\): __init__\)$"):
+        entrap.load(set={"controller.name": "test-unmakeable"})
