@@ -46,7 +46,7 @@ int run(const RunOptions& o) {
   try {
     sim = std::make_unique<Simulation>(l.scene, seed, so);
   } catch (const PlacementError& e) {
-    throw ScenarioError(l.source, 0, 0, e.path(), e.message());
+    throw l.located(e);
   }
 
   // Everything is checked; only now is anything written, into a temporary folder.
@@ -144,6 +144,12 @@ int run(const RunOptions& o) {
                 s.max_penetration);
     std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv%s) in %.3f s\n", folder->final_dir().string().c_str(),
                 o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg, replay.html" : "", seconds);
+  }
+  if (s.numeric_warnings > 0) {
+    // Never silent: the results of such a run are not to be trusted.
+    std::fprintf(stderr, "entrap: warning: %lld controller answers were not finite numbers and were replaced by zero (numeric_warnings in run.json)\n",
+                 static_cast<long long>(s.numeric_warnings));
+    return numeric_trouble;
   }
   return ok;
 }

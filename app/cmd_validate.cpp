@@ -18,7 +18,7 @@ std::function<int()> add_validate(CLI::App& app) {
   return [=] {
     const LoadedScenario l = load_scenario(*scenario, *sets);
     // Placement is part of validity: try it with the scenario's seed.
-    const State s = initial_state(*l.scene, l.scene->seed);
+    const State s = l.initial_state_checked(l.scene->seed);
     std::printf("%s: valid (%d agents, %d targets, %zu obstacles, %lld steps, controller %s)\n", l.source.c_str(), s.agent_count(),
                 static_cast<int>(s.targets.size()), l.scene->obstacles.size(), static_cast<long long>(l.scene->steps),
                 l.resolved["controller"]["name"].get<std::string>().c_str());

@@ -10,7 +10,9 @@
 namespace entrap::app {
 
 // Exit statuses of the command.
-enum Exit : int { ok = 0, internal_error = 1, bad_input = 2 };
+// 3: the run finished and wrote its folder, but the controller gave
+// answers that were not finite (replaced by zero; numeric_warnings).
+enum Exit : int { ok = 0, internal_error = 1, bad_input = 2, numeric_trouble = 3 };
 
 // Each subcommand registers itself and returns its action (run after parsing).
 std::function<int()> add_run(CLI::App& app);

@@ -262,7 +262,7 @@ struct PySimulation {
     try {
       sim = std::make_unique<Simulation>(scenario.scene, seed, SimulationOptions{threads, NeighbourSearch::grid});
     } catch (const PlacementError& e) {
-      throw ScenarioError(scenario.source, 0, 0, e.path(), e.message());
+      throw scenario.located(e);
     }
     indicators = std::make_unique<Indicators>(scenario.indicators, sim->state().agent_count(), scenario.scene->target_count());
     indicators->add(sim->state());

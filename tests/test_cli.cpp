@@ -52,7 +52,7 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       {"type", "agents: {count: twelve}\n", "", "s.yaml:1:17: agents.count: expected an integer"},
       {"negative_speed", "targets: {speed: -1.8}\n", "", "s.yaml:1:18: targets.speed: must be >= 0, got -1.8"},
       {"zero_agents", "agents: {count: 0}\n", "", "s.yaml:1:17: agents.count: must be an integer in [1, 100000000], got 0"},
-      {"zero_arena", "arena: {width: 250, height: 0}\n", "", "s.yaml:1:29: arena.height: must be > 0, got 0"},
+      {"zero_arena", "arena: {width: 250, height: 0}\n", "", "s.yaml:1:29: arena.height: must be in (0, 1e+07], got 0"},
       {"non_finite", "agents: {a_max: .nan}\n", "", "s.yaml:1:17: agents.a_max: must be a finite number > 0, got .nan"},
       {"degenerate", "obstacles:\n  - polygon: [[10, 10], [20, 20], [30, 30]]\n", "",
        "s.yaml:2:14: obstacles[0].polygon: the polygon has zero area"},
@@ -60,9 +60,20 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
        "obstacles[0].polygon: edges 0 and 2 intersect (self-intersecting polygon)"},
       {"obstacle_outside", "obstacles:\n  - circle: {center: [10, 10], radius: 20}\n", "",
        "s.yaml:2:13: obstacles[0].circle: the obstacle reaches outside the arena"},
-      {"target_outside", "targets: {positions: [[300, 20]]}\n", "", "s.yaml: targets.positions[0]: target must be in the arena"},
+      // Found after reading (placement), still at their line and column.
+      {"target_outside", "targets: {positions: [[300, 20]]}\n", "", "s.yaml:1:23: targets.positions[0]: target must be in the arena"},
       {"too_many_agents", "agents: {count: 100, min_spacing: 10, region: {min: [0, 0], max: [50, 50]}}\n", "",
-       "s.yaml: agents.count: 100 agents do not fit in the placement region"},
+       "s.yaml:1:17: agents.count: 100 agents do not fit in the placement region"},
+      {"overlapping_agents", "agents: {positions: [[10, 10], [10.5, 10]]}\n", "",
+       "s.yaml:1:32: agents.positions[1]: agent overlaps an earlier agent (bodies of radius 0.5 m)"},
+      // Inputs nobody thought of at first (issue 21).
+      {"absurd_arena", "arena: {width: 1e308, height: 1e308}\n", "", "s.yaml:1:16: arena.width: must be in (0, 1e+07], got 1e308"},
+      {"duplicate_key", "steps: 10\nsteps: 20\n", "", "s.yaml:2:1: steps: the key is given twice (first at line 1); give it once"},
+      {"quoted_number", "agents: {count: \"12\"}\n", "",
+       "s.yaml:1:17: agents.count: expected an integer in [1, 100000000], got the text '12' (a quoted value is text)"},
+      {"nan_point", "obstacles: [{circle: {center: [.nan, 10], radius: 1}}]\n", "",
+       "s.yaml:1:32: obstacles[0].circle.center: must be a finite number, got .nan"},
+      {"binary", std::string("\xa2\xf3M\x83O\xac\x01\x02 plain words", 20), "", "s.yaml:1:1: expected a map of keys, got '\\xa2\\xf3M\\x83O\\xac\\x01\\x02 plain words'"},
       {"bad_set", "", "run paper-two-targets --set agents.count=-3", "--set: agents.count: must be an integer in [1, 100000000], got -3"},
       {"bad_option", "", "run paper-two-targets --threads -1", "--threads"},
       {"unknown_builtin", "", "run paper-two-target", "did you mean 'paper-two-targets'?"},
@@ -267,4 +278,15 @@ TEST(Cli, ValidateListVersionHelp) {
   EXPECT_NE(r.output.find("--seed"), std::string::npos);
   r = run_cli("");
   EXPECT_EQ(r.status, 2);
+}
+
+TEST(Cli, NonFiniteControllerAnswersAreNeverSilent) {
+  // A repulsion gain of 1e308 overflows every command: the run finishes and
+  // writes its folder, says so on stderr, and exits with status 3.
+  const fs::path dir = scratch("nonfinite");
+  const Result r = run_cli("run --steps 20 --no-render --set controller.agent.p_arep=1e308 --out " + (dir / "run").string());
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_NE(r.output.find("entrap: warning: 240 controller answers were not finite numbers and were replaced by zero"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(entrap::test::read_json(dir / "run" / "run.json")["numeric_warnings"], 240);
 }

@@ -113,7 +113,7 @@ TEST(ScenarioErrors, WrongTypesAndRanges) {
   EXPECT_EQ(error_of("agents:\n  count: many\n"), "s.yaml:2:10: agents.count: expected an integer in [1, 100000000], got 'many'");
   EXPECT_EQ(error_of("agents:\n  count: 0\n"), "s.yaml:2:10: agents.count: must be an integer in [1, 100000000], got 0");
   EXPECT_EQ(error_of("targets: {speed: -2}\n"), "s.yaml:1:18: targets.speed: must be >= 0, got -2");
-  EXPECT_EQ(error_of("arena: {width: 0}\n"), "s.yaml:1:16: arena.width: must be > 0, got 0");
+  EXPECT_EQ(error_of("arena: {width: 0}\n"), "s.yaml:1:16: arena.width: must be in (0, 1e+07], got 0");
   EXPECT_EQ(error_of("agents: {v_limit: .inf}\n"), "s.yaml:1:19: agents.v_limit: must be a finite number > 0, got .inf");
   EXPECT_EQ(error_of("steps: 1.5\n"), "s.yaml:1:8: steps: expected an integer in [1, 1000000000], got '1.5'");
   EXPECT_EQ(error_of("arena: 5\n"), "s.yaml:1:8: arena: expected a map of keys, got '5'");

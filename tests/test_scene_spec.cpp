@@ -73,7 +73,7 @@ TEST(SceneSpec, EveryCheckOfTheFileWithItsMessage) {
   EXPECT_EQ(bad([](SceneSpec& s) { s.obstacles[0] = Circle{{195, 75}, 10}; }),
             "scene spec: obstacles[0].circle: the obstacle reaches outside the arena [0, 200] x [0, 150]");
   EXPECT_EQ(bad([](SceneSpec& s) { s.obstacles[0] = Circle{{100, 75}, -1}; }), "scene spec: obstacles[0].circle.radius: must be > 0, got -1");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.arena.width = 0; }), "scene spec: arena.width: must be > 0, got 0");
+  EXPECT_EQ(bad([](SceneSpec& s) { s.arena.width = 0; }), "scene spec: arena.width: must be in (0, 1e+07], got 0");
   EXPECT_EQ(bad([](SceneSpec& s) { s.agent_placement.region = {{5, 5}, {300, 60}}; }),
             "scene spec: agents.region: the region must lie inside the arena [0, 200] x [0, 150]");
   EXPECT_EQ(bad([](SceneSpec& s) { s.agent_placement.region = {{50, 5}, {5, 60}}; }),

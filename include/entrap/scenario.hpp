@@ -13,6 +13,8 @@
 #include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
+#include "entrap/scene_spec.hpp"
+#include "entrap/state.hpp"
 
 ENTRAP_PUBLIC_BEGIN
 
@@ -23,6 +25,14 @@ struct LoadedScenario {
   Json resolved;               // the scenario with every default filled in
   IndicatorParams indicators;  // the scenario's `metrics` block
   std::string source;          // file path, or "builtin:NAME"
+  // Where each key path is in the source (for errors found after reading).
+  std::shared_ptr<const SpecSource> where;
+  // The ScenarioError for a placement that failed (PlacementError: its key
+  // path placed at its line and column in the source).
+  ScenarioError located(const PlacementError& e) const;
+  // Places agents and targets for `seed` as a run would: initial_state,
+  // with a PlacementError turned into a located ScenarioError.
+  State initial_state_checked(std::uint64_t seed) const;
 };
 
 // A scenario compiled into the program.

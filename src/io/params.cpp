@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <sstream>
 
 #include "internal/format.hpp"
@@ -22,8 +24,32 @@ std::string format_error(const std::string& file, int line, int column, const st
   return os.str();
 }
 
+// A value as a message shows it: printable ASCII kept, other bytes as \xHH,
+// at most 40 characters (a file of random bytes is not echoed raw).
+std::string printable(const std::string& text) {
+  std::string out;
+  for (const unsigned char c : text) {
+    if (out.size() >= 40) {
+      out += "...";
+      break;
+    }
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    }
+  }
+  return out;
+}
+
+// A quoted scalar ("12", '12') is text, whatever it spells.
+bool quoted(const YAML::Node& n) { return n.IsScalar() && n.Tag() == "!"; }
+
 std::string shown(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (quoted(n)) return "the text '" + printable(n.Scalar()) + "' (a quoted value is text)";
+  if (n.IsScalar()) return "'" + printable(n.Scalar()) + "'";
   if (n.IsSequence()) return "a list";
   if (n.IsMap()) return "a map";
   return "nothing";
@@ -163,6 +189,18 @@ ParamReader::Impl::Impl(YAML::Node node, std::string path, std::shared_ptr<Sourc
     : node_(std::move(node)), path_(std::move(path)), source_(std::move(source)), out_(out) {
   if (out_ && !out_->is_object()) *out_ = Json::object();
   if (node_ && !node_.IsNull() && !node_.IsMap()) fail_at(node_, "", "expected a map of keys, got " + shown(node_));
+  // A key given twice: YAML would keep one of the two silently.
+  if (node_ && node_.IsMap()) {
+    std::map<std::string, int> first;  // key -> its line
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      if (!it->first.IsScalar()) continue;
+      const std::string k = it->first.Scalar();
+      const int line = it->first.Mark().is_null() ? 0 : it->first.Mark().line + 1;
+      if (const auto seen = first.find(k); seen != first.end())
+        fail_at(it->first, printable(k), "the key is given twice (first at line " + std::to_string(seen->second) + "); give it once");
+      first.emplace(k, line);
+    }
+  }
 }
 
 std::string ParamReader::Impl::path_of(std::string_view key) const {
@@ -215,15 +253,18 @@ bool ParamReader::Impl::has(std::string_view key) {
 }
 
 double ParamReader::Impl::as_number(const YAML::Node& n, std::string_view key, Range range) const {
-  if (!n.IsScalar()) fail_at(n, key, "expected a number " + range.describe() + ", got " + shown(n));
+  // "a number >= 0", or "a finite number" when any number will do.
+  const bool any = !std::isfinite(range.lo) && !std::isfinite(range.hi);
+  const std::string wanted = any ? range.describe() : "a number " + range.describe();
+  if (!n.IsScalar() || quoted(n)) fail_at(n, key, "expected " + wanted + ", got " + shown(n));
   double v = 0.0;
   try {
     v = n.as<double>();
   } catch (const YAML::Exception&) {
-    fail_at(n, key, "expected a number " + range.describe() + ", got " + shown(n));
+    fail_at(n, key, "expected " + wanted + ", got " + shown(n));
   }
-  if (!std::isfinite(v)) fail_at(n, key, "must be a finite number " + range.describe() + ", got " + n.Scalar());
-  if (!range.contains(v)) fail_at(n, key, "must be " + range.describe() + ", got " + n.Scalar());
+  if (!std::isfinite(v)) fail_at(n, key, "must be a finite number" + (any ? std::string() : " " + range.describe()) + ", got " + printable(n.Scalar()));
+  if (!range.contains(v)) fail_at(n, key, "must be " + range.describe() + ", got " + printable(n.Scalar()));
   return v;
 }
 
@@ -247,7 +288,7 @@ std::int64_t ParamReader::Impl::integer(std::string_view key, std::int64_t def, 
   std::int64_t v = def;
   const std::string allowed = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
   if (n.IsDefined() && !n.IsNull()) {
-    if (!n.IsScalar()) fail_at(n, key, "expected " + allowed + ", got " + shown(n));
+    if (!n.IsScalar() || quoted(n)) fail_at(n, key, "expected " + allowed + ", got " + shown(n));
     try {
       v = n.as<std::int64_t>();
     } catch (const YAML::Exception&) {
@@ -264,7 +305,7 @@ bool ParamReader::Impl::boolean(std::string_view key, bool def) {
   bool v = def;
   if (n.IsDefined() && !n.IsNull()) {
     try {
-      if (!n.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
+      if (!n.IsScalar() || quoted(n)) throw YAML::Exception(YAML::Mark(), "");
       v = n.as<bool>();
     } catch (const YAML::Exception&) {
       fail_at(n, key, "expected true or false, got " + shown(n));

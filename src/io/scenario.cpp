@@ -220,8 +220,9 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   s.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
   {
     ParamReader a = top.child("arena");
-    s.arena.width = a.number("width", 250.0, Range::positive());
-    s.arena.height = a.number("height", 250.0, Range::positive());
+    // At most 10,000 km a side: squared distances stay far from overflow.
+    s.arena.width = a.number("width", 250.0, {0.0, 1e7, true, false});
+    s.arena.height = a.number("height", 250.0, {0.0, 1e7, true, false});
     a.finish();
   }
   for (ParamReader& o : top.children("obstacles")) s.obstacles.push_back(read_obstacle(o));
@@ -258,7 +259,25 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   top.finish();
   out.scene = compile_scene(s);
   out.source = file;
+  out.where = source;
   return out;
+}
+
+ScenarioError LoadedScenario::located(const PlacementError& e) const {
+  try {
+    if (where) where->fail(e.path(), e.message());
+  } catch (const ScenarioError& placed) {
+    return placed;
+  }
+  return ScenarioError(source, 0, 0, e.path(), e.message());
+}
+
+State LoadedScenario::initial_state_checked(std::uint64_t seed) const {
+  try {
+    return initial_state(*scene, seed);
+  } catch (const PlacementError& e) {
+    throw located(e);
+  }
 }
 
 LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides) {

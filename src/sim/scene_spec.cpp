@@ -59,8 +59,8 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
   const std::string arena_text = "[0, " + format_number(s.arena.width) + "] x [0, " + format_number(s.arena.height) + "]";
 
   if (spec.steps < 1) fail("steps", "must be an integer in [1, 1000000000], got " + std::to_string(spec.steps));
-  check("arena.width", s.arena.width, Range::positive());
-  check("arena.height", s.arena.height, Range::positive());
+  check("arena.width", s.arena.width, {0.0, 1e7, true, false});
+  check("arena.height", s.arena.height, {0.0, 1e7, true, false});
 
   // Obstacles: simple polygons, stored counter-clockwise; everything inside the arena.
   for (size_t i = 0; i < spec.obstacles.size(); ++i) {
