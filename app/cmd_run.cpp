@@ -147,8 +147,10 @@ int run(const RunOptions& o) {
   }
   if (s.numeric_warnings > 0) {
     // Never silent: the results of such a run are not to be trusted.
-    std::fprintf(stderr, "entrap: warning: %lld controller answers were not finite numbers and were replaced by zero (numeric_warnings in run.json)\n",
-                 static_cast<long long>(s.numeric_warnings));
+    std::fprintf(
+        stderr,
+        "entrap: warning: %lld controller answers were not finite numbers and were replaced by zero (numeric_warnings in run.json)\n",
+        static_cast<long long>(s.numeric_warnings));
     return numeric_trouble;
   }
   return ok;

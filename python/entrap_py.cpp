@@ -28,7 +28,8 @@ std::vector<std::string> overrides_of(const py::object& set) {
   std::vector<std::string> out;
   if (set.is_none()) return out;
   const py::object dumps = py::module_::import("json").attr("dumps");
-  for (const auto& item : py::dict(set)) out.push_back(py::str(item.first).cast<std::string>() + "=" + dumps(item.second).cast<std::string>());
+  for (const auto& item : py::dict(set))
+    out.push_back(py::str(item.first).cast<std::string>() + "=" + dumps(item.second).cast<std::string>());
   return out;
 }
 
@@ -182,7 +183,8 @@ class PyController : public Controller {
 void register_python_controller(const std::string& name, py::object cls, const std::string& summary) {
   py::module_ m = py::module_::import("entrap._entrap");
   py::dict factories = m.attr("_factories");
-  if (factories.contains(py::str(name)) || find_controller(name)) throw std::invalid_argument("a controller named '" + name + "' is already registered");
+  if (factories.contains(py::str(name)) || find_controller(name))
+    throw std::invalid_argument("a controller named '" + name + "' is already registered");
   factories[py::str(name)] = cls;
   register_controller({name, summary, [name](ParamReader& p, const Scene& scene) -> std::unique_ptr<Controller> {
                          py::gil_scoped_acquire gil;
@@ -192,11 +194,15 @@ void register_python_controller(const std::string& name, py::object cls, const s
                            for (const auto& item : py::dict(cls.attr("parameters"))) {
                              const std::string key = py::str(item.first);
                              const py::handle def = item.second;
-                             if (py::isinstance<py::bool_>(def)) params[py::str(key)] = p.boolean(key, def.cast<bool>());
+                             if (py::isinstance<py::bool_>(def))
+                               params[py::str(key)] = p.boolean(key, def.cast<bool>());
                              else if (py::isinstance<py::int_>(def))
-                               params[py::str(key)] = p.integer(key, def.cast<std::int64_t>(), -(std::int64_t{1} << 53), std::int64_t{1} << 53);
-                             else if (py::isinstance<py::float_>(def)) params[py::str(key)] = p.number(key, def.cast<double>(), Range::any());
-                             else params[py::str(key)] = p.text(key, py::str(def).cast<std::string>());
+                               params[py::str(key)] =
+                                   p.integer(key, def.cast<std::int64_t>(), -(std::int64_t{1} << 53), std::int64_t{1} << 53);
+                             else if (py::isinstance<py::float_>(def))
+                               params[py::str(key)] = p.number(key, def.cast<double>(), Range::any());
+                             else
+                               params[py::str(key)] = p.text(key, py::str(def).cast<std::string>());
                            }
                          }
                          p.finish();
@@ -356,14 +362,17 @@ PYBIND11_MODULE(_entrap, m) {
            }),
            py::arg("scenario") = "paper-two-targets", py::arg("seed") = py::none(), py::arg("set") = py::none(), py::arg("threads") = 1)
       .def("step", &PySimulation::step, py::arg("n") = 1, "Advance n steps (the GIL released meanwhile)")
-      .def_property_readonly("state", [](const PySimulation& p) { return state_of(p.sim->state()); },
-                             "The state as numpy arrays (copies, in agent-id order)")
+      .def_property_readonly(
+          "state", [](const PySimulation& p) { return state_of(p.sim->state()); }, "The state as numpy arrays (copies, in agent-id order)")
       .def_property_readonly("step_count", [](const PySimulation& p) { return p.sim->state().step; })
-      .def_property_readonly("steps", [](const PySimulation& p) { return p.scenario.scene->steps; }, "The scenario's run length")
+      .def_property_readonly(
+          "steps", [](const PySimulation& p) { return p.scenario.scene->steps; }, "The scenario's run length")
       .def_property_readonly("seed", [](const PySimulation& p) { return p.sim->state().seed; })
-      .def_property_readonly("scenario", [](const PySimulation& p) { return to_python(p.scenario.resolved); },
-                             "The resolved scenario (every default filled in)")
-      .def_property_readonly("hash", [](const PySimulation& p) { return state_hash(p.sim->state()); }, "The state hash (as run.json's)")
+      .def_property_readonly(
+          "scenario", [](const PySimulation& p) { return to_python(p.scenario.resolved); },
+          "The resolved scenario (every default filled in)")
+      .def_property_readonly(
+          "hash", [](const PySimulation& p) { return state_hash(p.sim->state()); }, "The state hash (as run.json's)")
       .def("metrics", &metrics_of, "The indicators so far, as metrics.json holds them")
       .def("last_indicators", &step_indicators, "The per-step indicators of the last step")
       .def(
@@ -419,8 +428,8 @@ PYBIND11_MODULE(_entrap, m) {
         out["scenario"] = to_python(ps.scenario.resolved);
         if (trace) {
           const auto rows = static_cast<py::ssize_t>(steps + 1);
-          py::array_t<double> X({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}), V({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}),
-              T({rows, static_cast<py::ssize_t>(nt), py::ssize_t{2}});
+          py::array_t<double> X({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}),
+              V({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}), T({rows, static_cast<py::ssize_t>(nt), py::ssize_t{2}});
           py::array_t<long long> C({rows, static_cast<py::ssize_t>(n)});
           std::copy(xs.begin(), xs.end(), X.mutable_data());
           std::copy(vs.begin(), vs.end(), V.mutable_data());
@@ -445,8 +454,10 @@ PYBIND11_MODULE(_entrap, m) {
             for (const auto& item : py::dict(set)) {
               const std::string key = py::str(item.first);
               const size_t colon = key.find(':');
-              if (colon == std::string::npos) mine[py::str(key)] = item.second;
-              else if (key.substr(0, colon) == name) mine[py::str(key.substr(colon + 1))] = item.second;
+              if (colon == std::string::npos)
+                mine[py::str(key)] = item.second;
+              else if (key.substr(0, colon) == name)
+                mine[py::str(key.substr(colon + 1))] = item.second;
             }
           mine["controller.name"] = py::str(name);
           scenes.push_back(load_any(scenario, overrides_of(mine)));

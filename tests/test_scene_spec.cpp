@@ -68,25 +68,39 @@ TEST(SceneSpec, EveryCheckOfTheFileWithItsMessage) {
     change(s);
     return compile_error(s);
   };
-  EXPECT_EQ(bad([](SceneSpec& s) { s.obstacles[1] = Polygon{{{0, 0}, {10, 10}, {10, 0}, {0, 10}}}; }),
+  EXPECT_EQ(bad([](SceneSpec& s) {
+              s.obstacles[1] = Polygon{{{0, 0}, {10, 10}, {10, 0}, {0, 10}}};
+            }),
             "scene spec: obstacles[1].polygon: edges 0 and 2 intersect (self-intersecting polygon)");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.obstacles[0] = Circle{{195, 75}, 10}; }),
+  EXPECT_EQ(bad([](SceneSpec& s) {
+              s.obstacles[0] = Circle{{195, 75}, 10};
+            }),
             "scene spec: obstacles[0].circle: the obstacle reaches outside the arena [0, 200] x [0, 150]");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.obstacles[0] = Circle{{100, 75}, -1}; }), "scene spec: obstacles[0].circle.radius: must be > 0, got -1");
+  EXPECT_EQ(bad([](SceneSpec& s) {
+              s.obstacles[0] = Circle{{100, 75}, -1};
+            }),
+            "scene spec: obstacles[0].circle.radius: must be > 0, got -1");
   EXPECT_EQ(bad([](SceneSpec& s) { s.arena.width = 0; }), "scene spec: arena.width: must be in (0, 1e+07], got 0");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.agent_placement.region = {{5, 5}, {300, 60}}; }),
+  EXPECT_EQ(bad([](SceneSpec& s) {
+              s.agent_placement.region = {{5, 5}, {300, 60}};
+            }),
             "scene spec: agents.region: the region must lie inside the arena [0, 200] x [0, 150]");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.agent_placement.region = {{50, 5}, {5, 60}}; }),
+  EXPECT_EQ(bad([](SceneSpec& s) {
+              s.agent_placement.region = {{50, 5}, {5, 60}};
+            }),
             "scene spec: agents.region.max: must be above and to the right of min (the region is empty)");
   EXPECT_EQ(bad([](SceneSpec& s) { s.agent.v_limit = std::nan(""); }), "scene spec: agents.v_limit: must be a finite number > 0, got nan");
   EXPECT_EQ(bad([](SceneSpec& s) { s.agent.kind = AgentKind::differential; }),
             "scene spec: agents.model: the differential model needs time.control_rate (Hz), so that wheel speeds in steps/s become "
             "metres per step");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.agent_placement.count = 0; }), "scene spec: agents.count: must be an integer in [1, 100000000], got 0");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.target_motion.speed = 20; }),
-            "scene spec: targets.clearance: must be at least half of targets.speed (10 m) so that no step can cross a thin obstacle, got 5");
+  EXPECT_EQ(bad([](SceneSpec& s) { s.agent_placement.count = 0; }),
+            "scene spec: agents.count: must be an integer in [1, 100000000], got 0");
+  EXPECT_EQ(
+      bad([](SceneSpec& s) { s.target_motion.speed = 20; }),
+      "scene spec: targets.clearance: must be at least half of targets.speed (10 m) so that no step can cross a thin obstacle, got 5");
   EXPECT_EQ(bad([](SceneSpec& s) { s.target_motion.beta = 2; }), "scene spec: targets.beta: must be in (0, 2), got 2");
-  EXPECT_EQ(bad([](SceneSpec& s) { s.target_placement.targets.clear(); }), "scene spec: targets.count: must be an integer in [1, 10000], got 0");
+  EXPECT_EQ(bad([](SceneSpec& s) { s.target_placement.targets.clear(); }),
+            "scene spec: targets.count: must be an integer in [1, 10000], got 0");
   EXPECT_EQ(bad([](SceneSpec& s) { s.sensing.loss = 1; }), "scene spec: sensing.loss: must be in [0, 1), got 1");
   EXPECT_EQ(bad([](SceneSpec& s) { s.controller = nullptr; }),
             "scene spec: controller: a scene needs a controller (a registered one's factory, or a program's own)");

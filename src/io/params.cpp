@@ -263,7 +263,8 @@ double ParamReader::Impl::as_number(const YAML::Node& n, std::string_view key, R
   } catch (const YAML::Exception&) {
     fail_at(n, key, "expected " + wanted + ", got " + shown(n));
   }
-  if (!std::isfinite(v)) fail_at(n, key, "must be a finite number" + (any ? std::string() : " " + range.describe()) + ", got " + printable(n.Scalar()));
+  if (!std::isfinite(v))
+    fail_at(n, key, "must be a finite number" + (any ? std::string() : " " + range.describe()) + ", got " + printable(n.Scalar()));
   if (!range.contains(v)) fail_at(n, key, "must be " + range.describe() + ", got " + printable(n.Scalar()));
   return v;
 }
