@@ -104,11 +104,9 @@ int run(const RunOptions& o) {
       : o.no_render ? std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv"}
                     : std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg", "replay.html"};
   const Json run_json = make_run_json(l, seed, s, files);
-  const Json contact = contact_counters(s);
   metrics_csv.close();
   if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
-  Json metrics = indicators.summary();
-  metrics.update(contact);
+  const Json metrics = metrics_json(indicators, s);
   write_json(folder->file("metrics.json"), metrics);
   write_json(folder->file("run.json"), run_json);
   // A snapshot of the last step, drawn from what was just written.

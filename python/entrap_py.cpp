@@ -326,9 +326,7 @@ py::dict state_of(const State& s) {
 }
 
 py::object metrics_of(const PySimulation& ps) {
-  Json m = ps.indicators->summary();
-  m.update(contact_counters(ps.sim->state()));
-  return to_python(m);
+  return to_python(metrics_json(*ps.indicators, ps.sim->state()));
 }
 
 // The last step's indicators (for the environment's reward).

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "entrap/indicators.hpp"
 #include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scenario.hpp"
@@ -71,6 +72,10 @@ class RunFolder {
 // (moves that met a wall or an obstacle), "held_moves", "shortened_moves"
 // and "max_penetration_m" (metres), see State.
 Json contact_counters(const State& state);
+
+// metrics.json of a run: the indicators' summary and the contact counters
+// of its final state.
+Json metrics_json(const Indicators& indicators, const State& final_state);
 
 // Reads a trace written by TraceWriter back into states, one per step, and
 // calls fn(state) for each in order. Throws std::runtime_error naming the

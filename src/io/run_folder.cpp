@@ -200,6 +200,12 @@ void read_trace(const std::string& path, int agents, int targets, const std::fun
   if (rows_in_step != 0) throw std::runtime_error(cat({path, ": the last step is incomplete"}));
 }
 
+Json metrics_json(const Indicators& indicators, const State& final_state) {
+  Json m = indicators.summary();
+  m.update(contact_counters(final_state));
+  return m;
+}
+
 Json make_run_json(const LoadedScenario& scenario, std::uint64_t seed, const State& final_state, const std::vector<std::string>& files) {
   Json run;
   run["entrap_version"] = version;

@@ -65,8 +65,7 @@ std::optional<std::vector<Json>> run_many(const std::vector<LoadedScenario>& sce
         }
         ind.add(sim.state());
       }
-      results[j] = ind.summary();
-      results[j].update(contact_counters(sim.state()));
+      results[j] = metrics_json(ind, sim.state());
     } catch (const std::exception& e) {
       errors[j] = e.what();
     }

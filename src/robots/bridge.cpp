@@ -561,8 +561,8 @@ BridgeResult Bridge::run() {
 
 void Bridge::finish_log() {
   const double dt = scene_.control_period;
-  Json m = indicators_->summary();
-  write_json(o_.out / "metrics.json", m);
+  // (No contact counters: real robots' moves are not swept.)
+  write_json(o_.out / "metrics.json", indicators_->summary());
   Json robots;
   robots["status"] = r_.exit_code == 0 ? "done" : "stopped";
   robots["exit_code"] = r_.exit_code;
