@@ -58,7 +58,8 @@ void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t s
     }
   }
   EXPECT_EQ(sim.state().contacts, sim.state().held_moves + sim.state().shortened_moves);
-  EXPECT_GE(sim.state().max_penetration, 0.0);
+  // The part of a move past a boundary is never longer than the move.
+  EXPECT_LE(sim.state().max_penetration, v_limit * (1 + 1e-12)) << scene->name << " seed " << seed;
   // The controller itself keeps agents out of obstacles: the integrator's
   // safety net never had to hold an agent back.
   if (no_contacts) {
@@ -436,4 +437,14 @@ TEST(Determinism, SweptMovesDoNotDependOnThreadsOrSearch) {
   const auto ref = final_hash(scene, 4, 150, {1, NeighbourSearch::all_pairs});
   EXPECT_EQ(state_hash(probe.state()), ref);
   for (const int t : {1, 2, 3, 4}) EXPECT_EQ(final_hash(scene, 4, 150, {t, NeighbourSearch::grid}), ref) << t << " threads";
+}
+
+TEST(SweptMoves, SlidesAroundCornersKeepTheChordClear) {
+  // Each leg of a slide was clear, but the straight line from one step's
+  // position to the next cut a spike: the chord is what a run records.
+  const auto scene = load_scenario(std::string(ENTRAP_SOURCE_DIR) + "/tests/data/random-obstacles-43.yaml").scene;
+  check_invariants(scene, 43, 300, false);
+  Simulation sim(scene, 43);
+  sim.run(300);
+  EXPECT_GT(sim.state().contacts, 100);
 }

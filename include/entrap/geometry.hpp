@@ -21,6 +21,8 @@ struct Box {
   Vec2 lo;
   Vec2 hi;
   bool contains(Vec2 p) const { return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y; }
+  // The two closed boxes share a point.
+  bool overlaps(const Box& o) const { return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y; }
   // Distance in metres from p to the box (0 inside).
   double distance(Vec2 p) const;
   // Its square, m^2 (no root: a cheap first test).
@@ -65,6 +67,9 @@ double signed_area(const std::vector<Vec2>& vertices);
 // fewer than 3 vertices, repeated consecutive vertices, zero area, or two
 // edges that cross or touch (other than neighbours at their shared vertex).
 std::optional<std::string> polygon_defect(const std::vector<Vec2>& vertices);
+
+// The bounding box of the segment [a, b].
+inline Box segment_box(Vec2 a, Vec2 b) { return {{std::min(a.x, b.x), std::min(a.y, b.y)}, {std::max(a.x, b.x), std::max(a.y, b.y)}}; }
 
 // Closest point to p on segment [a, b].
 Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p);

@@ -217,11 +217,9 @@ struct Scene {
   // per nearby obstacle.)
   SweptMove sweep(Vec2 p, Vec2 q) const {
     if (arena.contains(q)) {
-      const Box seg{{std::min(p.x, q.x), std::min(p.y, q.y)}, {std::max(p.x, q.x), std::max(p.y, q.y)}};
+      const Box seg = segment_box(p, q);
       bool clear = true;
-      for_each_obstacle_along(p, q, [&](const Obstacle& o) {
-        clear = clear && !(o.box.lo.x <= seg.hi.x && seg.lo.x <= o.box.hi.x && o.box.lo.y <= seg.hi.y && seg.lo.y <= o.box.hi.y);
-      });
+      for_each_obstacle_along(p, q, [&](const Obstacle& o) { clear = clear && !o.box.overlaps(seg); });
       if (clear) return {q, false, 0.0};
     }
     return sweep_with_contacts(p, q);

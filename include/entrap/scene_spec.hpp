@@ -15,6 +15,7 @@
 #include <variant>
 #include <vector>
 
+#include "entrap/params.hpp"
 #include "entrap/scene.hpp"
 
 ENTRAP_PUBLIC_BEGIN
@@ -28,9 +29,13 @@ struct SpecSource {
   std::string file = "scene spec";
   std::set<std::string> overridden;
   std::map<std::string, std::pair<int, int>> marks;
-  // The error at `path`: "--set" when the path (or a parent) was
-  // overridden; else the file, at the line and column of the path or of its
-  // nearest parent that has one.
+  // The path (or a parent of it) was given with --set.
+  bool overrides(const std::string& path) const;
+  // The error at `path`: "--set" when the path was overridden; else the
+  // file, at the line and column of the path or of its nearest parent that
+  // has one.
+  ScenarioError error(const std::string& path, const std::string& message) const;
+  // Throws error(path, message).
   [[noreturn]] void fail(const std::string& path, const std::string& message) const;
 };
 

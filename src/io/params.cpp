@@ -211,9 +211,7 @@ std::string ParamReader::Impl::path_of(std::string_view key) const {
 void ParamReader::Impl::fail_at(const YAML::Node& at, std::string_view key, const std::string& message) const {
   const std::string path = path_of(key);
   // A value given with --set has no place in the file: name the option instead.
-  for (const auto& o : source_->overridden) {
-    if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0) throw ScenarioError("--set", 0, 0, path, message);
-  }
+  if (source_->overrides(path)) throw ScenarioError("--set", 0, 0, path, message);
   int line = 0, column = 0;
   if (at) {
     const YAML::Mark m = at.Mark();

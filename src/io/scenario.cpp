@@ -264,12 +264,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
 }
 
 ScenarioError LoadedScenario::located(const PlacementError& e) const {
-  try {
-    if (where) where->fail(e.path(), e.message());
-  } catch (const ScenarioError& placed) {
-    return placed;
-  }
-  return ScenarioError(source, 0, 0, e.path(), e.message());
+  return where ? where->error(e.path(), e.message()) : ScenarioError(source, 0, 0, e.path(), e.message());
 }
 
 State LoadedScenario::initial_state_checked(std::uint64_t seed) const {

@@ -22,8 +22,7 @@ std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b) {
 }
 
 bool segment_touches(const Obstacle& o, Vec2 a, Vec2 b) {
-  const Box seg{{std::min(a.x, b.x), std::min(a.y, b.y)}, {std::max(a.x, b.x), std::max(a.y, b.y)}};
-  if (o.box.lo.x > seg.hi.x || seg.lo.x > o.box.hi.x || o.box.lo.y > seg.hi.y || seg.lo.y > o.box.hi.y) return false;
+  if (!o.box.overlaps(segment_box(a, b))) return false;
   return std::visit([&](const auto& s) { return segment_touches(s, a, b); }, o.shape);
 }
 
@@ -93,9 +92,9 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
     if (to.y < 0.0) wall(at.y, rest.y, 0.0, {0.0, 1.0});
     if (to.y > arena.height) wall(at.y, rest.y, arena.height, {0.0, -1.0});
     // ... or an obstacle, whichever comes first (ties: the lower id).
+    const Box seg = segment_box(at, to);
     for_each_obstacle_along(at, to, [&](const Obstacle& o) {
-      const Box seg{{std::min(at.x, to.x), std::min(at.y, to.y)}, {std::max(at.x, to.x), std::max(at.y, to.y)}};
-      if (o.box.lo.x > seg.hi.x || seg.lo.x > o.box.hi.x || o.box.lo.y > seg.hi.y || seg.lo.y > o.box.hi.y) return;
+      if (!o.box.overlaps(seg)) return;
       const std::optional<SegmentHit> h = first_contact(o, at, to);
       if (h && (!met || h->t < hit.t)) {
         hit = *h;
@@ -103,8 +102,11 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
       }
     });
     if (!met) {
-      // A free leg (checked exactly: a hair past a vertex is no gap).
-      if (segment_clear(at, to))
+      // A free leg, checked exactly (a hair past a vertex is no gap) as
+      // the chord from the move's start: a run records where the mover
+      // was at each step, and a slide around a corner must not make that
+      // straight line cut through the obstacle.
+      if (segment_clear(p, to))
         at = to;
       else
         out.contact = true;
@@ -118,8 +120,9 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
     const double back = into > 0.0 ? contact_margin * len / into : len;
     double t_stop = std::max(0.0, hit.t - back / len);
     Vec2 stop = at + rest * t_stop;
-    // Rounding must not carry the mover onto the boundary: else it holds.
-    if (t_stop > 0.0 && !segment_clear(at, stop)) {
+    // Rounding must not carry the mover onto the boundary (nor the chord
+    // from the move's start through it): else it holds where it is.
+    if (t_stop > 0.0 && !segment_clear(p, stop)) {
       t_stop = 0.0;
       stop = at;
     }

@@ -8,18 +8,25 @@
 
 namespace entrap {
 
-void SpecSource::fail(const std::string& path, const std::string& message) const {
-  // A value given with --set has no place in the file: name the option instead.
+bool SpecSource::overrides(const std::string& path) const {
   for (const auto& o : overridden)
-    if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0) throw ScenarioError("--set", 0, 0, path, message);
+    if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0) return true;
+  return false;
+}
+
+ScenarioError SpecSource::error(const std::string& path, const std::string& message) const {
+  // A value given with --set has no place in the file: name the option instead.
+  if (overrides(path)) return ScenarioError("--set", 0, 0, path, message);
   // The path's own place, else its nearest parent's ("a.b[2].c", "a.b[2]", "a.b", "a").
   for (std::string p = path; !p.empty();) {
-    if (const auto it = marks.find(p); it != marks.end()) throw ScenarioError(file, it->second.first, it->second.second, path, message);
+    if (const auto it = marks.find(p); it != marks.end()) return ScenarioError(file, it->second.first, it->second.second, path, message);
     const size_t cut = p.find_last_of(".[");
     p = cut == std::string::npos ? std::string() : p.substr(0, cut);
   }
-  throw ScenarioError(file, 0, 0, path, message);
+  return ScenarioError(file, 0, 0, path, message);
 }
+
+void SpecSource::fail(const std::string& path, const std::string& message) const { throw error(path, message); }
 
 Scene scene_fields(const SceneSpec& spec) {
   Scene s;
