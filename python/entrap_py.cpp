@@ -325,9 +325,7 @@ py::dict state_of(const State& s) {
   return d;
 }
 
-py::object metrics_of(const PySimulation& ps) {
-  return to_python(metrics_json(*ps.indicators, ps.sim->state()));
-}
+py::object metrics_of(const PySimulation& ps) { return to_python(metrics_json(*ps.indicators, ps.sim->state())); }
 
 // The last step's indicators (for the environment's reward).
 py::dict step_indicators(const PySimulation& ps) {
