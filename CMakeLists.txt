@@ -111,6 +111,7 @@ entrap_library(entrap_core core
   src/metrics/indicators.cpp
   src/metrics/statistics.cpp
   src/metrics/runner.cpp
+  src/metrics/tuning.cpp
   src/io/params.cpp
   src/io/scenario.cpp
   src/io/run_folder.cpp
@@ -132,11 +133,12 @@ target_link_libraries(entrap_render PUBLIC entrap_core PRIVATE PkgConfig::CAIRO)
 
 if(ENTRAP_CLI)
   find_package(CLI11 REQUIRED)
+  find_package(Pagmo REQUIRED)  # entrap tune's optimisers (Debian libpagmo-dev)
   add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp
-                        app/cmd_robots.cpp app/progress.cpp)
+                        app/cmd_robots.cpp app/cmd_tune.cpp app/progress.cpp)
   entrap_own_target(entrap)
   target_include_directories(entrap PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11)
+  target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11 Pagmo::pagmo)
 endif()
 
 if(ENTRAP_INSTALL)

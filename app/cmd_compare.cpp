@@ -24,6 +24,7 @@ struct CompareOptions {
   std::string scenario = "paper-two-targets";
   std::string controllers = "agent,grn";
   std::vector<std::string> sets;
+  std::vector<std::string> overlays;
   std::int64_t seeds = 20;
   std::int64_t first_seed = 1;
   std::int64_t steps = -1;
@@ -67,7 +68,7 @@ int compare(const CompareOptions& o) {
     }
     sets.push_back("controller.name=" + name);
     if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));
-    scenes.push_back(load_scenario(o.scenario, sets));
+    scenes.push_back(load_scenario(o.scenario, sets, o.overlays));
   }
   const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0);
   const std::string out = o.out.empty() ? "runs/compare-" + scenes[0].scene->name : o.out;
@@ -208,6 +209,7 @@ std::function<int()> add_compare(CLI::App& app) {
   cmd->add_option("--set", o->sets, "Override a field for all controllers (key.path=value), or for one (grn:key.path=value)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add_overlay_option(cmd, o->overlays);
   cmd->add_option("--threads", o->threads, "Runs in parallel (0: all cores); results do not depend on it")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

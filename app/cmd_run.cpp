@@ -21,6 +21,7 @@ namespace {
 struct RunOptions {
   std::string scenario = "paper-two-targets";
   std::vector<std::string> sets;
+  std::vector<std::string> overlays;
   std::int64_t seed = -1;
   std::int64_t steps = -1;
   std::string out;
@@ -35,7 +36,7 @@ int run(const RunOptions& o) {
   std::vector<std::string> overrides = o.sets;
   if (o.seed >= 0) overrides.push_back("seed=" + std::to_string(o.seed));
   if (o.steps >= 0) overrides.push_back("steps=" + std::to_string(o.steps));
-  const LoadedScenario l = load_scenario(o.scenario, overrides);
+  const LoadedScenario l = load_scenario(o.scenario, overrides, o.overlays);
   const Scene& scene = *l.scene;
   const std::uint64_t seed = scene.seed;
 
@@ -166,6 +167,7 @@ std::function<int()> add_run(CLI::App& app) {
   cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add_overlay_option(cmd, o->overlays);
   cmd->add_option("--out", o->out, "Output folder (default: runs/NAME-seedS)");
   cmd->add_option("--threads", o->threads, "Threads for the step (0: all cores); results do not depend on it")
       ->capture_default_str()

@@ -24,6 +24,13 @@ void catch_interrupts() {
 
 bool interrupted() { return interrupt_flag; }
 
+void add_overlay_option(CLI::App* cmd, std::vector<std::string>& overlays) {
+  cmd->add_option("--overlay", overlays,
+                  "Merge a YAML file of scenario keys over the scenario before --set (repeatable; e.g. tune's best.yaml)")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
 int guarded(const std::function<int()>& body) {
   try {
     return body();
@@ -55,6 +62,7 @@ int main(int argc, char** argv) {
   const auto compare = add_compare(app);
   const auto render = add_render(app);
   const auto robots = add_robots(app);
+  const auto tune = add_tune(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -73,5 +81,6 @@ int main(int argc, char** argv) {
   if (app.got_subcommand("compare")) return guarded(compare);
   if (app.got_subcommand("render")) return guarded(render);
   if (app.got_subcommand("robots")) return guarded(robots);
+  if (app.got_subcommand("tune")) return guarded(tune);
   return bad_input;
 }

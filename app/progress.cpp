@@ -24,8 +24,9 @@ void Progress::update(std::int64_t done) {
   shown_ = true;
   const double frac = total_ > 0 ? static_cast<double>(done) / total_ : 0.0;
   const double left = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
-  std::fprintf(stderr, "\r%s: %s %lld/%lld (%3.0f%%), %.1f s elapsed, about %.1f s left   ", what_.c_str(), unit_.c_str(),
-               static_cast<long long>(done), static_cast<long long>(total_), 100.0 * frac, elapsed, left);
+  std::fprintf(stderr, "\r%s: %s %lld/%lld (%3.0f%%), %.1f s elapsed, about %.1f s left%s%s   ", what_.c_str(), unit_.c_str(),
+               static_cast<long long>(done), static_cast<long long>(total_), 100.0 * frac, elapsed, left, note_.empty() ? "" : "; ",
+               note_.c_str());
   std::fflush(stderr);
 }
 

@@ -15,12 +15,15 @@ class Progress {
   ~Progress();
   // Reports that `done` units are finished (cheap; redraws at most 10 times a second).
   void update(std::int64_t done);
+  // Text shown after the counts (for example the best value so far).
+  void note(std::string text) { note_ = std::move(text); }
   // Clears the line.
   void finish();
 
  private:
   std::string what_;
   std::string unit_;
+  std::string note_;
   std::int64_t total_;
   bool tty_;
   bool shown_ = false;

@@ -7,6 +7,7 @@ packages=(
   g++ cmake ninja-build pkg-config   # compiler and build
   libyaml-cpp-dev                    # scenario files
   libcli11-dev                       # the command line
+  libpagmo-dev                       # entrap tune's optimisers (CMA-ES, NSGA-II, ...)
   nlohmann-json3-dev                 # run.json
   libcairo2-dev                      # snapshots (PNG)
   libgtest-dev                       # tests

@@ -18,6 +18,8 @@ set(ENTRAP_TESTS_LIST
   test_statistics
   test_render
   test_cli
+  test_tune
+  test_tuning
   test_epuck
   test_robots)
 # fake_world: fake E-puck2 robots and tracker for the bridge's loopback tests.
@@ -37,6 +39,7 @@ endforeach()
 # test_render reads the PNGs back through cairo.
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_cli entrap)
+add_dependencies(test_tune entrap)
 add_dependencies(test_robots entrap fake_world)
 
 # The replay page in headless Chromium (node's test runner, playwright-core

@@ -22,5 +22,6 @@
 #include "entrap/simulation.hpp"
 #include "entrap/state.hpp"
 #include "entrap/statistics.hpp"
+#include "entrap/tuning.hpp"
 #include "entrap/vec2.hpp"
 #include "entrap/version.hpp"

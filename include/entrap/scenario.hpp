@@ -45,13 +45,19 @@ const BuiltinScenario* find_builtin(std::string_view name);
 // The `description` of a built-in scenario (first line of it).
 std::string builtin_description(const BuiltinScenario& b);
 
-// Parses scenario text. `file` names it in messages; `overrides` are
-// "key.path=value" strings applied before validation. Throws ScenarioError.
-LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides = {});
+// Parses scenario text. `file` names it in messages; `overlays` are YAML
+// files of scenario keys merged over it in order (maps key by key, anything
+// else replaced whole; `entrap tune` writes one as best.yaml), then
+// `overrides`, "key.path=value" strings, are applied, before validation.
+// Throws ScenarioError.
+LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides = {},
+                              const std::vector<std::string>& overlays = {});
 
-// Loads a built-in scenario by name, or a file by path. Throws ScenarioError
-// (missing file, YAML syntax, validation).
-LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides = {});
+// Loads a built-in scenario by name, or a file by path, with overlays and
+// overrides as parse_scenario. Throws ScenarioError (missing file, YAML
+// syntax, validation).
+LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides = {},
+                             const std::vector<std::string>& overlays = {});
 
 }  // namespace entrap
 

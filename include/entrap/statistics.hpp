@@ -14,6 +14,9 @@ namespace entrap {
 double mean(std::span<const double> v);
 // Median (mean of the two middle values for an even count); v non-empty.
 double median(std::span<const double> v);
+// The q-quantile, 0 <= q <= 1, interpolated linearly between order
+// statistics (Hyndman and Fan's type 7, as numpy's default); v non-empty.
+double quantile(std::span<const double> v, double q);
 
 struct Interval {
   double lo, hi;

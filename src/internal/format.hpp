@@ -12,4 +12,8 @@ inline std::string format_number(double v) {
   return buf;
 }
 
+// A value as a message shows it: printable ASCII kept, other bytes as \xHH,
+// at most 40 characters (a file of random bytes is not echoed raw).
+std::string printable(const std::string& text);
+
 }  // namespace entrap

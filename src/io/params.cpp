@@ -24,25 +24,6 @@ std::string format_error(const std::string& file, int line, int column, const st
   return os.str();
 }
 
-// A value as a message shows it: printable ASCII kept, other bytes as \xHH,
-// at most 40 characters (a file of random bytes is not echoed raw).
-std::string printable(const std::string& text) {
-  std::string out;
-  for (const unsigned char c : text) {
-    if (out.size() >= 40) {
-      out += "...";
-      break;
-    }
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      char hex[8];
-      std::snprintf(hex, sizeof hex, "\\x%02x", c);
-      out += hex;
-    }
-  }
-  return out;
-}
 
 // A quoted scalar ("12", '12') is text, whatever it spells.
 bool quoted(const YAML::Node& n) { return n.IsScalar() && n.Tag() == "!"; }
@@ -77,6 +58,24 @@ std::string join(const std::vector<std::string>& words) {
 }
 
 }  // namespace
+
+std::string printable(const std::string& text) {
+  std::string out;
+  for (const unsigned char c : text) {
+    if (out.size() >= 40) {
+      out += "...";
+      break;
+    }
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    }
+  }
+  return out;
+}
 
 ScenarioError::ScenarioError(std::string file, int line, int column, std::string path, std::string message)
     : std::runtime_error(format_error(file, line, column, path, message)),
@@ -220,7 +219,7 @@ void ParamReader::Impl::fail_at(const YAML::Node& at, std::string_view key, cons
       column = m.column + 1;
     }
   }
-  throw ScenarioError(source_->file, line, column, path, message);
+  throw ScenarioError(source_->file_of(path), line, column, path, message);
 }
 
 void ParamReader::Impl::fail(std::string_view key, const std::string& message) const {

@@ -63,6 +63,27 @@ std::string apply_override(YAML::Node& root, const std::string& spec) {
   return path;
 }
 
+// Merges the overlay map `overlay` into the map `base`: maps key by key,
+// anything else replaced whole; each replaced key path is noted as the
+// overlay's (`file`), for messages.
+void merge_overlay(YAML::Node base, const YAML::Node& overlay, const std::string& path, const std::string& file, SourceInfo& source) {
+  for (auto it = overlay.begin(); it != overlay.end(); ++it) {
+    if (!it->first.IsScalar()) {
+      const YAML::Mark m = it->first.Mark();
+      throw ScenarioError(file, m.line + 1, m.column + 1, path, "a key must be a plain name");
+    }
+    const std::string key = it->first.Scalar();
+    const std::string p = path.empty() ? key : path + "." + key;
+    YAML::Node b = base[key];
+    if (it->second.IsMap() && b.IsDefined() && b.IsMap()) {
+      merge_overlay(b, it->second, p, file, source);
+    } else {
+      base[key] = it->second;
+      source.overlaid[p] = file;
+    }
+  }
+}
+
 // A region {min, max} (checked by compile_scene), or `def` when absent.
 Box read_region(ParamReader& parent, const char* key, Box def) {
   if (!parent.has(key)) {
@@ -202,10 +223,21 @@ void read_controller(ParamReader r, SceneSpec& s) {
 
 }  // namespace
 
-LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides) {
+LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides,
+                              const std::vector<std::string>& overlays) {
   YAML::Node root = parse_yaml(text, file);
   auto source = std::make_shared<SourceInfo>();
   source->file = file;
+  // Overlay files first, in order, then the --set overrides.
+  for (const auto& path : overlays) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw ScenarioError(path, 0, 0, "", "cannot read the overlay file");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    const YAML::Node overlay = parse_yaml(ss.str(), path);
+    if (!overlay.IsMap()) throw ScenarioError(path, 1, 1, "", "an overlay must be a map of scenario keys (as in a scenario file)");
+    merge_overlay(root, overlay, "", path, *source);
+  }
   for (const auto& o : overrides) source->overridden.insert(apply_override(root, o));
 
   // The file fills a spec (types and ranges checked here, at their line and
@@ -275,11 +307,10 @@ State LoadedScenario::initial_state_checked(std::uint64_t seed) const {
   }
 }
 
-LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides) {
-  if (const BuiltinScenario* b = find_builtin(name_or_path)) {
-    LoadedScenario l = parse_scenario(std::string(b->text), "builtin:" + b->name, overrides);
-    return l;
-  }
+LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<std::string>& overrides,
+                             const std::vector<std::string>& overlays) {
+  if (const BuiltinScenario* b = find_builtin(name_or_path))
+    return parse_scenario(std::string(b->text), "builtin:" + b->name, overrides, overlays);
   std::ifstream in(name_or_path, std::ios::binary);
   if (!in) {
     std::vector<std::string> names;
@@ -291,7 +322,7 @@ LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<
   }
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), name_or_path, overrides);
+  return parse_scenario(ss.str(), name_or_path, overrides, overlays);
 }
 
 const BuiltinScenario* find_builtin(std::string_view name) {

@@ -19,6 +19,15 @@ double median(std::span<const double> v) {
   return n % 2 ? s[n / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
 }
 
+double quantile(std::span<const double> v, double q) {
+  std::vector<double> s(v.begin(), v.end());
+  std::sort(s.begin(), s.end());
+  const double h = q * static_cast<double>(s.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(h));
+  if (lo + 1 >= s.size()) return s.back();
+  return s[lo] + (h - static_cast<double>(lo)) * (s[lo + 1] - s[lo]);
+}
+
 Interval bootstrap_mean_ci(std::span<const double> v, int resamples, std::uint64_t seed) {
   if (v.empty()) return {0.0, 0.0};
   Rng rng(seed);

@@ -9,9 +9,26 @@
 namespace entrap {
 
 bool SpecSource::overrides(const std::string& path) const {
-  for (const auto& o : overridden)
+  for (const auto& o : overridden) {
     if (path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0) return true;
+    // A map made only to hold an overridden key ("nope" of --set nope.x=1).
+    if (!path.empty() && o.rfind(path + ".", 0) == 0 && !marks.count(path) && file_of(path) == file && !has_mark_below(path)) return true;
+  }
   return false;
+}
+
+bool SpecSource::has_mark_below(const std::string& path) const {
+  const auto it = marks.lower_bound(path + ".");
+  return it != marks.end() && it->first.rfind(path + ".", 0) == 0;
+}
+
+std::string SpecSource::file_of(const std::string& path) const {
+  for (std::string p = path; !p.empty();) {
+    if (const auto it = overlaid.find(p); it != overlaid.end()) return it->second;
+    const size_t cut = p.find_last_of(".[");
+    p = cut == std::string::npos ? std::string() : p.substr(0, cut);
+  }
+  return file;
 }
 
 ScenarioError SpecSource::error(const std::string& path, const std::string& message) const {
@@ -19,11 +36,12 @@ ScenarioError SpecSource::error(const std::string& path, const std::string& mess
   if (overrides(path)) return ScenarioError("--set", 0, 0, path, message);
   // The path's own place, else its nearest parent's ("a.b[2].c", "a.b[2]", "a.b", "a").
   for (std::string p = path; !p.empty();) {
-    if (const auto it = marks.find(p); it != marks.end()) return ScenarioError(file, it->second.first, it->second.second, path, message);
+    if (const auto it = marks.find(p); it != marks.end())
+      return ScenarioError(file_of(p), it->second.first, it->second.second, path, message);
     const size_t cut = p.find_last_of(".[");
     p = cut == std::string::npos ? std::string() : p.substr(0, cut);
   }
-  return ScenarioError(file, 0, 0, path, message);
+  return ScenarioError(file_of(path), 0, 0, path, message);
 }
 
 void SpecSource::fail(const std::string& path, const std::string& message) const { throw error(path, message); }
