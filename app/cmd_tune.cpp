@@ -16,6 +16,7 @@
 #include <pagmo/utils/multi_objective.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -47,6 +48,8 @@ struct TuneOptions {
   std::int64_t population = 0;
   std::int64_t seed = 1;
   std::int64_t holdout = 100, holdout_first_seed = 1001;
+  std::string constraint_method = "weighted";
+  double penalty_weight = 1000;
   int threads = 0;
   std::string out, resume;
   bool quiet = false;
@@ -69,7 +72,8 @@ Json options_json(const TuneOptions& o) {
           {"first_seed", o.first_seed}, {"steps", o.steps},
           {"budget", o.budget},         {"algorithm", o.algorithm},
           {"population", o.population}, {"seed", o.seed},
-          {"holdout", o.holdout},       {"holdout_first_seed", o.holdout_first_seed}};
+          {"holdout", o.holdout},       {"holdout_first_seed", o.holdout_first_seed},
+          {"constraint_method", o.constraint_method}, {"penalty_weight", o.penalty_weight}};
 }
 
 TuneOptions options_from_json(const Json& j) {
@@ -94,6 +98,8 @@ TuneOptions options_from_json(const Json& j) {
                             {"holdout_first_seed", &o.holdout_first_seed}})
     *field = j.at(key).get<std::int64_t>();
   o.algorithm = j.at("algorithm").get<std::string>();
+  o.constraint_method = j.at("constraint_method").get<std::string>();
+  o.penalty_weight = j.at("penalty_weight").get<double>();
   return o;
 }
 
@@ -455,7 +461,7 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   if (resume) {
     for (const char* opt :
          {"scenario", "--controller", "--param", "--minimize", "--maximize", "--constraint", "--never", "--set", "--overlay", "--seeds",
-          "--first-seed", "--steps", "--algorithm", "--population", "--seed", "--holdout", "--holdout-first-seed", "--out"})
+          "--first-seed", "--steps", "--algorithm", "--population", "--seed", "--holdout", "--holdout-first-seed", "--out", "--constraint-method", "--penalty-weight"})
       if (given(opt))
         throw ScenarioError(
             std::string("--resume ") + o.resume, 0, 0, "",
@@ -486,6 +492,10 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
                         "the held-out seeds " + std::to_string(o.holdout_first_seed) + " to " +
                             std::to_string(o.holdout_first_seed + o.holdout - 1) + " overlap the tuning seeds " +
                             std::to_string(o.first_seed) + " to " + std::to_string(o.first_seed + o.seeds - 1));
+  if (o.constraint_method != "weighted" && o.constraint_method != "kuri" && o.constraint_method != "death")
+    throw ScenarioError("--constraint-method " + o.constraint_method, 0, 0, "", "unknown method (allowed: weighted, kuri, death)");
+  if (!(o.penalty_weight > 0) || !std::isfinite(o.penalty_weight))
+    throw ScenarioError("--penalty-weight", 0, 0, "", "must be a finite number above zero");
   const TuneProblem problem(spec);
   const LoadedScenario base = problem.scenario({});
   const std::string name = base.scene->name;
@@ -513,12 +523,18 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
 
   // The optimiser: pagmo's algorithm on the unit box, one generation at a
   // time until the budget is spent (or it converges). Algorithms without
-  // constraint handling see the constraints through pagmo's unconstrain
-  // meta-problem, Kuri's death penalty (docs/tuning.md).
+  // constraint handling (all but gaco) see the constraints through pagmo's
+  // unconstrain meta-problem (docs/tuning.md); the best and the front are
+  // chosen among the evaluations that meet them, whatever the method.
   TuneUdp udp{evaluator, spec.parameters.size(), spec.objectives.size(), spec.constraints.size()};
   const bool native_constraints = algorithm == "gaco";
-  pagmo::problem prob =
-      spec.constraints.empty() || native_constraints ? pagmo::problem{udp} : pagmo::problem{pagmo::unconstrain{udp, "kuri"}};
+  pagmo::problem prob{udp};
+  if (!spec.constraints.empty() && !native_constraints) {
+    const std::string method = o.constraint_method == "death" ? "death penalty" : o.constraint_method;
+    const pagmo::vector_double weights =
+        method == "weighted" ? pagmo::vector_double(spec.constraints.size(), o.penalty_weight) : pagmo::vector_double{};
+    prob = pagmo::problem{pagmo::unconstrain{udp, method, weights}};
+  }
   bool converged = false;
   try {
     pagmo::population pop{prob, static_cast<pagmo::population::size_type>(population), static_cast<unsigned>(o.seed)};
@@ -727,6 +743,10 @@ std::function<int()> add_tune(CLI::App& app) {
   cmd->add_option("--holdout-first-seed", o->holdout_first_seed, "First held-out seed")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--constraint-method", o->constraint_method,
+                  "How an optimiser without constraint handling sees them: weighted (each objective plus weight x violation), kuri, death")
+      ->capture_default_str();
+  cmd->add_option("--penalty-weight", o->penalty_weight, "The weight of --constraint-method weighted")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Runs in parallel (0: all cores); results do not depend on it")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

@@ -98,6 +98,27 @@ TEST(Tune, SameSeedSameBytesAtOneAndTwoThreads) {
   EXPECT_NE(read(dir / "one" / "best.yaml").find("  count: "), std::string::npos);
 }
 
+TEST(Tune, ReportDrawsConvergenceAndFronts) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) GTEST_SKIP() << "python3-matplotlib not installed";
+  const fs::path dir = scratch("report");
+  const std::string args =
+      "tune paper-two-targets --param controller.agent.v_f=0.2:2 --minimize 'mean(first_step_one_target_entrapped)' "
+      "--maximize 'mean(mean_sector_occupancy)' --seeds 2 --steps 100 --budget 32 --population 8 --holdout 2 -q --out ";
+  ASSERT_EQ(run_cli(args + (dir / "a").string()).status, 0);
+  ASSERT_EQ(run_cli(args + (dir / "b").string() + " --seed 7").status, 0);
+  const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "a").string() + " " +
+                          (dir / "b").string() + " --out " + (dir / "rep").string() + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (const char* f : {"tune_convergence.png", "tune_front.png"}) {
+    const std::string png = read(dir / "rep" / f);
+    ASSERT_GT(png.size(), 1000u) << f;
+    EXPECT_EQ(png.substr(1, 3), "PNG") << f;
+  }
+  const std::string md = read(dir / "rep" / "report.md");
+  EXPECT_NE(md.find("| controller.agent.v_f | "), std::string::npos) << md;
+  EXPECT_NE(md.find("held-out seeds 1001 to 1002"), std::string::npos) << md;
+}
+
 TEST(Tune, ResumeAfterAKillGivesTheUninterruptedResult) {
   const fs::path dir = scratch("resume");
   const std::string args = small_tune(6, 160);

@@ -8,6 +8,14 @@ COMPARE_DIR is an `entrap compare` folder (runs.csv, aggregate.csv,
 tests.csv); each RUN_DIR an `entrap run` folder (run.json, metrics.csv,
 trace.csv) of one controller, for the time series (Figs. 4, 5, 8 to 10).
 Writes PNG figures and report.md into DIR (default COMPARE_DIR/report).
+
+    /usr/bin/python3 tools/report.py TUNE_DIR [TUNE_DIR ...] [--out DIR]
+
+For `entrap tune` folders (tune.json, evaluations.csv, result.json): the
+convergence of each tuning (best feasible value of the first objective
+against evaluations), with two or more objectives the Pareto fronts side by
+side, and a report of the best parameters on the tuning and the held-out
+seeds (default DIR: the first TUNE_DIR/report).
 Reads only files; runs no simulation.
 """
 import csv
@@ -75,6 +83,97 @@ def velocity_correlation(trace_path):
     return [series[i] for i in sorted(series)]
 
 
+def tune_report(dirs, out):
+    """Figures and report.md of one or more `entrap tune` folders."""
+    out = out or os.path.join(dirs[0], "report")
+    os.makedirs(out, exist_ok=True)
+    tunes = []
+    for d in dirs:
+        with open(os.path.join(d, "tune.json")) as f:
+            tune = json.load(f)
+        with open(os.path.join(d, "result.json")) as f:
+            result = json.load(f)
+        rows = read_csv(os.path.join(d, "evaluations.csv"))
+        o = tune["options"]
+        objectives = [(m, False) for m in o["minimize"]] + [(m, True) for m in o["maximize"]]
+        label = f"{tune['resolved_defaults']['controller']['name']} ({os.path.basename(os.path.normpath(d))})"
+        tunes.append({"dir": d, "tune": tune, "result": result, "rows": rows, "objectives": objectives, "label": label})
+    figures = []
+
+    def save(fig, name, caption):
+        fig.tight_layout()
+        fig.savefig(os.path.join(out, name), dpi=110)
+        plt.close(fig)
+        figures.append((name, caption))
+
+    # Convergence: every evaluation of the first objective, and the best feasible so far.
+    fig, axes = plt.subplots(1, len(tunes), figsize=(6 * len(tunes), 4), squeeze=False)
+    for ax, t in zip(axes[0], tunes):
+        name, maximize = t["objectives"][0]
+        xs = [int(r["evaluation"]) for r in t["rows"]]
+        ys = [float(r[name]) for r in t["rows"]]
+        ok = [r["feasible"] == "1" for r in t["rows"]]
+        ax.scatter([x for x, k in zip(xs, ok) if k], [y for y, k in zip(ys, ok) if k], s=4, c="0.6", label="feasible")
+        ax.scatter([x for x, k in zip(xs, ok) if not k], [y for y, k in zip(ys, ok) if not k], s=6, c="tab:red", marker="x",
+                   label="constraints not met")
+        best, line = None, []
+        for y, k in zip(ys, ok):
+            if k and (best is None or (y > best if maximize else y < best)):
+                best = y
+            line.append(best if best is not None else math.nan)
+        ax.plot(xs, line, c="tab:blue", label="best feasible so far")
+        ax.set_xlabel("evaluation")
+        ax.set_ylabel(name)
+        ax.set_title(t["label"])
+        ax.legend(fontsize=7)
+    save(fig, "tune_convergence.png", "Convergence: every evaluation's first objective on the tuning seeds and the best feasible so far.")
+
+    # Fronts: the feasible evaluations and the non-dominated ones, for the first two objectives.
+    multi = [t for t in tunes if len(t["objectives"]) > 1 and os.path.exists(os.path.join(t["dir"], "pareto.csv"))]
+    if multi:
+        fig, ax = plt.subplots(figsize=(6.5, 4.5))
+        for k, t in enumerate(multi):
+            (a, _), (b, _) = t["objectives"][0], t["objectives"][1]
+            colour = f"C{k}"
+            feas = [r for r in t["rows"] if r["feasible"] == "1"]
+            ax.scatter([float(r[a]) for r in feas], [float(r[b]) for r in feas], s=3, c=colour, alpha=0.15)
+            front = sorted(read_csv(os.path.join(t["dir"], "pareto.csv")), key=lambda r: float(r[a]))
+            ax.plot([float(r[a]) for r in front], [float(r[b]) for r in front], "o-", c=colour, ms=4, label=t["label"] + " front")
+            ax.set_xlabel(a)
+            ax.set_ylabel(b)
+        ax.legend(fontsize=8)
+        ax.set_title("Pareto fronts on the tuning seeds")
+        save(fig, "tune_front.png", "Pareto fronts (feasible evaluations faint, the non-dominated ones joined), on the tuning seeds.")
+
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write("# Tuning report\n\n")
+        for t in tunes:
+            o, r = t["tune"]["options"], t["result"]
+            f.write(f"## {t['label']}\n\n{r['algorithm']}, population {r['population']}, {r['evaluations']} evaluations of "
+                    f"{o['seeds']} seeds ({r['tuning_seeds'][0]} to {r['tuning_seeds'][1]}).\n\n")
+            if r.get("best") is None:
+                f.write("No evaluation met the constraints.\n\n")
+                continue
+            f.write("| parameter | best |\n|---|---|\n")
+            for k, v in r["best"]["parameters"].items():
+                f.write(f"| {k} | {v:.6g} |\n")
+            f.write("\n| | " + " | ".join(list(r["best"]["objectives"]) + list(r["best"].get("constraints", {}))) + " |\n")
+            f.write("|---|" + "---|" * (len(r["best"]["objectives"]) + len(r["best"].get("constraints", {}))) + "\n")
+            rows = [("best, tuning seeds", r["best"])]
+            if "holdout" in r:
+                h = r["holdout_seeds"]
+                rows += [(f"best, held-out seeds {h[0]} to {h[1]}", r["holdout"]["best"]),
+                         (f"scenario's own values, held-out seeds", r["holdout"]["defaults"])]
+            for name, vals in rows:
+                cells = [f"{v:.4g}" for v in vals["objectives"].values()] + [f"{v:.4g}" for v in vals.get("constraints", {}).values()]
+                f.write(f"| {name} | " + " | ".join(cells) + " |\n")
+            f.write("\n")
+        for name, caption in figures:
+            f.write(f"![{caption}]({name})\n\n{caption}\n\n")
+    print(f"wrote {out}/ (report.md and {len(figures)} figures)")
+    return 0
+
+
 def main(argv):
     args = [a for a in argv[1:]]
     out = None
@@ -85,6 +184,8 @@ def main(argv):
     if not args:
         print(__doc__, file=sys.stderr)
         return 2
+    if os.path.exists(os.path.join(args[0], "tune.json")):
+        return tune_report(args, out)
     compare_dir, run_dirs = args[0], args[1:]
     out = out or os.path.join(compare_dir, "report")
     os.makedirs(out, exist_ok=True)
