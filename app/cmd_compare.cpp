@@ -5,6 +5,7 @@
 #include <memory>
 #include <sstream>
 
+#include "cluster.hpp"
 #include "commands.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/render/replay.hpp"
@@ -15,6 +16,7 @@
 #include "entrap/statistics.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
+#include "util.hpp"
 
 namespace entrap::app {
 
@@ -34,28 +36,13 @@ struct CompareOptions {
   bool no_replay = false;
 };
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string part; std::getline(ss, part, sep);)
-    if (!part.empty()) out.push_back(part);
-  return out;
-}
-
 int compare(const CompareOptions& o) {
   const std::vector<std::string> names = split(o.controllers, ',');
   if (names.empty()) throw ScenarioError("--controllers", 0, 0, "", "name at least one controller (see `entrap list`)");
   // Every controller's scenario is loaded and checked before anything runs.
   std::vector<LoadedScenario> scenes;
   for (const auto& name : names) {
-    if (!find_controller(name)) {
-      std::vector<std::string> all;
-      for (const auto& e : controller_registry()) all.push_back(e.name);
-      const std::string near = closest_word(name, all);
-      throw ScenarioError(
-          "--controllers", 0, 0, "",
-          "unknown controller '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (see `entrap list`)");
-    }
+    check_controller(name, "--controllers");
     std::vector<std::string> sets;
     for (const auto& s : o.sets) {
       // "grn:agents.a_max=8" applies to one controller only.
@@ -88,7 +75,7 @@ int compare(const CompareOptions& o) {
   mo.threads = o.threads;
   mo.progress = [&](std::int64_t finished, std::int64_t) { progress.update(finished); };
   mo.stop = [] { return interrupted(); };
-  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, mo);
+  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
   progress.finish();
   if (!runs) {
     std::cerr << "entrap: interrupted; nothing was written\n";

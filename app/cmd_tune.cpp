@@ -25,11 +25,13 @@
 #include <memory>
 #include <sstream>
 
+#include "cluster.hpp"
 #include "commands.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/tuning.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
+#include "util.hpp"
 
 namespace entrap::app {
 
@@ -64,16 +66,26 @@ const std::vector<std::string> multi_objective = {"nsga2", "moead"};
 bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
 
 Json options_json(const TuneOptions& o) {
-  return {{"scenario", o.scenario},     {"controller", o.controller},
-          {"params", o.params},         {"minimize", o.minimize},
-          {"maximize", o.maximize},     {"constraints", o.constraints},
-          {"never", o.never},           {"sets", o.sets},
-          {"overlays", o.overlays},     {"seeds", o.seeds},
-          {"first_seed", o.first_seed}, {"steps", o.steps},
-          {"budget", o.budget},         {"algorithm", o.algorithm},
-          {"population", o.population}, {"seed", o.seed},
-          {"holdout", o.holdout},       {"holdout_first_seed", o.holdout_first_seed},
-          {"constraint_method", o.constraint_method}, {"penalty_weight", o.penalty_weight}};
+  return {{"scenario", o.scenario},
+          {"controller", o.controller},
+          {"params", o.params},
+          {"minimize", o.minimize},
+          {"maximize", o.maximize},
+          {"constraints", o.constraints},
+          {"never", o.never},
+          {"sets", o.sets},
+          {"overlays", o.overlays},
+          {"seeds", o.seeds},
+          {"first_seed", o.first_seed},
+          {"steps", o.steps},
+          {"budget", o.budget},
+          {"algorithm", o.algorithm},
+          {"population", o.population},
+          {"seed", o.seed},
+          {"holdout", o.holdout},
+          {"holdout_first_seed", o.holdout_first_seed},
+          {"constraint_method", o.constraint_method},
+          {"penalty_weight", o.penalty_weight}};
 }
 
 TuneOptions options_from_json(const Json& j) {
@@ -111,14 +123,7 @@ TuneSpec make_spec(const TuneOptions& o) {
   s.sets = o.sets;
   if (o.steps > 0) s.sets.push_back("steps=" + std::to_string(o.steps));
   s.controller = o.controller;
-  if (!o.controller.empty() && !find_controller(o.controller)) {
-    std::vector<std::string> all;
-    for (const auto& e : controller_registry()) all.push_back(e.name);
-    const std::string near = closest_word(o.controller, all);
-    throw ScenarioError(
-        "--controller", 0, 0, "",
-        "unknown controller '" + o.controller + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (see `entrap list`)");
-  }
+  if (!o.controller.empty()) check_controller(o.controller, "--controller");
   for (const auto& p : o.params) s.parameters.push_back(parse_tune_parameter(p));
   const auto known = tunable_indicators();
   for (const auto& m : o.minimize) s.objectives.push_back({parse_run_statistic(m, known, "--minimize"), false});
@@ -177,29 +182,6 @@ pagmo::algorithm make_algorithm(const std::string& a, std::int64_t population, u
                                        0.9, 2u, true, seed)};
 }
 
-std::string csv_number(double v) {
-  std::string s;
-  append_number(s, v);
-  return s;
-}
-
-// Reads a CSV of simple cells (no quoting: entrap writes none) into rows.
-std::vector<std::vector<std::string>> read_rows(const fs::path& path, std::string& header) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  if (!std::getline(in, header)) return rows;
-  while (std::getline(in, line)) {
-    if (in.eof()) break;  // a last line without its newline was cut by a kill: dropped
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    rows.push_back(std::move(cells));
-  }
-  return rows;
-}
-
 // The evaluations of one tuning: computed, or replayed from the folder of
 // an earlier, interrupted one; written as they come, each with its runs.
 class Evaluator {
@@ -211,12 +193,12 @@ class Evaluator {
   void open(bool resume) {
     const auto& spec = problem_.spec();
     std::string eval_header = "evaluation,feasible";
-    for (const auto& p : spec.parameters) eval_header += "," + p.key;
-    for (const auto& ob : spec.objectives) eval_header += "," + ob.of.text;
-    for (size_t i = 0; i < spec.constraints.size(); ++i) eval_header += "," + o_.constraints[i];
-    for (const auto& p : spec.parameters) eval_header += ",u:" + p.key;
+    for (const auto& p : spec.parameters) eval_header.append(",").append(p.key);
+    for (const auto& ob : spec.objectives) eval_header.append(",").append(ob.of.text);
+    for (size_t i = 0; i < spec.constraints.size(); ++i) eval_header.append(",").append(o_.constraints[i]);
+    for (const auto& p : spec.parameters) eval_header.append(",u:").append(p.key);
     std::string runs_header = "evaluation,seed";
-    for (const auto& c : columns_) runs_header += "," + c.key;
+    for (const auto& c : columns_) runs_header.append(",").append(c.key);
     std::vector<std::string> kept_runs;
     if (resume) {
       std::string h;
@@ -230,7 +212,7 @@ class Evaluator {
         for (size_t i = 0; i < nc; ++i) c.constraints.push_back(std::strtod(r[2 + np + no + i].c_str(), nullptr));
         for (size_t i = 0; i < np; ++i) c.x.push_back(std::strtod(r[2 + np + no + nc + i].c_str(), nullptr));
         std::string line = r[0];
-        for (size_t i = 1; i < r.size(); ++i) line += "," + r[i];
+        for (size_t i = 1; i < r.size(); ++i) line.append(",").append(r[i]);
         c.line = line;
         cached_.push_back(std::move(c));
       }
@@ -238,7 +220,7 @@ class Evaluator {
       for (const auto& r : read_rows(dir_ / "runs.csv", rh)) {
         if (r.empty() || r[0].empty() || std::strtoll(r[0].c_str(), nullptr, 10) >= static_cast<long long>(cached_.size())) continue;
         std::string line = r[0];
-        for (size_t i = 1; i < r.size(); ++i) line += "," + r[i];
+        for (size_t i = 1; i < r.size(); ++i) line.append(",").append(r[i]);
         kept_runs.push_back(line);
       }
     }
@@ -282,7 +264,7 @@ class Evaluator {
       ManyRunsOptions mo;
       mo.threads = o_.threads;
       mo.stop = [] { return interrupted(); };
-      const std::optional<TuneEvaluation> e = problem_.evaluate(values, spec.first_seed, spec.seeds, mo);
+      const std::optional<TuneEvaluation> e = problem_.evaluate(values, spec.first_seed, spec.seeds, across_ranks(mo));
       if (!e) throw Interrupted{};
       r.objectives = e->objectives;
       r.constraints = e->constraints;
@@ -432,7 +414,8 @@ std::string overlay_text(const std::vector<std::pair<std::string, std::string>>&
     for (const auto& [k, c] : n.children) {
       out += std::string(2 * depth, ' ') + k + ":";
       if (c.children.empty()) {
-        out += " " + c.value + "\n";
+        out += " ";
+        out += c.value + "\n";
       } else {
         out += "\n";
         emit(c, depth + 1);
@@ -443,25 +426,31 @@ std::string overlay_text(const std::vector<std::pair<std::string, std::string>>&
   return out;
 }
 
-// Writes `text` to `path` whole or not at all.
-void write_file(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    if (!f) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
-}
-
 int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   // --resume: the tuning is the folder's; only the budget and threads may change.
   const bool resume = !o.resume.empty();
   fs::path dir;
   if (resume) {
-    for (const char* opt :
-         {"scenario", "--controller", "--param", "--minimize", "--maximize", "--constraint", "--never", "--set", "--overlay", "--seeds",
-          "--first-seed", "--steps", "--algorithm", "--population", "--seed", "--holdout", "--holdout-first-seed", "--out", "--constraint-method", "--penalty-weight"})
+    for (const char* opt : {"scenario",
+                            "--controller",
+                            "--param",
+                            "--minimize",
+                            "--maximize",
+                            "--constraint",
+                            "--never",
+                            "--set",
+                            "--overlay",
+                            "--seeds",
+                            "--first-seed",
+                            "--steps",
+                            "--algorithm",
+                            "--population",
+                            "--seed",
+                            "--holdout",
+                            "--holdout-first-seed",
+                            "--out",
+                            "--constraint-method",
+                            "--penalty-weight"})
       if (given(opt))
         throw ScenarioError(
             std::string("--resume ") + o.resume, 0, 0, "",
@@ -607,13 +596,19 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
       std::sort(front.begin(), front.end());
     }
     std::string csv = "evaluation";
-    for (const auto& p : spec.parameters) csv += "," + p.key;
-    for (const auto& ob : spec.objectives) csv += "," + ob.of.text;
+    for (const auto& p : spec.parameters) csv.append(",").append(p.key);
+    for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
     csv += "\n";
     for (const std::int64_t i : front) {
       csv += std::to_string(i);
-      for (const double v : evaluator->values_of(records[i].x)) csv += "," + csv_number(v);
-      for (const double v : records[i].objectives) csv += "," + csv_number(v);
+      for (const double v : evaluator->values_of(records[i].x)) {
+        csv += ",";
+        csv += csv_number(v);
+      }
+      for (const double v : records[i].objectives) {
+        csv += ",";
+        csv += csv_number(v);
+      }
       csv += "\n";
     }
     write_file(dir / "pareto.csv", csv);
@@ -623,12 +618,12 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   // Held out: the scenario's own values and the best, on seeds not tuned on.
   if (o.holdout > 0) {
     std::string csv = "which,first_seed,seeds,feasible";
-    for (const auto& ob : spec.objectives) csv += "," + ob.of.text;
-    for (const auto& c : o.constraints) csv += "," + c;
+    for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
+    for (const auto& c : o.constraints) csv.append(",").append(c);
     csv += "\n";
     std::string runs_csv = "which,seed";
     const auto columns = compared_indicators(false);
-    for (const auto& c : columns) runs_csv += "," + c.key;
+    for (const auto& c : columns) runs_csv.append(",").append(c.key);
     runs_csv += "\n";
     Progress hp("held-out seeds", 2 * o.holdout, "run");
     std::int64_t done = 0;
@@ -641,7 +636,7 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
       mo.progress = [&, base_done = done](std::int64_t f, std::int64_t) {
         if (!o.quiet) hp.update(base_done + f);
       };
-      const auto e = problem.evaluate(values, o.holdout_first_seed, o.holdout, mo);
+      const auto e = problem.evaluate(values, o.holdout_first_seed, o.holdout, across_ranks(mo));
       if (!e) {
         hp.finish();
         std::cerr << "entrap: interrupted during the held-out runs; the tuning's evaluations are in " << dir.string() << "\n";
@@ -651,11 +646,13 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
       csv += label + "," + std::to_string(o.holdout_first_seed) + "," + std::to_string(o.holdout) + "," + (e->feasible ? "1" : "0");
       Json h;
       for (size_t i = 0; i < e->objectives.size(); ++i) {
-        csv += "," + csv_number(e->objectives[i]);
+        csv += ",";
+        csv += csv_number(e->objectives[i]);
         h["objectives"][spec.objectives[i].of.text] = e->objectives[i];
       }
       for (size_t i = 0; i < e->constraints.size(); ++i) {
-        csv += "," + csv_number(e->constraints[i]);
+        csv += ",";
+        csv += csv_number(e->constraints[i]);
         h["constraints"][o.constraints[i]] = e->constraints[i];
       }
       h["feasible"] = e->feasible;
@@ -665,7 +662,8 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
         runs_csv += label + "," + std::to_string(o.holdout_first_seed + static_cast<std::int64_t>(k));
         for (const auto& c : columns) {
           const Json& v = e->runs[k].contains(c.key) ? e->runs[k][c.key] : Json();
-          runs_csv += "," + (v.is_number() ? csv_number(v.get<double>()) : std::string());
+          runs_csv += ",";
+          runs_csv += (v.is_number() ? csv_number(v.get<double>()) : std::string());
         }
         runs_csv += "\n";
       }

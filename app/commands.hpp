@@ -22,6 +22,7 @@ std::function<int()> add_compare(CLI::App& app);
 std::function<int()> add_render(CLI::App& app);
 std::function<int()> add_robots(CLI::App& app);
 std::function<int()> add_tune(CLI::App& app);
+std::function<int()> add_sweep(CLI::App& app);
 
 // Adds --overlay FILE (repeatable) to `cmd`: YAML files of scenario keys
 // merged over the scenario, in order, before --set.

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "cluster.hpp"
 #include "commands.hpp"
 #include "entrap/params.hpp"
 #include "entrap/state.hpp"
@@ -48,7 +49,9 @@ int guarded(const std::function<int()>& body) {
 
 }  // namespace entrap::app
 
-int main(int argc, char** argv) {
+namespace {
+
+int command(int argc, char** argv) {
   using namespace entrap::app;
   CLI::App app{
       "entrap: swarms that split into groups and entrap moving targets (AGENT method)\n"
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
   const auto render = add_render(app);
   const auto robots = add_robots(app);
   const auto tune = add_tune(app);
+  const auto sweep = add_sweep(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -82,5 +86,19 @@ int main(int argc, char** argv) {
   if (app.got_subcommand("render")) return guarded(render);
   if (app.got_subcommand("robots")) return guarded(robots);
   if (app.got_subcommand("tune")) return guarded(tune);
+  if (app.got_subcommand("sweep")) return guarded(sweep);
   return bad_input;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace entrap::app;
+  // Under mpirun every rank but 0 only serves runs (cluster.hpp).
+  std::optional<int> exit_now;
+  Cluster::start(argc, argv, &exit_now);
+  if (exit_now) return *exit_now;
+  const int status = command(argc, argv);
+  Cluster::finish();
+  return status;
 }

@@ -8,6 +8,7 @@ packages=(
   libyaml-cpp-dev                    # scenario files
   libcli11-dev                       # the command line
   libpagmo-dev                       # entrap tune's optimisers (CMA-ES, NSGA-II, ...)
+  libopenmpi-dev openmpi-bin         # compare, sweep and tune over MPI ranks (mpirun)
   nlohmann-json3-dev                 # run.json
   libcairo2-dev                      # snapshots (PNG)
   libgtest-dev                       # tests

@@ -20,6 +20,7 @@ set(ENTRAP_TESTS_LIST
   test_cli
   test_tune
   test_tuning
+  test_sweep
   test_epuck
   test_robots)
 # fake_world: fake E-puck2 robots and tracker for the bridge's loopback tests.
@@ -40,6 +41,7 @@ endforeach()
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_cli entrap)
 add_dependencies(test_tune entrap)
+add_dependencies(test_sweep entrap)
 add_dependencies(test_robots entrap fake_world)
 
 # The replay page in headless Chromium (node's test runner, playwright-core

@@ -30,12 +30,29 @@ struct IndicatorColumn {
 // period, the moments in seconds too.
 std::vector<IndicatorColumn> compared_indicators(bool seconds);
 
+// The summary of one run of `scenario` from `seed`: metrics_json of its
+// indicators and final state. Throws what the run throws.
+Json run_one(const LoadedScenario& scenario, std::uint64_t seed);
+
 struct ManyRunsOptions {
   int threads = 0;  // runs in parallel (0: every core); results never depend on it
   // Called after each finished run with (finished, total), from one thread at a time.
   std::function<void(std::int64_t, std::int64_t)> progress;
   // Polled before each run starts; when it returns true no further run starts.
   std::function<bool()> stop;
+  // A result already known for job j (c * seeds + k), for example read back
+  // when resuming: the run is not done again. Nothing: run it. Called from
+  // several threads at once: it must only read.
+  std::function<std::optional<Json>(std::int64_t job)> cached;
+  // Called with each newly computed result as it finishes (job, summary),
+  // from one thread at a time: to write it down as it goes.
+  std::function<void(std::int64_t job, const Json& summary)> finished;
+  // When set, run_many hands the whole work to it (for example to spread
+  // the runs over MPI ranks) instead of running it on this process's
+  // threads; it must return what run_many would.
+  std::function<std::optional<std::vector<Json>>(const std::vector<LoadedScenario>&, std::int64_t first_seed, std::int64_t seeds,
+                                                 const ManyRunsOptions&)>
+      execute;
 };
 
 // The summaries of scenarios[c] run on seeds first_seed .. first_seed +

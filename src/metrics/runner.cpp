@@ -35,8 +35,24 @@ std::vector<IndicatorColumn> compared_indicators(bool seconds) {
   return c;
 }
 
+Json run_one(const LoadedScenario& l, std::uint64_t seed) {
+  Simulation sim(l.scene, seed, {1, NeighbourSearch::grid});
+  Indicators ind(l.indicators, sim.state().agent_count(), static_cast<int>(sim.state().targets.size()));
+  ind.add(sim.state());
+  for (std::int64_t k = 0; k < l.scene->steps; ++k) {
+    try {
+      sim.step();
+    } catch (const std::exception& e) {
+      throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
+    }
+    ind.add(sim.state());
+  }
+  return metrics_json(ind, sim.state());
+}
+
 std::optional<std::vector<Json>> run_many(const std::vector<LoadedScenario>& scenarios, std::int64_t first_seed, std::int64_t seeds,
                                           const ManyRunsOptions& options) {
+  if (options.execute) return options.execute(scenarios, first_seed, seeds, options);
   const std::int64_t jobs = static_cast<std::int64_t>(scenarios.size()) * seeds;
   std::vector<Json> results(jobs);
   std::vector<std::string> errors(jobs);
@@ -47,32 +63,27 @@ std::optional<std::vector<Json>> run_many(const std::vector<LoadedScenario>& sce
   // Each run writes only its own result slot.
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
   for (std::int64_t j = 0; j < jobs; ++j) {
-    if (stopped || (options.stop && options.stop())) {
+    std::optional<Json> known = options.cached ? options.cached(j) : std::nullopt;
+    if (!known && (stopped || (options.stop && options.stop()))) {
       stopped = true;
       continue;
     }
     const LoadedScenario& l = scenarios[j / seeds];
     const std::uint64_t seed = static_cast<std::uint64_t>(first_seed + j % seeds);
-    try {
-      Simulation sim(l.scene, seed, {1, NeighbourSearch::grid});
-      Indicators ind(l.indicators, sim.state().agent_count(), static_cast<int>(sim.state().targets.size()));
-      ind.add(sim.state());
-      for (std::int64_t k = 0; k < l.scene->steps; ++k) {
-        try {
-          sim.step();
-        } catch (const std::exception& e) {
-          throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
-        }
-        ind.add(sim.state());
+    if (known) {
+      results[j] = std::move(*known);
+    } else {
+      try {
+        results[j] = run_one(l, seed);
+      } catch (const std::exception& e) {
+        errors[j] = e.what();
       }
-      results[j] = metrics_json(ind, sim.state());
-    } catch (const std::exception& e) {
-      errors[j] = e.what();
     }
     const std::int64_t finished = ++done;
-    if (options.progress) {
+    if (options.progress || (options.finished && !known && errors[j].empty())) {
       const std::lock_guard<std::mutex> lock(report);
-      options.progress(finished, jobs);
+      if (options.finished && !known && errors[j].empty()) options.finished(j, results[j]);
+      if (options.progress) options.progress(finished, jobs);
     }
   }
   if (stopped) return std::nullopt;
