@@ -255,6 +255,11 @@ TEST(Overlay, MergedOverTheScenarioAndItsErrorsNameIt) {
   r = run_cli("validate paper-two-targets --overlay " + not_map);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("list.yaml:1:1: an overlay must be a map of scenario keys"), std::string::npos) << r.output;
+  // The overlays kept in the repository still load.
+  for (const char* f : {"agent-tuned-paper.yaml", "grn-tuned-paper.yaml"}) {
+    const Result v = run_cli("validate paper-two-targets --overlay " + std::string(ENTRAP_SOURCE_DIR) + "/scenarios/overlays/" + f);
+    EXPECT_EQ(v.status, 0) << f << "\n" << v.output;
+  }
   // compare takes it too.
   r = run_cli("compare --seeds 2 --steps 20 --no-replay -q --overlay " + good + " --out " + (dir / "cmp").string());
   EXPECT_EQ(r.status, 0) << r.output;
