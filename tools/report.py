@@ -16,6 +16,13 @@ convergence of each tuning (best feasible value of the first objective
 against evaluations), with two or more objectives the Pareto fronts side by
 side, and a report of the best parameters on the tuning and the held-out
 seeds (default DIR: the first TUNE_DIR/report).
+
+    /usr/bin/python3 tools/report.py SWEEP_DIR [--out DIR]
+
+For an `entrap sweep` folder (sweep.json, aggregate.csv): one figure per
+indicator against each varied key, the mean with its 95 % interval, one
+line per controller (and per value of the other varied keys), and a
+report.md listing them (default DIR: SWEEP_DIR/report).
 Reads only files; runs no simulation.
 """
 import csv
@@ -174,6 +181,81 @@ def tune_report(dirs, out):
     return 0
 
 
+def sweep_report(sweep_dir, out):
+    """Figures of each indicator against each varied key, from aggregate.csv."""
+    out = out or os.path.join(sweep_dir, "report")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(sweep_dir, "sweep.json")) as f:
+        options = json.load(f)["options"]
+    keys = [v.split("=", 1)[0] for v in options["vary"]]
+    rows = read_csv(os.path.join(sweep_dir, "aggregate.csv"))
+    # The entrapment rate: the share of runs where all targets were entrapped at once.
+    for r in [r for r in rows if r["indicator"] == "first_step_all_targets_entrapped_at_once"]:
+        rate = int(r["runs_with_value"]) / int(r["runs"])
+        rows.append(dict(r, indicator="rate_all_targets_entrapped_at_once", mean=str(rate), ci95_lo=str(rate), ci95_hi=str(rate)))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    indicators = list(dict.fromkeys(r["indicator"] for r in rows))
+    indicators = indicators[-1:] + indicators[:-1]
+
+    def as_number(v):
+        try:
+            return float(v)
+        except ValueError:
+            return None
+
+    figures = []
+    for key in keys:
+        others = [k for k in keys if k != key]
+        values = list(dict.fromkeys(r[key] for r in rows))
+        numeric = all(as_number(v) is not None for v in values)
+        xs = {v: (as_number(v) if numeric else i) for i, v in enumerate(values)}
+        groups = list(dict.fromkeys(tuple(r[k] for k in others) for r in rows))
+        n = len(indicators)
+        cols = 3
+        fig, axes = plt.subplots((n + cols - 1) // cols, cols, figsize=(5 * cols, 3.4 * ((n + cols - 1) // cols)), squeeze=False)
+        for ax, ind in zip(axes.flat, indicators):
+            for ci, c in enumerate(controllers):
+                for gi, g in enumerate(groups):
+                    pts = [r for r in rows if r["indicator"] == ind and r["controller"] == c and tuple(r[k] for k in others) == g]
+                    pts = [r for r in pts if r["mean"] != ""]
+                    pts.sort(key=lambda r: xs[r[key]])
+                    if not pts:
+                        continue
+                    x = [xs[r[key]] for r in pts]
+                    m = [float(r["mean"]) for r in pts]
+                    lo = [float(r["ci95_lo"]) for r in pts]
+                    hi = [float(r["ci95_hi"]) for r in pts]
+                    label = c + "".join(f", {k}={v}" for k, v in zip(others, g))
+                    style = ["-", "--", ":", "-."][gi % 4]
+                    colour = COLOURS.get(c, f"C{ci}")
+                    ax.plot(x, m, style, marker="o", ms=3, c=colour, label=label, alpha=1.0 if len(groups) == 1 else 0.35 + 0.65 * (gi + 1) / len(groups))
+                    ax.fill_between(x, lo, hi, color=colour, alpha=0.12)
+            ax.set_title(ind, fontsize=9)
+            ax.set_xlabel(key)
+            if numeric and all(xs[v] > 0 for v in values) and max(xs.values()) / min(xs.values()) >= 8:
+                ax.set_xscale("log")
+            if not numeric:
+                ax.set_xticks(list(xs.values()), values)
+        for ax in list(axes.flat)[n:]:
+            ax.axis("off")
+        handles, labels = axes.flat[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower right", fontsize=7, ncol=max(1, len(controllers)))
+        name = f"sweep_{key.replace('.', '_')}.png"
+        fig.tight_layout()
+        fig.savefig(os.path.join(out, name), dpi=100)
+        plt.close(fig)
+        figures.append((name, f"Every indicator against {key}: mean and 95 % bootstrap interval over the seeds, per controller"
+                              + (f" and value of {', '.join(others)}" if others else "") + "."))
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write(f"# Sweep: {os.path.basename(os.path.normpath(sweep_dir))}\n\n")
+        f.write(f"{options['scenario']}, varied: {', '.join(options['vary'])}{' (zipped)' if options['zip'] else ''}; "
+                f"controllers {options['controllers']}; {options['seeds']} seeds per point from seed {options['first_seed']}.\n\n")
+        for name, caption in figures:
+            f.write(f"![{caption}]({name})\n\n{caption}\n\n")
+    print(f"wrote {out}/ (report.md and {len(figures)} figures)")
+    return 0
+
+
 def main(argv):
     args = [a for a in argv[1:]]
     out = None
@@ -186,6 +268,8 @@ def main(argv):
         return 2
     if os.path.exists(os.path.join(args[0], "tune.json")):
         return tune_report(args, out)
+    if os.path.exists(os.path.join(args[0], "sweep.json")):
+        return sweep_report(args[0], out)
     compare_dir, run_dirs = args[0], args[1:]
     out = out or os.path.join(compare_dir, "report")
     os.makedirs(out, exist_ok=True)
