@@ -19,6 +19,7 @@ option(ENTRAP_INSTALL "Generate the install rules and the CMake package" ${PROJE
 option(ENTRAP_PYTHON "Build the Python module (needs pybind11 and numpy)" ${PROJECT_IS_TOP_LEVEL})
 option(ENTRAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ENTRAP_WERROR "Treat warnings as errors" OFF)
+option(ENTRAP_MPI "Spread compare, sweep and tune over MPI ranks when OpenMPI is found" ON)
 if(ENTRAP_TESTS)
   set(ENTRAP_CLI ON)
 endif()
@@ -135,7 +136,9 @@ if(ENTRAP_CLI)
   find_package(CLI11 REQUIRED)
   find_package(Pagmo REQUIRED)  # entrap tune's optimisers (Debian libpagmo-dev)
   # compare, sweep and tune across MPI ranks when OpenMPI is there (Debian libopenmpi-dev).
-  find_package(MPI COMPONENTS CXX)
+  if(ENTRAP_MPI)
+    find_package(MPI COMPONENTS CXX)
+  endif()
   add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp
                         app/cmd_robots.cpp app/cmd_tune.cpp app/cmd_sweep.cpp app/cluster.cpp app/progress.cpp app/util.cpp)
   entrap_own_target(entrap)

@@ -8,8 +8,9 @@ dir=build
 flags=(-DCMAKE_BUILD_TYPE=Release)
 if [ "${1:-}" = "--sanitize" ]; then
   dir=build-sanitize
-  # (No Python module: an instrumented module cannot load into an uninstrumented python3.)
-  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENTRAP_SANITIZE=ON -DENTRAP_BENCH=OFF -DENTRAP_PYTHON=OFF)
+  # (No Python module: an instrumented module cannot load into an uninstrumented python3.
+  # No MPI: OpenMPI's own allocations at exit would drown the leak checker.)
+  flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENTRAP_SANITIZE=ON -DENTRAP_BENCH=OFF -DENTRAP_PYTHON=OFF -DENTRAP_MPI=OFF)
 fi
 if [ "${CI:-}" = "true" ]; then flags+=(-DENTRAP_WERROR=ON); fi
 cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null
