@@ -291,3 +291,54 @@ TEST(Cli, NonFiniteControllerAnswersAreNeverSilent) {
       << r.output;
   EXPECT_EQ(entrap::test::read_json(dir / "run" / "run.json")["numeric_warnings"], 240);
 }
+
+TEST(Cli, CorruptedRunFoldersGetOneLineFromRenderAndReport) {
+  const fs::path dir = scratch("corrupt");
+  ASSERT_EQ(run_cli("run paper-two-targets --steps 5 --no-render -q --out " + (dir / "good").string()).status, 0);
+  ASSERT_EQ(run_cli("run paper-two-targets --steps 5 --seed 2 --no-render -q --out " + (dir / "seed2").string()).status, 0);
+  ASSERT_EQ(run_cli("compare --seeds 2 --steps 5 --no-replay -q --out " + (dir / "cmp").string()).status, 0);
+  const std::string trace = read(dir / "good" / "trace.csv");
+  const std::string run_json = read(dir / "good" / "run.json");
+  struct Case {
+    std::string name, file, content, render_says, report_says;
+  };
+  // Each case: a copy of the good folder with one file replaced.
+  const size_t two_steps = [&] {
+    size_t at = 0;
+    for (int line = 0; line < 1 + 2 * 14; ++line) at = trace.find('\n', at) + 1;
+    return at;
+  }();
+  nlohmann::json no_agents = nlohmann::json::parse(run_json);
+  no_agents["scenario"].erase("agents");
+  const std::vector<Case> cases = {
+      {"cut_line", "trace.csv", trace.substr(0, trace.size() / 2), "trace.csv:", "trace.csv:"},
+      {"cut_steps", "trace.csv", trace.substr(0, two_steps), "ends at step 1 but run.json says the run had 5",
+       "ends at step 1 but run.json says the run had 5"},
+      {"missing_key", "run.json", no_agents.dump(), "scenario.agents is missing", "missing key 'agents'"},
+      {"cut_json", "run.json", run_json.substr(0, 100), "run.json: not valid JSON", "run.json: not valid JSON"},
+      {"other_seed", "trace.csv", read(dir / "seed2" / "trace.csv"), "step 0 is not the placement of run.json's scenario and seed", ""},
+      {"garbage", "trace.csv", std::string("\x01\x02\xff garbage\n", 12), "not an entrap trace", "not an entrap trace"},
+  };
+  for (const auto& c : cases) {
+    const fs::path d = dir / c.name;
+    fs::copy(dir / "good", d, fs::copy_options::recursive);
+    std::ofstream(d / c.file, std::ios::binary | std::ios::trunc) << c.content;
+    const Result r = run_cli("render " + d.string() + " --name pic");
+    EXPECT_EQ(r.status, 2) << c.name << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.render_says), std::string::npos) << c.name << "\n" << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << c.name << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(d / "pic.png")) << c.name;
+    if (c.report_says.empty() || std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) continue;
+    const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "cmp").string() + " " +
+                            d.string() + " --out " + (d / "rep").string() + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    std::array<char, 4096> buf{};
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+    const int st = pclose(p);
+    EXPECT_EQ(WEXITSTATUS(st), 2) << c.name << "\n" << out;
+    EXPECT_NE(out.find(c.report_says), std::string::npos) << c.name << "\n" << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << c.name << "\n" << out;
+  }
+}

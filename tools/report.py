@@ -61,15 +61,79 @@ def boxplot(ax, rows, controllers, key, title, unit):
     ax.set_ylabel(unit)
 
 
+class BadInput(Exception):
+    """An input folder that cannot be reported: one line, exit 2."""
+
+
+TRACE_HEADER = "step,kind,id,x,y,vx,vy,target"
+
+
+def check_trace(path, steps, agents, targets):
+    """A trace.csv written whole by `entrap run` for a run of `steps` steps."""
+    try:
+        with open(path, newline="", encoding="utf-8", errors="replace") as f:
+            header = f.readline().rstrip("\r\n")
+            if header != TRACE_HEADER:
+                raise BadInput(f"{path}:1: not an entrap trace (expected the header {TRACE_HEADER})")
+            rows_per_step, last, count, lineno = agents + targets, -1, 0, 1
+            for line in f:
+                lineno += 1
+                if not line.endswith("\n"):
+                    raise BadInput(f"{path}:{lineno}: the last line is cut")
+                cells = line.rstrip("\r\n").split(",")
+                if len(cells) != 8:
+                    raise BadInput(f"{path}:{lineno}: expected 8 fields, got {len(cells)}")
+                try:
+                    step = int(cells[0])
+                    float(cells[3]), float(cells[4]), float(cells[5]), float(cells[6])
+                except ValueError:
+                    raise BadInput(f"{path}:{lineno}: a number is not a number")
+                if step != last:
+                    if last >= 0 and count != rows_per_step:
+                        raise BadInput(f"{path}:{lineno}: step {last} has {count} rows, expected {rows_per_step}")
+                    if step != last + 1:
+                        raise BadInput(f"{path}:{lineno}: expected step {last + 1}, got {step}")
+                    last, count = step, 0
+                count += 1
+            if last < 0 or count != rows_per_step:
+                raise BadInput(f"{path}: the last step is incomplete")
+            if last != steps:
+                raise BadInput(f"{path}: ends at step {last} but run.json says the run had {steps} (a cut trace?)")
+    except OSError as e:
+        raise BadInput(f"{path}: cannot read ({e.strerror})")
+
+
 def load_run(run_dir):
-    with open(os.path.join(run_dir, "run.json")) as f:
-        meta = json.load(f)
+    path = os.path.join(run_dir, "run.json")
+    try:
+        with open(path) as f:
+            meta = json.load(f)
+    except OSError as e:
+        raise BadInput(f"{path}: cannot read ({e.strerror})")
+    except ValueError as e:
+        raise BadInput(f"{path}: not valid JSON ({e})")
+    try:
+        scenario = meta["scenario"]
+        controller, seed, steps = scenario["controller"]["name"], meta["seed"], meta["steps"]
+        agents = scenario["agents"]["count"] if "positions" not in scenario["agents"] else len(scenario["agents"]["positions"])
+        targets = len(scenario["targets"]["priorities"])
+    except (KeyError, TypeError) as e:
+        raise BadInput(f"{path}: missing key {e} (not a whole entrap run.json)")
+    metrics_path = os.path.join(run_dir, "metrics.csv")
+    try:
+        metrics = read_csv(metrics_path)
+    except OSError as e:
+        raise BadInput(f"{metrics_path}: cannot read ({e.strerror})")
+    if len(metrics) != steps + 1 or any(None in r.values() for r in metrics):
+        raise BadInput(f"{metrics_path}: expected {steps + 1} whole rows (steps 0 to {steps}), got {len(metrics)}")
+    trace = os.path.join(run_dir, "trace.csv")
+    check_trace(trace, steps, agents, targets)
     return {
-        "controller": meta["scenario"]["controller"]["name"],
-        "seed": meta["seed"],
-        "metrics": read_csv(os.path.join(run_dir, "metrics.csv")),
-        "trace": os.path.join(run_dir, "trace.csv"),
-        "targets": len([k for k in read_csv(os.path.join(run_dir, "metrics.csv"))[0] if k.startswith("near_") and not k.startswith("near_committed")]),
+        "controller": controller,
+        "seed": seed,
+        "metrics": metrics,
+        "trace": trace,
+        "targets": len([k for k in metrics[0] if k.startswith("near_") and not k.startswith("near_committed")]),
     }
 
 
@@ -365,4 +429,12 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    try:
+        sys.exit(main(sys.argv))
+    except BadInput as e:
+        print(f"report: {e}", file=sys.stderr)
+        sys.exit(2)
+    except (OSError, KeyError, ValueError, IndexError) as e:
+        # A folder of the wrong kind or cut short: one line, not a traceback.
+        print(f"report: cannot read the inputs ({type(e).__name__}: {e}); give folders written whole by entrap", file=sys.stderr)
+        sys.exit(2)

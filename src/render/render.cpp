@@ -13,13 +13,51 @@
 
 namespace entrap {
 
+namespace {
+
+// The first key path of `full` (the scenario as re-resolved) that `given`
+// (run.json's scenario) lacks, or "".
+std::string missing_key(const Json& full, const Json& given, const std::string& path) {
+  if (!full.is_object()) return "";
+  for (auto it = full.begin(); it != full.end(); ++it) {
+    const std::string p = path.empty() ? it.key() : path + "." + it.key();
+    if (!given.is_object() || !given.contains(it.key())) return p;
+    if (std::string m = missing_key(it.value(), given[it.key()], p); !m.empty()) return m;
+  }
+  return "";
+}
+
+}  // namespace
+
 RunRecord load_run(const std::filesystem::path& dir) {
   RunRecord r;
+  const std::string run_json = (dir / "run.json").string(), trace = (dir / "trace.csv").string();
+  const Json run = read_run_json(dir);
   const LoadedScenario l = read_run_scenario(dir);
+  // run.json holds every key resolved: one missing means an edited or cut file,
+  // and a default put in its place could draw a different scene.
+  if (const std::string m = missing_key(l.resolved, run["scenario"], ""); !m.empty())
+    throw std::runtime_error(run_json + ": scenario." + m + " is missing (run.json holds every key resolved; this one was edited or cut)");
   r.scene = l.scene;
   r.indicators = l.indicators;
-  read_trace((dir / "trace.csv").string(), l.scene->agent_count(), l.scene->target_count(), [&](const State& s) { r.states.push_back(s); });
-  if (r.states.empty()) throw std::runtime_error((dir / "trace.csv").string() + ": no steps");
+  read_trace(trace, l.scene->agent_count(), l.scene->target_count(), [&](const State& s) { r.states.push_back(s); });
+  if (r.states.empty()) throw std::runtime_error(trace + ": no steps");
+  // The trace must be this run's: as many steps as run.json says, and (for
+  // a simulated run) the scenario's own placement at step 0.
+  if (run.contains("steps") && run["steps"].is_number_integer() && r.states.back().step != run["steps"].get<std::int64_t>())
+    throw std::runtime_error(trace + ": ends at step " + std::to_string(r.states.back().step) + " but run.json says the run had " +
+                             std::to_string(run["steps"].get<std::int64_t>()) + " (a cut trace?)");
+  if (run.value("kind", std::string()) != "robots" && run.contains("seed") && run["seed"].is_number_unsigned()) {
+    const State start = initial_state(*l.scene, run["seed"].get<std::uint64_t>());
+    const State& first = r.states.front();
+    bool same = first.step == 0 && first.agent_count() == start.agent_count() && first.targets.size() == start.targets.size();
+    for (int id = 0; same && id < start.agent_count(); ++id) {
+      const int a = first.slot[id], b = start.slot[id];
+      same = first.x[a] == start.x[b] && first.y[a] == start.y[b];
+    }
+    for (size_t k = 0; same && k < start.targets.size(); ++k) same = first.targets[k].position == start.targets[k].position;
+    if (!same) throw std::runtime_error(trace + ": step 0 is not the placement of run.json's scenario and seed (a trace of another run?)");
+  }
   return r;
 }
 
