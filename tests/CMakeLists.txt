@@ -56,3 +56,8 @@ set_tests_properties(browser_replay PROPERTIES ENVIRONMENT "ENTRAP_BIN=$<TARGET_
 # pkg-config, and run.
 add_test(NAME install_package COMMAND ${PROJECT_SOURCE_DIR}/tests/install.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install_package PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "install.sh: ok")
+
+# The soak (scripts/soak.sh): not a test of the suite, a program.
+add_executable(entrap_soak soak.cpp)
+target_include_directories(entrap_soak PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(entrap_soak PRIVATE entrap_core OpenMP::OpenMP_CXX)

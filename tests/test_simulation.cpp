@@ -6,67 +6,15 @@
 #include "entrap/controller.hpp"
 #include "entrap/scenario.hpp"
 #include "internal/format.hpp"
+#include "invariants.hpp"
 
 using namespace entrap;
 
 namespace {
 
-// Runs `steps` steps and checks the invariants after each one: finite
-// poses in free space, no move segment that touches a wall or an obstacle
-// (exactly: the segment against every polygon edge and circle), speed within
-// v_limit, and the velocity change within a_max except for moves that met a
-// boundary (at most as many per step as the step's contacts). With
-// `no_contacts`, also that the integrator's safety net never acted.
+// The invariants of tests/invariants.hpp, as a test failure.
 void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, bool no_contacts = true) {
-  Simulation sim(scene, seed);
-  const bool differential = scene->agent.kind == AgentKind::differential;
-  // A differential robot moves at most its top wheel speed per period (six
-  // standard deviations of wheel noise allowed); it has no a_max.
-  const DiffDriveParams& d = scene->agent.drive;
-  const double v_limit = differential ? d.max_forward_speed() * scene->control_period * (1 + 6 * d.wheel_noise) : scene->agent.v_limit;
-  const double a_max = differential ? 2 * v_limit : scene->agent.a_max;
-  std::vector<double> vx(sim.state().vx), vy(sim.state().vy);  // by agent id (all zero at the start)
-  std::vector<Vec2> was(sim.state().agent_count()), target_was;
-  for (int i = 0; i < sim.state().agent_count(); ++i) was[i] = sim.state().position_of(i);
-  for (const auto& t : sim.state().targets) target_was.push_back(t.position);
-  for (int k = 0; k < steps; ++k) {
-    const std::int64_t contacts_before = sim.state().contacts;
-    sim.step();
-    const State& s = sim.state();
-    std::int64_t jolts = 0;  // velocity changes above a_max this step
-    for (int i = 0; i < s.agent_count(); ++i) {
-      ASSERT_EQ(s.id[s.slot[i]], i);
-      const Vec2 p = s.position_of(i), v = s.velocity_of(i);
-      ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(v.x) && std::isfinite(v.y))
-          << scene->name << " seed " << seed << " step " << k << " agent " << i;
-      ASSERT_TRUE(scene->arena.contains(p)) << scene->name << " seed " << seed << " step " << k << " agent " << i;
-      ASSERT_TRUE(scene->is_free(p)) << scene->name << " seed " << seed << " step " << k << " agent " << i;
-      ASSERT_TRUE(scene->segment_clear(was[i], p))
-          << scene->name << " seed " << seed << " step " << k << " agent " << i << " moved through a boundary";
-      ASSERT_LE(norm(v), v_limit * (1 + 1e-12)) << scene->name << " seed " << seed << " step " << k;
-      jolts += norm(v - Vec2{vx[i], vy[i]}) > a_max * (1 + 1e-12);
-      vx[i] = v.x;
-      vy[i] = v.y;
-      was[i] = p;
-    }
-    ASSERT_LE(jolts, s.contacts - contacts_before)
-        << scene->name << " seed " << seed << " step " << k << ": a_max broken without a contact";
-    for (size_t t = 0; t < s.targets.size(); ++t) {
-      ASSERT_TRUE(scene->is_free(s.targets[t].position));
-      ASSERT_TRUE(scene->segment_clear(target_was[t], s.targets[t].position)) << scene->name << " seed " << seed << " target " << t;
-      target_was[t] = s.targets[t].position;
-    }
-  }
-  EXPECT_EQ(sim.state().contacts, sim.state().held_moves + sim.state().shortened_moves);
-  // The part of a move past a boundary is never longer than the move.
-  EXPECT_LE(sim.state().max_penetration, v_limit * (1 + 1e-12)) << scene->name << " seed " << seed;
-  // The controller itself keeps agents out of obstacles: the integrator's
-  // safety net never had to hold an agent back.
-  if (no_contacts) {
-    EXPECT_EQ(sim.state().contacts, 0) << scene->name << " seed " << seed;
-    EXPECT_EQ(sim.state().max_penetration, 0.0) << scene->name << " seed " << seed;
-  }
-  EXPECT_EQ(sim.state().numeric_warnings, 0);
+  EXPECT_EQ(test::first_violation(scene, seed, steps, no_contacts), "");
 }
 
 std::uint64_t final_hash(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, SimulationOptions o = {}) {
