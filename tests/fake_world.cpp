@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "entrap/diff_drive.hpp"
+#include "entrap/random.hpp"
 #include "entrap/robots/epuck.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
@@ -41,6 +42,9 @@ void usage() {
                "  [--ready FILE] [--report FILE] [--duration WALL_S] [--pose-hz HZ]\n"
                "  faults: [--drop I@T] [--stop-poses-at T] [--silent I] [--absent I] [--garbage-every N]\n"
                "          [--bad-reply I@T] [--truncate I@T]   (I robot index, T seconds of world time)\n"
+               "  chaos:  [--chaos SEED] [--chaos-until T] [--pose-timeout S]: from 2 s to T, every 0.3 to 1.2 s a random\n"
+               "          fault: a dropped link, a robot refusing connections for a while, the pose stream or one robot's\n"
+               "          poses paused, a corrupt datagram or reply, a robot's replies delayed\n"
                "robot i is marker i+1; target k is marker 101+k\n";
 }
 
@@ -71,6 +75,15 @@ struct FakeRobot {
   double last_command_time = -1.0, last_nonzero_time = -1.0, first_zero_after_pose_stop = -1.0;
   int max_abs_speed = 0;
   bool silent = false, absent = false;
+  // Chaos: every command received, in order; the last pose sent of it; motion
+  // commands that came when its last pose sent was older than the timeout.
+  std::vector<std::pair<int, int>> received;
+  double last_pose_sent = -1.0;
+  std::int64_t stale_nonzero = 0;
+  double worst_stale_age = 0.0;
+  double refuse_until = -1.0, hide_until = -1.0, delay_until = -1.0, delay = 0.0;
+  int port = 0;
+  std::vector<std::pair<double, std::vector<std::uint8_t>>> held;  // delayed replies and when they go
 };
 
 int listen_on(int port) {
@@ -100,6 +113,8 @@ int main(int argc, char** argv) {
   int garbage_every = 0;
   std::vector<Fault> drops, bad_replies, truncates;
   std::vector<int> silent, absent;
+  std::int64_t chaos_seed = -1;
+  double chaos_until = 0.0, pose_timeout = 0.5;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -140,6 +155,12 @@ int main(int argc, char** argv) {
       garbage_every = std::stoi(next());
     else if (a == "--bad-reply")
       bad_replies.push_back(parse_fault(next()));
+    else if (a == "--chaos")
+      chaos_seed = std::stoll(next());
+    else if (a == "--chaos-until")
+      chaos_until = std::stod(next());
+    else if (a == "--pose-timeout")
+      pose_timeout = std::stod(next());
     else if (a == "--truncate")
       truncates.push_back(parse_fault(next()));
     else {
@@ -164,6 +185,7 @@ int main(int argc, char** argv) {
     robots[i].pose = {init.position_of(static_cast<int>(i)), init.heading[init.slot[i]]};
     robots[i].silent = std::find(silent.begin(), silent.end(), static_cast<int>(i)) != silent.end();
     robots[i].absent = std::find(absent.begin(), absent.end(), static_cast<int>(i)) != absent.end();
+    robots[i].port = ports[i];
     if (!robots[i].absent) robots[i].listen_fd = listen_on(ports[i]);
   }
   std::vector<TargetState> targets = init.targets;
@@ -181,7 +203,11 @@ int main(int argc, char** argv) {
   const double dt = 0.002;  // s of world time per integration step
   const double period = scene.control_period;
   double t_sim = 0.0, next_pose = 0.0, next_target = period;
-  std::int64_t frames = 0;
+  std::int64_t frames = 0, poses_sent = 0;
+  Rng chaos(static_cast<std::uint64_t>(chaos_seed < 0 ? 0 : chaos_seed));
+  double next_chaos = 2.0, poses_paused_until = -1.0;
+  Json chaos_log = Json::array();
+  std::vector<std::pair<double, int>> datagrams;  // the good pose datagrams sent: time, records
   bool ever_all_connected = false;
   double idle_since = -1.0;
 
@@ -211,10 +237,16 @@ int main(int argc, char** argv) {
     if (t >= next_pose) {
       next_pose += 1.0 / pose_hz;
       ++frames;
-      if (stop_poses_at < 0.0 || t < stop_poses_at) {
+      if ((stop_poses_at < 0.0 || t < stop_poses_at) && t >= poses_paused_until) {
         std::string d;
-        for (size_t i = 0; i < robots.size(); ++i)
+        for (size_t i = 0; i < robots.size(); ++i) {
+          if (t < robots[i].hide_until) continue;
           d += format_pose_line({static_cast<std::int64_t>(i + 1), robots[i].pose.position, robots[i].pose.heading, t});
+          robots[i].last_pose_sent = t;
+          ++poses_sent;
+        }
+        poses_sent += static_cast<std::int64_t>(targets.size());
+        datagrams.emplace_back(t, static_cast<int>(std::count(d.begin(), d.end(), '\n')) + static_cast<int>(targets.size()));
         for (size_t k = 0; k < targets.size(); ++k)
           d += format_pose_line({static_cast<std::int64_t>(101 + k), targets[k].position, 0.0, t});
         sendto(udp, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
@@ -224,6 +256,55 @@ int main(int argc, char** argv) {
           const std::string& b = bad[(frames / garbage_every) % 3];
           sendto(udp, b.data(), b.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
         }
+      }
+    }
+    // Chaos: one random fault at a time.
+    if (chaos_seed >= 0 && t >= next_chaos && t < chaos_until) {
+      next_chaos = t + chaos.uniform(0.3, 1.2);
+      const int kind = static_cast<int>(chaos.uniform() * 6) % 6;
+      const int i = static_cast<int>(chaos.uniform() * static_cast<double>(robots.size())) % static_cast<int>(robots.size());
+      FakeRobot& r = robots[i];
+      const double span = chaos.uniform(0.2, 2.0);
+      static const char* names[] = {"drop", "refuse", "pause_poses", "hide_robot", "corrupt", "delay"};
+      chaos_log.push_back({{"t", t}, {"fault", names[kind]}, {"robot", i}, {"span", span}});
+      if (kind == 0 && r.fd >= 0) {
+        close(r.fd);
+        r.fd = -1;
+        r.left = r.right = 0.0;
+      } else if (kind == 1) {
+        // Off the network for a while: the link drops and connecting fails until it is back.
+        if (r.fd >= 0) close(r.fd);
+        r.fd = -1;
+        r.left = r.right = 0.0;
+        if (r.listen_fd >= 0) close(r.listen_fd);
+        r.listen_fd = -1;
+        r.refuse_until = t + span;
+      } else if (kind == 2) {
+        poses_paused_until = t + span;
+      } else if (kind == 3) {
+        r.hide_until = t + span;
+      } else if (kind == 4) {
+        if (chaos.uniform() < 0.5) {
+          const std::string bad = "9 nan-ish 1\n";
+          sendto(udp, bad.data(), bad.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+        } else if (r.fd >= 0) {
+          const std::uint8_t b = 0x7f;
+          send(r.fd, &b, 1, MSG_NOSIGNAL);
+        }
+      } else if (kind == 5) {
+        r.delay_until = t + span;
+        r.delay = chaos.uniform(0.1, 1.5);
+      }
+    }
+    for (FakeRobot& r : robots) {
+      if (r.listen_fd < 0 && r.refuse_until >= 0.0 && t >= r.refuse_until && !r.absent) {
+        r.listen_fd = listen_on(r.port);
+        r.refuse_until = -1.0;
+      }
+      // Delayed replies whose time has come.
+      while (!r.held.empty() && r.held.front().first <= t) {
+        if (r.fd >= 0) send(r.fd, r.held.front().second.data(), r.held.front().second.size(), MSG_NOSIGNAL);
+        r.held.erase(r.held.begin());
       }
     }
     // Faults at their time.
@@ -270,6 +351,7 @@ int main(int argc, char** argv) {
         if (c < 0) continue;
         if (r.fd >= 0) close(r.fd);  // the newest connection wins, as on the robot
         r.fd = c;
+        r.held.clear();
         fcntl(c, F_SETFL, O_NONBLOCK);
         const int one = 1;
         setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
@@ -299,6 +381,14 @@ int main(int argc, char** argv) {
         ++r.commands;
         r.left = cmd->left;
         r.right = cmd->right;
+        r.received.emplace_back(cmd->left, cmd->right);
+        // A motion command on a pose older than the timeout (plus one 0.1 s
+        // control period and 0.4 s of scheduling slack, as the pose test).
+        if ((cmd->left != 0 || cmd->right != 0) && r.last_pose_sent >= 0.0) {
+          const double age = t - r.last_pose_sent;
+          if (age > pose_timeout + 0.1 + 0.4) ++r.stale_nonzero;
+          r.worst_stale_age = std::max(r.worst_stale_age, age);
+        }
         r.max_abs_speed = std::max({r.max_abs_speed, std::abs(static_cast<int>(cmd->left)), std::abs(static_cast<int>(cmd->right))});
         r.last_command_time = t;
         if (cmd->left != 0 || cmd->right != 0) {
@@ -314,13 +404,19 @@ int main(int argc, char** argv) {
           s.right_steps = static_cast<std::int16_t>(static_cast<std::int64_t>(r.steps_right) & 0x7fff);
           s.battery_raw = 3700;
           const auto payload = encode_sensors(s);
-          std::uint8_t out[1 + epuck_sensor_size];
+          std::vector<std::uint8_t> out(1 + epuck_sensor_size);
           out[0] = epuck_reply_sensors;
-          std::memcpy(out + 1, payload.data(), payload.size());
-          send(r.fd, out, sizeof out, MSG_NOSIGNAL);
+          std::memcpy(out.data() + 1, payload.data(), payload.size());
+          if (t < r.delay_until || !r.held.empty())
+            r.held.emplace_back(t + r.delay, std::move(out));
+          else
+            send(r.fd, out.data(), out.size(), MSG_NOSIGNAL);
         } else {
           const std::uint8_t e = epuck_reply_empty;
-          send(r.fd, &e, 1, MSG_NOSIGNAL);
+          if (t < r.delay_until || !r.held.empty())
+            r.held.emplace_back(t + r.delay, std::vector<std::uint8_t>{e});
+          else
+            send(r.fd, &e, 1, MSG_NOSIGNAL);
         }
       }
     }
@@ -344,6 +440,9 @@ int main(int argc, char** argv) {
     Json j;
     j["world_time_s"] = world_time();
     j["frames"] = frames;
+    j["poses_sent"] = poses_sent;
+    j["chaos"] = chaos_log;
+    j["datagrams"] = datagrams;
     for (const FakeRobot& r : robots)
       j["robots"].push_back({{"accepts", r.accepts},
                              {"commands", r.commands},
@@ -355,6 +454,9 @@ int main(int argc, char** argv) {
                              {"last_nonzero_time", r.last_nonzero_time},
                              {"first_zero_after_pose_stop", r.first_zero_after_pose_stop},
                              {"final_speeds", {r.left, r.right}},
+                             {"received", r.received},
+                             {"stale_nonzero", r.stale_nonzero},
+                             {"worst_stale_age", r.worst_stale_age},
                              {"x", r.pose.position.x},
                              {"y", r.pose.position.y}});
     write_json(report, j);

@@ -8,8 +8,8 @@
 // Usage: entrap_soak SEEDS [STEPS] [THREADS]
 #include <unistd.h>
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>

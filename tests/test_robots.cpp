@@ -17,6 +17,8 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -249,6 +251,79 @@ TEST(RobotsLoopback, PoseStreamStopsEveryRobotWithinTheTimeout) {
     EXPECT_LE(r["last_nonzero_time"].get<double>(), 15.0 + 0.5 + 0.1 + 0.4) << "robot " << i;
   }
   EXPECT_TRUE(lb.bridge_err.find("pose older than 0.5 s: stopped") != std::string::npos) << lb.bridge_err;
+  lb.expect_all_stopped();
+}
+
+TEST(RobotsLoopback, ChaosNeverMovesARobotOnStalePosesAndTheLogMissesNothing) {
+  // 40 s of world time (4 s of wall time at 10x) of random faults, one every
+  // 0.3 to 1.2 s: links dropped, robots refusing connections for up to 2 s,
+  // the pose stream or one robot's poses paused, corrupt datagrams and
+  // replies, replies delayed up to 1.5 s (fake_world --chaos).
+  Loopback lb("chaos", "{pose_timeout: 0.5}");
+  lb.run({"--chaos", "7", "--chaos-until", "40", "--pose-timeout", "0.5"}, {"--duration", "45"});
+  ASSERT_EQ(lb.bridge_exit, 0) << lb.bridge_err;
+  std::set<std::string> kinds;
+  for (const Json& f : lb.report["chaos"]) kinds.insert(f["fault"].get<std::string>());
+  EXPECT_EQ(kinds.size(), 6u) << lb.report["chaos"].dump();
+  EXPECT_GT(lb.report["chaos"].size(), 30u);
+  EXPECT_GT(lb.log["reconnects"].get<int>(), 0);
+  EXPECT_GT(lb.log["stale_stops"].get<int>(), 0);
+  // No robot received a motion command when its last pose sent was older
+  // than the timeout (plus a control period and scheduling slack).
+  for (int i = 0; i < robots; ++i)
+    EXPECT_EQ(lb.report["robots"][i]["stale_nonzero"].get<int>(), 0)
+        << "robot " << i << " worst pose age " << lb.report["robots"][i]["worst_stale_age"].get<double>();
+  // Every command a robot received is in the log, in order (the log also
+  // has the ones sent into a link that was dropped).
+  std::map<std::string, std::vector<std::pair<int, int>>> logged;
+  {
+    std::ifstream in(lb.dir / "log" / "commands.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::stringstream ss(line);
+      std::string t, id, left, right;
+      std::getline(ss, t, ',');
+      std::getline(ss, id, ',');
+      std::getline(ss, left, ',');
+      std::getline(ss, right, ',');
+      logged[id].emplace_back(std::stoi(left), std::stoi(right));
+    }
+  }
+  for (int i = 0; i < robots; ++i) {
+    const auto& got = lb.report["robots"][i]["received"];
+    const auto& sent = logged["r" + std::to_string(i)];
+    size_t k = 0;
+    for (const Json& c : got) {
+      const std::pair<int, int> cmd{c[0].get<int>(), c[1].get<int>()};
+      while (k < sent.size() && sent[k] != cmd) ++k;
+      ASSERT_LT(k, sent.size()) << "robot " << i << " received a command that is not in the log";
+      ++k;
+    }
+    EXPECT_GT(got.size(), 100u) << "robot " << i;
+  }
+  // Every pose the bridge took in is a row of poses.csv, and between its
+  // first and its last pose it took in the poses sent (loopback UDP loses
+  // almost none).
+  std::int64_t rows = 0;
+  double first = 1e300, last = -1e300;
+  {
+    std::ifstream in(lb.dir / "log" / "poses.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      ++rows;
+      const double time = std::stod(line.substr(line.find_last_of(',') + 1));
+      first = std::min(first, time);
+      last = std::max(last, time);
+    }
+  }
+  EXPECT_EQ(rows, lb.log["poses_received"].get<std::int64_t>());
+  std::int64_t sent = 0;
+  for (const Json& d : lb.report["datagrams"])
+    if (d[0].get<double>() >= first && d[0].get<double>() <= last) sent += d[1].get<std::int64_t>();
+  EXPECT_LE(rows, sent);
+  EXPECT_GE(rows, sent * 99 / 100);
   lb.expect_all_stopped();
 }
 
