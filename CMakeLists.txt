@@ -148,6 +148,10 @@ if(ENTRAP_CLI)
   entrap_own_target(entrap)
   target_include_directories(entrap PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11 Pagmo::pagmo)
+  # pagmo's CMA-ES holds Eigen vectors allocated inside libpagmo with plain
+  # malloc (glibc's is 16-byte aligned); Eigen would free them with its own
+  # aligned free in code built with AddressSanitizer. Say what libpagmo assumed.
+  target_compile_definitions(entrap PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   if(MPI_CXX_FOUND)
     target_link_libraries(entrap PRIVATE MPI::MPI_CXX OpenMP::OpenMP_CXX)
     target_compile_definitions(entrap PRIVATE ENTRAP_HAVE_MPI)

@@ -51,7 +51,7 @@ TEST(RunStatistic, ParsesAndComputes) {
   EXPECT_EQ(s.indicator, "collision_pair_steps");
   EXPECT_EQ(s.of(v), 3.0);
   s = parse_run_statistic("p90(contacts)", known, "--minimize");
-  EXPECT_EQ(s.kind, RunStatistic::quantile);
+  EXPECT_EQ(s.kind, RunStatistic::Kind::quantile);
   EXPECT_DOUBLE_EQ(s.of(v), 4 + 0.6 * 6);  // type 7: h = 0.9 * 4 = 3.6 between 4 and 10
   EXPECT_EQ(parse_run_statistic("min(contacts)", known, "x").of(v), 1.0);
   EXPECT_EQ(parse_run_statistic("max(contacts)", known, "x").of(v), 10.0);

@@ -41,7 +41,7 @@ TuneParameter parse_tune_parameter(const std::string& spec);
 
 // A statistic of one indicator over the runs of an evaluation.
 struct RunStatistic {
-  enum Kind { mean, median, quantile, min, max } kind = mean;
+  enum class Kind { mean, median, quantile, min, max } kind = Kind::mean;
   double q = 0.5;                                      // for quantile: pNN is q = NN / 100
   std::string indicator;                               // a key of compared_indicators()
   std::string text;                                    // as written: "mean(mean_sector_occupancy)"

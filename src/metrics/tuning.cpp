@@ -91,15 +91,15 @@ TuneParameter parse_tune_parameter(const std::string& spec) {
 
 double RunStatistic::of(const std::vector<double>& v) const {
   switch (kind) {
-    case mean:
+    case Kind::mean:
       return entrap::mean(v);
-    case median:
+    case Kind::median:
       return entrap::median(v);
-    case quantile:
+    case Kind::quantile:
       return entrap::quantile(v, q);
-    case min:
+    case Kind::min:
       return *std::min_element(v.begin(), v.end());
-    case max:
+    case Kind::max:
       return *std::max_element(v.begin(), v.end());
   }
   return 0.0;
@@ -116,17 +116,17 @@ RunStatistic parse_run_statistic(const std::string& raw, const std::vector<Indic
   const std::string stat = trim(text.substr(0, open));
   s.indicator = trim(text.substr(open + 1, text.size() - open - 2));
   if (stat == "mean") {
-    s.kind = RunStatistic::mean;
+    s.kind = RunStatistic::Kind::mean;
   } else if (stat == "median") {
-    s.kind = RunStatistic::median;
+    s.kind = RunStatistic::Kind::median;
   } else if (stat == "min") {
-    s.kind = RunStatistic::min;
+    s.kind = RunStatistic::Kind::min;
   } else if (stat == "max") {
-    s.kind = RunStatistic::max;
+    s.kind = RunStatistic::Kind::max;
   } else if (stat.size() >= 2 && stat[0] == 'p' && stat.find_first_not_of("0123456789.", 1) == std::string::npos) {
     double pct = 0;
     if (!read_number(stat.substr(1), pct) || pct < 0 || pct > 100) throw bad("a quantile is p0 to p100 (p90: the 90th percentile)");
-    s.kind = RunStatistic::quantile;
+    s.kind = RunStatistic::Kind::quantile;
     s.q = pct / 100.0;
   } else {
     throw bad("unknown statistic '" + printable(stat) + "' (allowed: mean, median, min, max, pNN such as p90)");
@@ -176,11 +176,11 @@ TuneProblem::TuneProblem(TuneSpec spec) : spec_(std::move(spec)) {
     for (size_t j = 0; j < i; ++j)
       if (spec_.parameters[i].key == spec_.parameters[j].key)
         throw ScenarioError("--param " + spec_.parameters[i].key, 0, 0, "", "the key is tuned twice; give it once");
-  for (const auto& [k, v] : spec_.never) {
-    const auto known = tunable_indicators();
+  const auto known = tunable_indicators();
+  for (const auto& entry : spec_.never) {
+    const std::string& k = entry.first;
     if (std::none_of(known.begin(), known.end(), [&](const IndicatorColumn& c) { return c.key == k; }))
       throw ScenarioError("--never " + printable(k), 0, 0, "", "unknown indicator (the indicators are listed in docs/indicators.md)");
-    (void)v;
   }
   // Every parameter at both bounds (the others at their lower bound): a key
   // that does not exist, or a bound out of the key's range, fails here.
