@@ -14,21 +14,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr together
-};
-
-Result run_cli(const std::string& args) {
-  const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using Result = entrap::test::CliResult;
+using entrap::test::run_cli;
 
 fs::path scratch(const std::string& name) { return entrap::test::scratch("entrap_cli_", name); }
 std::string read(const fs::path& p) { return entrap::test::slurp(p); }
@@ -323,22 +310,11 @@ TEST(Cli, CorruptedRunFoldersGetOneLineFromRenderAndReport) {
     const fs::path d = dir / c.name;
     fs::copy(dir / "good", d, fs::copy_options::recursive);
     std::ofstream(d / c.file, std::ios::binary | std::ios::trunc) << c.content;
-    const Result r = run_cli("render " + d.string() + " --name pic");
-    EXPECT_EQ(r.status, 2) << c.name << "\n" << r.output;
-    EXPECT_NE(r.output.find(c.render_says), std::string::npos) << c.name << "\n" << r.output;
-    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << c.name << "\n" << r.output;
+    entrap::test::expect_bad_input(run_cli("render " + d.string() + " --name pic"), c.render_says, c.name);
     EXPECT_FALSE(fs::exists(d / "pic.png")) << c.name;
     if (c.report_says.empty() || std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) continue;
-    const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "cmp").string() + " " +
-                            d.string() + " --out " + (d / "rep").string() + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    std::string out;
-    std::array<char, 4096> buf{};
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-    const int st = pclose(p);
-    EXPECT_EQ(WEXITSTATUS(st), 2) << c.name << "\n" << out;
-    EXPECT_NE(out.find(c.report_says), std::string::npos) << c.name << "\n" << out;
-    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << c.name << "\n" << out;
+    const Result rep = entrap::test::shell("/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " +
+                                           (dir / "cmp").string() + " " + d.string() + " --out " + (d / "rep").string());
+    entrap::test::expect_bad_input(rep, c.report_says, c.name);
   }
 }

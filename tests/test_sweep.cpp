@@ -15,22 +15,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr together
-};
-
-Result shell(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-
-Result run_cli(const std::string& args) { return shell(std::string(ENTRAP_BIN) + " " + args); }
+using Result = entrap::test::CliResult;
+using entrap::test::run_cli;
+using entrap::test::shell;
 
 fs::path scratch(const std::string& name) { return entrap::test::scratch("entrap_sweep_", name); }
 std::string read(const fs::path& p) { return entrap::test::slurp(p); }
@@ -168,10 +155,7 @@ TEST(Sweep, BadVaryOneLineExitTwoBeforeAnyRun) {
   };
   for (const auto& [args, expected] : cases) {
     const fs::path out = dir / "out";
-    const Result r = run_cli("sweep paper-two-targets " + args + " --seeds 2 --out " + out.string());
-    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
-    EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
-    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << "\n" << r.output;
+    entrap::test::expect_bad_input(run_cli("sweep paper-two-targets " + args + " --seeds 2 --out " + out.string()), expected, args);
     EXPECT_FALSE(fs::exists(out)) << args;
   }
   const Result none = run_cli("sweep --resume " + (dir / "nothing").string());

@@ -15,21 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr together
-};
-
-Result run_cli(const std::string& args) {
-  const std::string cmd = std::string(ENTRAP_BIN) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using Result = entrap::test::CliResult;
+using entrap::test::run_cli;
 
 fs::path scratch(const std::string& name) { return entrap::test::scratch("entrap_tune_", name); }
 std::string read(const fs::path& p) { return entrap::test::slurp(p); }
@@ -210,10 +197,7 @@ TEST(Tune, BadArgumentsOneLineExitTwoNothingWritten) {
   };
   for (const auto& [args, expected] : cases) {
     const fs::path out = dir / "out";
-    const Result r = run_cli("tune " + args + " --out " + out.string());
-    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
-    EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
-    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << "\n" << r.output;
+    entrap::test::expect_bad_input(run_cli("tune " + args + " --out " + out.string()), expected, args);
     EXPECT_FALSE(fs::exists(out)) << args;
   }
   const Result none = run_cli("tune --resume " + (dir / "nothing").string());
