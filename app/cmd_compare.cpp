@@ -111,6 +111,11 @@ int compare(const CompareOptions& o) {
   summary["scenario"] = o.scenario;
   summary["controllers"] = names;
   summary["seeds"] = {o.first_seed, o.first_seed + o.seeds - 1};
+  // Evasive targets react to the agents: their paths are the controller's too.
+  const bool evasive = scenes[0].scene->target_motion.kind == TargetMotionKind::evade;
+  summary["targets_depend_on_controller"] = evasive;
+  if (evasive && !o.quiet)
+    std::printf("(evasive targets: the same placement and random streams for every controller, but their paths depend on it)\n");
   if (!o.quiet)
     std::printf("entrap compare: %s, %lld seeds (%lld to %lld), %lld steps; mean [95%% bootstrap interval] (runs with a value)\n",
                 scenes[0].scene->name.c_str(), static_cast<long long>(o.seeds), static_cast<long long>(o.first_seed),

@@ -396,3 +396,50 @@ TEST(SweptMoves, SlidesAroundCornersKeepTheChordClear) {
   sim.run(300);
   EXPECT_GT(sim.state().contacts, 100);
 }
+
+TEST(EvasiveTargets, MoveAwayFromAnApproachingAgentAndKeepClear) {
+  // One agent 40 m from a target that sees 30 m: a Levy flight until the
+  // agent comes within 30 m, then every step away from it.
+  const auto l = parse_scenario(
+      "steps: 80\narena: {width: 200, height: 200}\nagents: {positions: [[60, 100]], v_limit: 2, a_max: 2}\n"
+      "targets: {positions: [[100, 100]], motion: evade, speed: 1, evade: {perception_radius: 30}}\ncontroller: {name: agent}\n",
+      "evade.yaml");
+  Simulation sim(l.scene, 1);
+  int fleeing = 0;
+  for (int k = 0; k < 80; ++k) {
+    const Vec2 agent = sim.state().position_of(0), before = sim.state().targets[0].position;
+    sim.step();
+    const Vec2 seen = sim.state().position_of(0);  // the target reacts to the agent after its move
+    const Vec2 moved = sim.state().targets[0].position - before;
+    if (norm(before - seen) < 30.0) {
+      ++fleeing;
+      EXPECT_GT(dot(moved, before - seen), 0.0) << "step " << k;
+      EXPECT_NEAR(norm(moved), 1.0, 1e-12) << "step " << k;
+    }
+    (void)agent;
+  }
+  EXPECT_GT(fleeing, 40);
+  // Cornered against a wall, it slides along it instead of stopping.
+  const auto corner = parse_scenario(
+      "steps: 40\narena: {width: 100, height: 100}\nagents: {positions: [[50, 80]], v_limit: 2, a_max: 2}\n"
+      "targets: {positions: [[50, 94]], motion: evade, speed: 1, clearance: 5, evade: {perception_radius: 30}}\n"
+      "controller: {name: agent}\n",
+      "corner.yaml");
+  Simulation c(corner.scene, 1);
+  c.run(40);
+  const Vec2 end = c.state().targets[0].position;
+  EXPECT_GT(std::abs(end.x - 50.0), 5.0) << "slid along the wall";
+  EXPECT_LE(end.y, 95.0 + 1e-9) << "kept its clearance";
+}
+
+TEST(EvasiveTargets, EveryInvariantHoldsOnEveryBuiltin) {
+  for (const std::string name : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "epuck-arena"}) {
+    for (const std::string controller : {"agent", "grn"}) {
+      std::vector<std::string> sets = {"targets.motion=evade", "controller.name=" + controller};
+      if (controller == "grn" && name != "epuck-arena") sets.push_back("agents.a_max=8");
+      if (controller == "grn" && name == "epuck-arena") sets.push_back("controller.grn.speed=0.0115");
+      const auto l = load_scenario(name, sets);
+      for (std::uint64_t seed = 1; seed <= 20; ++seed) check_invariants(l.scene, seed, 200, false);
+    }
+  }
+}

@@ -104,7 +104,9 @@ struct AgentPlacement {
   double clearance = 2.0;    // metres (likewise)
 };
 
-enum class TargetMotionKind { levy, stationary };
+// levy: Levy flights; stationary; evade: a Levy flight until agents come
+// within perception_radius, then away from them (state.hpp, move_target).
+enum class TargetMotionKind { levy, stationary, evade };
 
 // How targets wander: Levy flights (Mantegna) at a constant speed.
 struct TargetMotion {
@@ -115,6 +117,7 @@ struct TargetMotion {
   double max_flight = 0.0;     // longest flight in metres (0: the arena diagonal)
   double clearance = 5.0;      // metres kept from walls and obstacles
   double sigma_u = 0.6966;     // Mantegna's sigma for beta (set by Scene::finalize)
+  double perception_radius = 30.0;  // evade: metres within which a target sees an agent
 };
 
 struct TargetSpec {

@@ -122,6 +122,15 @@ std::uint64_t state_hash(const State& state);
 // leaving the arena or coming nearer than the motion's clearance to a wall or
 // obstacle. Depends only on the scene and the target's own stream.
 void move_target(const Scene& scene, TargetState& target);
+// The same, for evasive targets (motion: evade) seeing the agents of
+// `agents`: with agents within perception_radius, the target flees along
+// the sum of (target - agent) / distance^2 over them (each pursuer's
+// direction weighted by 1 / distance) at `speed`; when that step would
+// leave the clearance or cross a boundary, the direction turned by 15, 30,
+// ... 90 degrees either way (the first that keeps clear: a slide along the
+// wall); with none, it stays. The flight in progress ends. With no agent
+// that near, a Levy flight as move_target. Other motions: move_target.
+void move_target(const Scene& scene, TargetState& target, const State& agents);
 
 }  // namespace entrap
 

@@ -166,8 +166,16 @@ void read_agents(ParamReader r, SceneSpec& s) {
 void read_targets(ParamReader r, SceneSpec& s, Json& out) {
   TargetMotion& m = s.target_motion;
   TargetPlacement& pl = s.target_placement;
-  const std::string motion = r.choice("motion", "levy", {"levy", "stationary"});
-  m.kind = motion == "levy" ? TargetMotionKind::levy : TargetMotionKind::stationary;
+  const std::string motion = r.choice("motion", "levy", {"levy", "stationary", "evade"});
+  m.kind = motion == "levy" ? TargetMotionKind::levy : motion == "evade" ? TargetMotionKind::evade : TargetMotionKind::stationary;
+  // The fleeing rule's one parameter, read only for evasive targets.
+  if (m.kind == TargetMotionKind::evade) {
+    ParamReader e = r.child("evade");
+    m.perception_radius = e.number("perception_radius", m.perception_radius, Range::positive());
+    e.finish();
+  } else if (r.has("evade")) {
+    r.fail("evade", "is read only with motion: evade");
+  }
   m.speed = r.number("speed", m.speed, Range::non_negative());
   m.beta = r.number("beta", m.beta, {0.0, 2.0, true, true});
   m.flight_scale = r.number("flight_scale", m.flight_scale, Range::positive());

@@ -156,7 +156,7 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
   check("targets.flight_scale", tm.flight_scale, Range::positive());
   check("targets.max_flight", tm.max_flight, Range::non_negative());
   check("targets.clearance", tm.clearance, Range::non_negative());
-  if (tm.kind == TargetMotionKind::levy && tm.clearance < 0.5 * tm.speed)
+  if (tm.kind != TargetMotionKind::stationary && tm.clearance < 0.5 * tm.speed)
     fail("targets.clearance", "must be at least half of targets.speed (" + format_number(0.5 * tm.speed) +
                                   " m) so that no step can cross a thin obstacle, got " + format_number(tm.clearance));
   if (tm.max_flight > 0.0 && tm.max_flight < tm.speed)

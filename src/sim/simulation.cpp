@@ -827,7 +827,8 @@ void Simulation::step() {
   s.target.swap(w.next_target);
   s.memory.swap(w.next_memory);
   if (c.sensing) s.pose_age.swap(w.next_age);
-  for (auto& t : s.targets) move_target(scene, t);  // then the targets
+  // Then the targets (evasive ones see the agents where they now are).
+  for (auto& t : s.targets) move_target(scene, t, s);
   ++s.step;
 }
 

@@ -202,6 +202,38 @@ void move_target(const Scene& scene, TargetState& t) {
   t.velocity = {};
 }
 
+void move_target(const Scene& scene, TargetState& t, const State& agents) {
+  const TargetMotion& m = scene.target_motion;
+  if (m.kind != TargetMotionKind::evade || m.speed <= 0.0) return move_target(scene, t);
+  // The pursuers it sees, by agent id (an order that does not depend on slots).
+  const double r2 = m.perception_radius * m.perception_radius;
+  Vec2 push{};
+  bool seen = false;
+  for (int id = 0; id < agents.agent_count(); ++id) {
+    const Vec2 d = t.position - agents.position_of(id);
+    const double d2 = norm2(d);
+    if (d2 >= r2 || d2 <= 0.0) continue;
+    push += d / d2;
+    seen = true;
+  }
+  if (!seen || norm2(push) == 0.0) return move_target(scene, t);
+  const Vec2 away = push / norm(push);
+  t.remaining = 0.0;  // a new flight once it has got away
+  for (int turn = 0; turn <= 6; ++turn)
+    for (const int side : {1, -1}) {
+      if (turn == 0 && side == -1) continue;
+      const double a = side * turn * std::numbers::pi / 12.0;
+      const Vec2 dir{away.x * std::cos(a) - away.y * std::sin(a), away.x * std::sin(a) + away.y * std::cos(a)};
+      const Vec2 next = t.position + dir * m.speed;
+      if (target_may_stand(scene, next) && scene.segment_clear(t.position, next)) {
+        t.velocity = next - t.position;
+        t.position = next;
+        return;
+      }
+    }
+  t.velocity = {};
+}
+
 std::uint64_t state_hash(const State& s) {
   std::uint64_t h = 0xcbf29ce484222325ull;
   auto mix = [&h](std::uint64_t v) {
