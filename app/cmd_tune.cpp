@@ -24,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 
 #include "cluster.hpp"
 #include "commands.hpp"
@@ -161,6 +162,8 @@ std::int64_t population_of(const TuneOptions& o, const std::string& algorithm) {
     throw ScenarioError("--population", 0, 0, "", "nsga2 needs a multiple of 4, at least 8");
   if (algorithm == "moead" && o.population < 8) throw ScenarioError("--population", 0, 0, "", "moead needs at least 8");
   if (algorithm == "sade" && o.population < 7) throw ScenarioError("--population", 0, 0, "", "sade needs at least 7");
+  if (algorithm == "cmaes" && o.population < 5) throw ScenarioError("--population", 0, 0, "", "cmaes needs at least 5");
+  if (algorithm == "xnes" && o.population < 4) throw ScenarioError("--population", 0, 0, "", "xnes needs at least 4");
   if (o.population < 2) throw ScenarioError("--population", 0, 0, "", "needs at least 2");
   return o.population;
 }
@@ -537,6 +540,15 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
       }
     }
   } catch (const BudgetReached&) {
+  } catch (const std::invalid_argument& e) {
+    // pagmo's own checks: its message is several lines; the "what:" one says it.
+    std::string what = e.what();
+    const size_t at = what.find("what: ");
+    what = at == std::string::npos ? what : what.substr(at + 6);
+    what = what.substr(0, what.find('\n'));
+    progress.finish();
+    std::cerr << "entrap: pagmo (" << algorithm << "): " << what << "\n";
+    return internal_error;
   } catch (const Interrupted&) {
     progress.finish();
     std::cerr << "entrap: interrupted; " << dir.string() << " holds " << evaluator->count() << " evaluations; `entrap tune --resume "

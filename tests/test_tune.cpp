@@ -189,6 +189,8 @@ TEST(Tune, BadArgumentsOneLineExitTwoNothingWritten) {
       {ok + " --maximize 'mean(mean_sector_occupancy)' --algorithm cmaes", "with two or more use nsga2 or moead"},
       {ok + " --maximize 'mean(mean_sector_occupancy)' --population 10", "nsga2 needs a multiple of 4"},
       {ok + " --budget 5", "--budget: must be at least the population (16)"},
+      {ok + " --population 4", "cmaes needs at least 5"},
+      {ok + " --population 3 --algorithm xnes", "xnes needs at least 4"},
       {ok + " --seeds 20 --holdout-first-seed 10", "overlap the tuning seeds 1 to 20"},
       {ok + " --set agents.count=-2", "--set: agents.count"},
       {ok + " --overlay " + (dir / "missing.yaml").string(), "missing.yaml: cannot read the overlay file"},
