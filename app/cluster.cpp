@@ -19,21 +19,22 @@ namespace entrap::app {
 
 namespace {
 
-// The number of ranks mpirun or srun says this process is one of (1: none).
-int launched_ranks() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS"}) {
-    if (const char* s = std::getenv(v)) {
-      // SLURM_NTASKS alone is a batch job's allocation, not a launch under srun.
-      if (std::string(v) == "SLURM_NTASKS" && !std::getenv("SLURM_PROCID")) continue;
-      const int n = std::atoi(s);
-      if (n > 0) return n;
-    }
-  }
+// Started by an MPI process manager (mpirun, or srun with PMI or PMIx).
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+// The number of ranks the process manager says, when it says (1: unknown or none).
+[[maybe_unused]] int launched_ranks() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* s = std::getenv(v)) return std::max(1, std::atoi(s));
   return 1;
 }
 
 [[maybe_unused]] int launched_rank() {
-  for (const char* v : {"OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK", "SLURM_PROCID"})
+  for (const char* v : {"OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"})
     if (const char* s = std::getenv(v)) return std::atoi(s);
   return 0;
 }
@@ -103,14 +104,14 @@ int Cluster::default_threads() {
       local = std::max(1, std::atoi(s));
       break;
     }
-  if (launched_ranks() <= 1) local = 1;
+  if (!Cluster::distributed()) local = 1;
   return std::max(1, resolve_threads(0) / local);
 }
 
 #ifdef ENTRAP_HAVE_MPI
 
 void Cluster::start(int& argc, char**& argv, std::optional<int>* exit_now) {
-  if (launched_ranks() <= 1) return;
+  if (!launched_by_mpi()) return;
   int provided = 0;
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -273,7 +274,7 @@ std::optional<std::vector<Json>> Cluster::execute(const std::vector<LoadedScenar
 #else
 
 void Cluster::start(int&, char**&, std::optional<int>* exit_now) {
-  if (launched_ranks() <= 1) return;
+  if (!launched_by_mpi() || launched_ranks() <= 1) return;
   if (launched_rank() == 0)
     std::fprintf(stderr,
                  "entrap: launched as %d MPI ranks, but this entrap was built without MPI (install libopenmpi-dev and openmpi-bin, "
