@@ -35,7 +35,13 @@ foreach(t ${ENTRAP_TESTS_LIST})
     ENTRAP_BIN="$<TARGET_FILE:entrap>"
     FAKE_WORLD_BIN="$<TARGET_FILE:fake_world>"
     ENTRAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(t STREQUAL "test_robots")
+    # Real-time loopback runs at 10x speed: alone, so that a loaded machine
+    # does not stretch a reply past its timeout.
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endforeach()
 # test_render reads the PNGs back through cairo.
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)

@@ -197,7 +197,9 @@ struct Loopback {
 }  // namespace
 
 TEST(RobotsLoopback, TenFakeRobotsEntrapBothTargets) {
-  Loopback lb("entrap");
+  // (A generous reply timeout: this run is about entrapping, not about
+  // timeouts, and a loaded machine can stall a reply past 0.1 s of wall time.)
+  Loopback lb("entrap", "{reply_timeout: 3}");
   lb.run({}, {"--until-entrapped", "--duration", "400"});
   ASSERT_EQ(lb.bridge_exit, 0) << lb.bridge_err;
   EXPECT_TRUE(lb.log["entrapped"].get<bool>());
