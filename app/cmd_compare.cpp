@@ -43,16 +43,7 @@ int compare(const CompareOptions& o) {
   std::vector<LoadedScenario> scenes;
   for (const auto& name : names) {
     check_controller(name, "--controllers");
-    std::vector<std::string> sets;
-    for (const auto& s : o.sets) {
-      // "grn:agents.a_max=8" applies to one controller only.
-      const size_t colon = s.find(':'), eq = s.find('=');
-      if (colon != std::string::npos && colon < eq) {
-        if (s.substr(0, colon) == name) sets.push_back(s.substr(colon + 1));
-      } else {
-        sets.push_back(s);
-      }
-    }
+    std::vector<std::string> sets = controller_sets(o.sets, name);
     sets.push_back("controller.name=" + name);
     if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));
     scenes.push_back(load_scenario(o.scenario, sets, o.overlays));

@@ -95,15 +95,7 @@ Varied parse_vary(const std::string& spec) {
 // controller's own ("grn:key=value"), the point's values, the controller.
 std::vector<std::string> sets_for(const SweepOptions& o, const std::string& controller, const std::vector<Varied>& varied,
                                   const std::vector<std::string>& values) {
-  std::vector<std::string> sets;
-  for (const auto& s : o.sets) {
-    const size_t colon = s.find(':'), eq = s.find('=');
-    if (colon != std::string::npos && colon < eq) {
-      if (s.substr(0, colon) == controller) sets.push_back(s.substr(colon + 1));
-    } else {
-      sets.push_back(s);
-    }
-  }
+  std::vector<std::string> sets = controller_sets(o.sets, controller);
   for (size_t i = 0; i < varied.size(); ++i) sets.push_back(varied[i].key + "=" + values[i]);
   sets.push_back("controller.name=" + controller);
   if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));

@@ -30,6 +30,18 @@ void check_controller(const std::string& name, const std::string& option) {
       "unknown controller '" + name + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (see `entrap list`)");
 }
 
+std::vector<std::string> controller_sets(const std::vector<std::string>& sets, const std::string& controller) {
+  std::vector<std::string> out;
+  for (const auto& s : sets) {
+    const size_t colon = s.find(':'), eq = s.find('=');
+    if (colon == std::string::npos || colon > eq)
+      out.push_back(s);
+    else if (s.substr(0, colon) == controller)
+      out.push_back(s.substr(colon + 1));
+  }
+  return out;
+}
+
 std::string csv_number(double v) {
   std::string s;
   append_number(s, v);

@@ -14,6 +14,10 @@ std::vector<std::string> split(const std::string& s, char sep);
 // controller (with the nearest name as a suggestion).
 void check_controller(const std::string& name, const std::string& option);
 
+// The --set strings that apply to `controller`: every plain one, and the
+// ones written "controller:key.path=value" for it (without the prefix).
+std::vector<std::string> controller_sets(const std::vector<std::string>& sets, const std::string& controller);
+
 // A number as entrap writes it in CSV: the shortest text that reads back as it.
 std::string csv_number(double v);
 

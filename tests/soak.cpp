@@ -33,7 +33,8 @@ namespace {
 
 // A random scene made to break things: star-shaped polygons with thin
 // spikes and small circles, 5 to 60 agents at 1 to 15 m/step, 1 to 4
-// targets, sometimes noisy, late or lossy sensing, AGENT or GRN.
+// targets (Levy, stationary or evasive), sometimes noisy, late or lossy
+// sensing, AGENT or GRN.
 std::string random_scene(std::uint64_t seed, int steps) {
   Rng r(seed * 7919 + 17);
   const auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * r.uniform(); };
@@ -59,8 +60,14 @@ std::string random_scene(std::uint64_t seed, int steps) {
   const double v = std::vector<double>{1, 4, 8, 15}[pick(4)];
   const std::string controller = pick(2) ? "grn" : "agent";
   y << "agents: {count: " << 5 + pick(56) << ", clearance: 0.5, v_limit: " << v << ", a_max: " << uniform(0.5, 30) << "}\n";
-  y << "targets: {count: " << 1 + pick(4) << ", clearance: 8, speed: " << uniform(0, 2) << ", motion: " << (pick(4) ? "levy" : "stationary")
-    << "}\n";
+  // Levy, stationary or evasive targets (fleeing the agents it sees).
+  const int motion = pick(4);
+  y << "targets: {count: " << 1 + pick(4) << ", clearance: 8, speed: " << uniform(0, 2)
+    << (motion == 0   ? ", motion: stationary"
+        : motion == 1 ? ", motion: evade, evade: {perception_radius: "
+                      : ", motion: levy");
+  if (motion == 1) y << uniform(5, 60) << "}";
+  y << "}\n";
   if (pick(2)) y << "sensing: {position_noise: " << uniform(0, 0.5) << ", latency: " << pick(4) << ", loss: " << uniform(0, 0.3) << "}\n";
   y << "controller: {name: " << controller;
   if (controller == "grn") y << ", grn: {speed: " << 0.9 * v << "}";

@@ -100,9 +100,17 @@ TEST(TuneProblem, EvaluatesOverTheSeedsAsRunManyDoes) {
   for (const auto& r : *runs) occ.push_back(r["mean_sector_occupancy"].get<double>());
   EXPECT_EQ(e->objectives[0], mean(occ));
   // Never entrapping all at once in 80 steps counts as steps + 1.
+  // (Both at once within 80 steps is rare: at least one run never gets there.)
   bool never = false;
-  for (const auto& r : e->runs) never = never || r["first_step_all_targets_entrapped_at_once"].is_null();
-  if (never) EXPECT_EQ(e->objectives[1], 81.0);
+  double latest = 0.0;
+  for (const auto& r : e->runs) {
+    const auto& v = r["first_step_all_targets_entrapped_at_once"];
+    never = never || !v.is_number();
+    latest = std::max(latest, v.is_number() ? v.get<double>() : 81.0);
+  }
+  EXPECT_TRUE(never);
+  EXPECT_EQ(e->objectives[1], latest);
+  EXPECT_EQ(e->objectives[1], 81.0);
   EXPECT_FALSE(e->feasible);  // no run keeps agents 1 km apart
   EXPECT_EQ(problem.never_value("first_step_one_target_entrapped", *l.scene), 81.0);
   EXPECT_THROW(problem.never_value("mean_sector_occupancy", *l.scene), std::runtime_error);
