@@ -25,6 +25,9 @@ struct IndicatorParams {
   double sector_radius = 32.0;    // radius of the sector circle, metres
   double body_radius = 0.5;       // collisions: two agents closer than twice this, metres
   double seconds_per_step = 0.0;  // the scene's control period (0: no times in seconds)
+  // The scene has failures: only working agents are counted, and the
+  // summary says who failed when (agents_failed, failures).
+  bool failures = false;
 };
 
 // What one step shows.
@@ -36,7 +39,8 @@ struct StepIndicators {
   std::vector<int> occupied;               // per target: occupied sectors
   double min_distance = 0.0;               // smallest inter-agent distance, metres (inf with < 2 agents)
   int collisions = 0;                      // agent pairs closer than 2 body_radius
-  double mean_velocity_correlation = 1.0;  // over agents, from step 1 on
+  double mean_velocity_correlation = 1.0;  // over working agents, from step 1 on
+  int working = 0;                         // agents that work (all without failures)
 };
 
 // Accumulates the indicators over a run. Feed it the state at step 0, then
@@ -62,7 +66,8 @@ class Indicators {
   const std::vector<std::optional<std::int64_t>>& first_each() const { return first_each_; }
   // First step by which every target had been entrapped at least once.
   std::optional<std::int64_t> first_all_each() const;
-  // Mean path length of the agents from step 0 to first_all(), metres.
+  // Mean path length of the agents (all of them, failed ones too) from step
+  // 0 to first_all(), metres.
   std::optional<double> distance_to_entrap() const { return distance_to_entrap_; }
 
   // The run's summary (metrics.json): "never" where a run never entrapped.
@@ -93,6 +98,8 @@ class Indicators {
   double sum_corr_ = 0.0;
   std::int64_t corr_count_ = 0;
   std::int64_t switches_ = 0;
+  std::vector<std::int64_t> failed_step_;  // by agent id: the first step it was seen failed (-1: never)
+  std::int64_t working_steps_ = 0;         // agent-steps of working agents from step 1 on
 };
 
 }  // namespace entrap

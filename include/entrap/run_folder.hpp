@@ -24,8 +24,9 @@ ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
-// Writes "step,kind,id,x,y,vx,vy,target" rows: one per agent, then one per
-// target, for each step written. Numbers in shortest round-trip form, so a
+// Writes "step,kind,id,x,y,vx,vy,target" rows: one per agent (kind agent,
+// or failed from the step it failed on), then one per target (kind
+// target), for each step written. Numbers in shortest round-trip form, so a
 // trace read back gives the exact doubles. `target` is the agent's committed
 // target (-1 for none) and is empty for target rows.
 class TraceWriter {

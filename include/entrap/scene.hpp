@@ -92,6 +92,36 @@ struct SensingModel {
   // uses the oldest one kept.
   static constexpr int max_stale = 32;
   bool active() const { return position_noise > 0.0 || heading_noise > 0.0 || latency > 0 || loss > 0.0; }
+  // Local information (docs/robustness.md): an agent knows a target only
+  // within target_range metres of it, and learns the targets' counts (N_itn
+  // and commitments) only from working agents within `hops` links of
+  // comm_range metres (information crosses all `hops` links within the
+  // step). Infinite ranges: every agent knows everything (the paper).
+  double target_range = std::numeric_limits<double>::infinity();  // m
+  double comm_range = std::numeric_limits<double>::infinity();    // m
+  int hops = 1;
+  // An agent that knows no target searches: it heads for the last known
+  // position of the target it was committed to, then makes a Levy walk of
+  // its own (the targets' beta and flight_scale), at search_speed m/step,
+  // added to its controller's answer (0: half the agents' v_limit).
+  double search_speed = 0.0;
+  bool local() const { return target_range < std::numeric_limits<double>::infinity() || comm_range < std::numeric_limits<double>::infinity(); }
+};
+
+// Agents that break down during a run (docs/robustness.md). An agent fails
+// at the start of a step: the listed `ids` and a `fraction` of the swarm
+// (chosen from the run's own stream) at `at_step`, and every working agent
+// with `probability` per step (its own stream). mode stop: it halts where it
+// is, commits to no target and stays a body that the others see and avoid;
+// mode vanish: it leaves the run (no neighbour, count or indicator sees it).
+enum class FailureMode { stop, vanish };
+struct FailureModel {
+  FailureMode mode = FailureMode::stop;
+  std::vector<std::int32_t> ids;  // agent ids failing at at_step
+  double fraction = 0.0;          // share of the swarm failing at at_step, [0, 1]
+  std::int64_t at_step = 0;       // step
+  double probability = 0.0;       // per working agent and step, [0, 1]
+  bool active() const { return !ids.empty() || fraction > 0.0 || probability > 0.0; }
 };
 
 // Where agents start: explicit positions, or `count` random points in a box
@@ -170,6 +200,7 @@ struct Scene {
   TargetPlacement target_placement;
   std::shared_ptr<const Controller> controller;
   SensingModel sensing;
+  FailureModel failures;
   // Seconds per step, the control period (0: steps are unitless, as in the
   // paper's simulations).
   double control_period = 0.0;

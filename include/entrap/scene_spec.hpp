@@ -62,6 +62,7 @@ struct SceneSpec {
   TargetMotion target_motion;
   TargetPlacement target_placement;  // one TargetSpec per target
   SensingModel sensing;
+  FailureModel failures;  // agents that break down (none by default)
   std::shared_ptr<const Controller> controller;  // required: a registered factory's or a program's own
   std::shared_ptr<const SpecSource> source;      // for messages (null: "scene spec")
 };

@@ -55,6 +55,15 @@ struct State {
   std::vector<std::int32_t> pose_age;
   std::uint64_t seed = 0;  // the run's seed (noise streams derive from it)
   std::vector<TargetState> targets;
+  // Failures (empty when the scene has none): by agent id, the step from
+  // whose state on the agent has failed (-1: working, or not yet drawn).
+  std::vector<std::int64_t> failed_at;
+  // Search under local information (empty otherwise), by agent id: where
+  // the agent is heading while it knows no target, how (search_kind) and
+  // until which step a Levy leg lasts.
+  std::vector<Vec2> search_goal;            // m
+  std::vector<std::int8_t> search_kind;     // SearchKind
+  std::vector<std::int64_t> search_until;   // step at which a Levy leg is given up
   // Agent moves whose segment met a wall or an obstacle (Scene::sweep
   // stopped them at the contact and slid the rest): a safety net of the
   // integrator that a good controller keeps at 0. contacts = held_moves +
@@ -77,6 +86,15 @@ struct State {
   Vec2 position_of(int agent) const { return position(slot[agent]); }
   Vec2 velocity_of(int agent) const { return velocity(slot[agent]); }
   std::int32_t target_of(int agent) const { return target[slot[agent]]; }
+  // Agent `agent` (by id) works at this state's step (not failed).
+  bool working(int agent) const { return failed_at.empty() || failed_at[agent] < 0 || failed_at[agent] > step; }
+};
+
+// What a searching agent (under local information) is heading for.
+enum SearchKind : std::int8_t {
+  search_none = 0,        // it knows a target (the goal is its last known position)
+  search_last_known = 1,  // the last known position of the target it was committed to
+  search_levy = 2,        // a leg of its own Levy walk
 };
 
 // Placement that cannot be done (too many agents for the region, no free
@@ -106,11 +124,35 @@ enum Stream : std::uint64_t {
   stream_wheel_noise = 5,    // per agent and step
   stream_pose_noise = 6,     // per step
   stream_packet_loss = 7,    // per agent and step
+  stream_failures = 8,       // index 0: the fraction's choice; index id + 1: agent id's per-step draws
+  stream_search = 9,         // per agent and step: Levy legs of the search
 };
 
 // A generator for one (stream, index, step) of a run: counter-based, so that
 // draws do not depend on the order in which agents are computed.
 Rng event_rng(std::uint64_t seed, std::uint64_t stream, std::uint64_t index, std::int64_t step);
+
+// Applies the scene's failures to the state at its current step: agents
+// scheduled for this step, and (probability) working agents whose draw of
+// this step says so, get failed_at = step, no target and zero velocity.
+// initial_state and Simulation::step call it; a no-op without failures.
+void apply_failures(const Scene& scene, State& state);
+
+// What agent `agent` (by id) knows of the targets under the scene's local
+// information, from the state: the targets within sensing.target_range of
+// it, in id order, each with `committed` and `nearby` (agents within
+// `count_radius` metres, 0: not counted) counted over the working agents
+// within sensing.hops links of sensing.comm_range metres (itself included).
+// `links` are the communication links of the step (comm_links). Infinite
+// ranges give the global TargetViews (the same counts as the step's).
+struct CommLinks {
+  std::vector<std::int32_t> start;  // by agent id: offsets into `to` (agents + 1)
+  std::vector<std::int32_t> to;     // agent ids, ascending per agent
+};
+// The links between working agents closer than comm_range (none when infinite: everyone hears everyone).
+CommLinks comm_links(const Scene& scene, const State& state);
+void known_targets(const Scene& scene, const State& state, const CommLinks& links, int agent, double count_radius,
+                   std::vector<TargetView>& out, std::vector<std::int32_t>& scratch);
 
 // FNV-1a 64-bit hash of every bit of the state, agents in id order (so it
 // does not depend on the slot order), for determinism tests. Headings and

@@ -53,7 +53,7 @@ void TraceWriter::write(const State& s) {
   // Agents in id order, whatever their slots.
   for (int i = 0; i < s.agent_count(); ++i) {
     const int k = s.slot[i];
-    row("agent", i, s.x[k], s.y[k], s.vx[k], s.vy[k]);
+    row(s.working(i) ? "agent" : "failed", i, s.x[k], s.y[k], s.vx[k], s.vy[k]);
     append_int(buf_, s.target[k]);
     buf_ += '\n';
   }
@@ -176,8 +176,12 @@ void read_trace(const std::string& path, int agents, int targets, const std::fun
     } else if (st != step) {
       bad(cat({"step ", std::to_string(step), " has ", std::to_string(rows_in_step), " rows, expected ", std::to_string(per_step)}));
     }
-    if (f[1] == "agent") {
+    if (f[1] == "agent" || f[1] == "failed") {
       if (id < 0 || id >= agents) bad("agent id out of range");
+      // A failed agent (agents.failures) stays failed.
+      if (f[1] == "failed" && s.failed_at.empty()) s.failed_at.assign(agents, -1);
+      if (f[1] == "failed" && s.failed_at[id] < 0) s.failed_at[id] = st;
+      if (f[1] == "agent" && !s.failed_at.empty() && s.failed_at[id] >= 0) bad("an agent that failed works again");
       int target = -1;
       num(f[7], target);
       s.x[id] = x;
@@ -190,7 +194,7 @@ void read_trace(const std::string& path, int agents, int targets, const std::fun
       s.targets[id].position = {x, y};
       s.targets[id].velocity = {vx, vy};
     } else {
-      bad("kind must be agent or target");
+      bad("kind must be agent, failed or target");
     }
     if (++rows_in_step == per_step) {
       fn(s);

@@ -127,6 +127,25 @@ void read_drive(ParamReader r, DiffDriveParams& d) {
   r.finish();
 }
 
+// Agents that break down: who (ids, fraction) at which step, or a
+// probability per step; and what a failed agent becomes.
+void read_failures(ParamReader r, FailureModel& f) {
+  f.mode = r.choice("mode", "stop", {"stop", "vanish"}) == "vanish" ? FailureMode::vanish : FailureMode::stop;
+  for (const double v : r.numbers("ids", Range::non_negative())) {
+    if (v != std::floor(v) || v > 1e8) r.fail("ids", "must list whole agent ids, got " + format_number(v));
+    f.ids.push_back(static_cast<std::int32_t>(v));
+  }
+  f.fraction = r.number("fraction", f.fraction, Range::closed(0.0, 1.0));
+  const bool scheduled = !f.ids.empty() || f.fraction > 0.0;
+  if (scheduled)
+    f.at_step = r.integer("at_step", f.at_step, 0, 1000000000);
+  else if (r.has("at_step"))
+    r.fail("at_step", "applies to ids and fraction; give one of them, or use probability alone");
+  f.probability = r.number("probability", f.probability, Range::closed(0.0, 1.0));
+  if (!f.active()) r.fail("", "fails no agent: give ids or fraction (with at_step), or probability");
+  r.finish();
+}
+
 void read_agents(ParamReader r, SceneSpec& s) {
   AgentModel& m = s.agent;
   const std::string model = r.choice("model", "holonomic", {"holonomic", "differential"});
@@ -160,6 +179,7 @@ void read_agents(ParamReader r, SceneSpec& s) {
   const bool robot = m.kind == AgentKind::differential;
   pl.min_spacing = r.number("min_spacing", robot ? 4.0 * m.radius : std::max(2.0, 4.0 * m.radius), Range::non_negative());
   pl.clearance = r.number("clearance", robot ? 2.0 * m.radius : 2.0, Range::non_negative());
+  if (r.has("failures")) read_failures(r.child("failures"), s.failures);
   r.finish();
 }
 
@@ -280,6 +300,17 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
     sm.heading_noise = m.number("heading_noise", sm.heading_noise, Range::non_negative());
     sm.latency = static_cast<int>(m.integer("latency", sm.latency, 0, 1000));
     sm.loss = m.number("loss", sm.loss, {0.0, 1.0, false, true});
+    // Local information: read (and so recorded in the resolved scenario)
+    // only when given, so that scenarios without it resolve as before.
+    if (m.has("target_range")) sm.target_range = m.number("target_range", Range::positive());
+    if (m.has("comm_range")) sm.comm_range = m.number("comm_range", Range::positive());
+    if (sm.local()) {
+      sm.hops = static_cast<int>(m.integer("hops", sm.hops, 1, 1000));
+      sm.search_speed = m.number("search_speed", sm.search_speed, Range::non_negative());
+    } else {
+      for (const char* key : {"hops", "search_speed"})
+        if (m.has(key)) m.fail(key, "is read only with sensing.target_range or sensing.comm_range");
+    }
     m.finish();
   }
   read_agents(top.child("agents"), s);
@@ -294,6 +325,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
     ip.sector_radius = m.number("sector_radius", ip.sector_radius, Range::positive());
     ip.body_radius = s.agent.radius;
     ip.seconds_per_step = s.control_period;
+    ip.failures = s.failures.active();
     m.finish();
   }
   top.finish();

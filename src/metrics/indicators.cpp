@@ -29,7 +29,8 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
       sum_committed_(targets),
       sum_occupancy_(targets),
       steps_entrapped_(targets),
-      overall_min_distance_(std::numeric_limits<double>::infinity()) {
+      overall_min_distance_(std::numeric_limits<double>::infinity()),
+      failed_step_(agents, -1) {
   last_.near.resize(targets);
   last_.committed.resize(targets);
   last_.near_committed.resize(targets);
@@ -67,11 +68,26 @@ void Indicators::add(const State& s) {
   bool all = targets_ > 0;
   bool any = false;
   std::vector<char> occupied(S);
+  // Only working agents count (failures: the state says who has failed).
+  int working = agents_;
+  std::vector<char> works;
+  if (!s.failed_at.empty()) {
+    works.resize(agents_);
+    working = 0;
+    for (int i = 0; i < agents_; ++i) {
+      works[i] = s.working(i);
+      working += works[i];
+      if (!works[i] && failed_step_[i] < 0) failed_step_[i] = s.step;
+    }
+  }
+  auto counted = [&](int i) { return works.empty() || works[i]; };
+  r.working = working;
   for (int k = 0; k < targets_; ++k) {
     const Vec2 t = s.targets[k].position;
     int near = 0, committed = 0, both = 0;
     std::fill(occupied.begin(), occupied.end(), 0);
     for (int i = 0; i < agents_; ++i) {
+      if (!counted(i)) continue;
       const Vec2 d = s.position_of(i) - t;
       const double d2 = norm2(d);
       const bool is_near = d2 < cr2, is_committed = s.target_of(i) == k;
@@ -102,8 +118,8 @@ void Indicators::add(const State& s) {
   for (int i = 0; i < agents_; ++i) {
     const Vec2 p = s.position_of(i), v = s.velocity_of(i);
     const int target = s.target_of(i);
-    if (steps_seen_ > 0) {
-      travelled_[i] += norm(p - Vec2{prev_x_[i], prev_y_[i]});
+    if (steps_seen_ > 0) travelled_[i] += norm(p - Vec2{prev_x_[i], prev_y_[i]});
+    if (steps_seen_ > 0 && counted(i)) {
       const Vec2 u{prev_vx_[i], prev_vy_[i]};
       const double a = norm(v), b = norm(u);
       corr_[i] = (a == 0.0 && b == 0.0) ? 1.0 : (a == 0.0 || b == 0.0) ? 0.0 : std::clamp(dot(v, u) / (a * b), -1.0, 1.0);
@@ -116,16 +132,17 @@ void Indicators::add(const State& s) {
     prev_vy_[i] = v.y;
     prev_target_[i] = target;
   }
-  r.mean_velocity_correlation = steps_seen_ > 0 && agents_ > 0 ? corr_sum / agents_ : 1.0;
+  r.mean_velocity_correlation = steps_seen_ > 0 && working > 0 ? corr_sum / working : 1.0;
   if (steps_seen_ > 0) {
     sum_corr_ += corr_sum;
-    corr_count_ += agents_;
+    corr_count_ += working;
+    working_steps_ += working;
   }
   steps_all_entrapped_ += all;
   // Grouping imbalance: mean |agents near target k - agents / targets|.
   if (targets_ > 0) {
     double dev = 0.0;
-    for (int k = 0; k < targets_; ++k) dev += std::abs(r.near[k] - static_cast<double>(agents_) / targets_);
+    for (int k = 0; k < targets_; ++k) dev += std::abs(r.near[k] - static_cast<double>(working) / targets_);
     sum_imbalance_ += dev / targets_;
   }
   if (any && !first_one_) first_one_ = s.step;
@@ -134,8 +151,10 @@ void Indicators::add(const State& s) {
     distance_to_entrap_ = agents_ > 0 ? std::accumulate(travelled_.begin(), travelled_.end(), 0.0) / agents_ : 0.0;
   }
   // Safety: the closest pair and collisions.
-  std::vector<Vec2> pos(agents_);
-  for (int i = 0; i < agents_; ++i) pos[i] = s.position_of(i);
+  std::vector<Vec2> pos;
+  pos.reserve(agents_);
+  for (int i = 0; i < agents_; ++i)
+    if (counted(i)) pos.push_back(s.position_of(i));
   const auto [closest, touching] = closest_pairs(pos, 2.0 * params_.body_radius);
   r.min_distance = closest;
   r.collisions = touching;
@@ -180,7 +199,9 @@ Json Indicators::summary() const {
   j["min_inter_agent_distance_m"] = std::isfinite(overall_min_distance_) ? Json(overall_min_distance_) : Json(nullptr);
   j["collision_pair_steps"] = total_collisions_;
   j["mean_velocity_correlation"] = corr_count_ > 0 ? Json(sum_corr_ / corr_count_) : Json(nullptr);
-  const double agent_steps = static_cast<double>(agents_) * std::max<std::int64_t>(1, steps_seen_ - 1);
+  // Per working agent-step (every agent-step without failures).
+  const double agent_steps = params_.failures ? static_cast<double>(std::max<std::int64_t>(1, working_steps_))
+                                              : static_cast<double>(agents_) * std::max<std::int64_t>(1, steps_seen_ - 1);
   j["decision_switches_per_agent_per_100_steps"] = 100.0 * switches_ / agent_steps;
   const double n = static_cast<double>(std::max<std::int64_t>(1, steps_seen_));
   j["fraction_of_steps_all_targets_entrapped"] = steps_all_entrapped_ / n;
@@ -188,6 +209,18 @@ Json Indicators::summary() const {
   double occupancy = 0.0;
   for (int k = 0; k < targets_; ++k) occupancy += sum_occupancy_[k] / n;
   j["mean_sector_occupancy"] = targets_ > 0 ? occupancy / targets_ : 0.0;
+  if (params_.failures) {
+    // Who failed, and when (in id order).
+    j["failures"] = Json::array();
+    std::int64_t failed = 0;
+    for (int i = 0; i < agents_; ++i)
+      if (failed_step_[i] >= 0) {
+        ++failed;
+        j["failures"].push_back({{"id", i}, {"step", failed_step_[i]}});
+      }
+    j["agents_failed"] = failed;
+    j["mean_working_agents"] = steps_seen_ > 1 ? Json(static_cast<double>(working_steps_) / (steps_seen_ - 1)) : Json(agents_);
+  }
   j["targets"] = Json::array();
   for (int k = 0; k < targets_; ++k)
     j["targets"].push_back({{"id", k},
@@ -201,6 +234,7 @@ Json Indicators::summary() const {
 
 std::string Indicators::csv_header() const {
   std::string h = "step,min_distance,collisions,mean_velocity_correlation";
+  if (params_.failures) h += ",working";
   for (int k = 0; k < targets_; ++k) {
     const std::string t = std::to_string(k);
     for (const char* name : {",near_", ",committed_", ",near_committed_", ",occupied_"}) h.append(name).append(t);
@@ -217,6 +251,10 @@ std::string Indicators::csv_row() const {
   row.append(std::to_string(last_.collisions));
   row += ',';
   append_number(row, last_.mean_velocity_correlation);
+  if (params_.failures) {
+    row += ',';
+    row.append(std::to_string(last_.working));
+  }
   for (int k = 0; k < targets_; ++k)
     for (const int v : {last_.near[k], last_.committed[k], last_.near_committed[k], last_.occupied[k]}) {
       row += ',';

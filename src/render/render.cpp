@@ -133,7 +133,9 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
   }
   // Trails of the last `trail` steps, then the agents on top.
   const std::int64_t from = std::max<std::int64_t>(0, step - o.trail);
+  const bool vanish = scene.failures.mode == FailureMode::vanish;
   for (int i = 0; i < s.agent_count(); ++i) {
+    if (vanish && !s.working(i)) continue;  // gone from the run
     std::vector<Vec2> trail;
     for (std::int64_t k = from; k <= step; ++k) trail.push_back(px(run.states[k].position_of(i)));
     if (trail.size() > 1) c.polyline(trail, target_colour(s.target_of(i)), 1.2, 0.45, "trail");
@@ -141,7 +143,17 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
   // Agents drawn no smaller than 0.6 % of the arena (1.5 m in a 250 m arena) or 3 px.
   const double r_agent = std::max(3.0, std::max(scene.agent.radius, 0.006 * std::max(scene.arena.width, scene.arena.height)) * sc);
   const Rgb black{0, 0, 0};
+  const Rgb white{1, 1, 1};
   for (int i = 0; i < s.agent_count(); ++i) {
+    if (!s.working(i)) {
+      // A stopped agent: a white disc with a cross; a vanished one is not drawn.
+      if (vanish) continue;
+      const Vec2 a = px(s.position_of(i));
+      c.circle(a, r_agent, &white, &black, 0.6, false, "failed-agent");
+      c.polyline({a - Vec2{r_agent, r_agent} * 0.7, a + Vec2{r_agent, r_agent} * 0.7}, black, 0.8, 1.0, "failed-agent");
+      c.polyline({a + Vec2{-r_agent, r_agent} * 0.7, a + Vec2{r_agent, -r_agent} * 0.7}, black, 0.8, 1.0, "failed-agent");
+      continue;
+    }
     const Rgb col = target_colour(s.target_of(i));
     c.circle(px(s.position_of(i)), r_agent, &col, &black, 0.6, false, "agent");
   }

@@ -91,6 +91,7 @@ function drawView(v) {
   if (document.getElementById("trails").checked) {
     ctx.globalAlpha = 0.45; ctx.lineWidth = 1.2;
     for (let i = 0; i < D.agents; ++i) {
+      if (D.target[step * D.agents + i] === -3) continue;
       ctx.strokeStyle = colour(D.target[step * D.agents + i]); ctx.beginPath();
       for (let k = Math.max(0, step - 30); k <= step; ++k) { const [a, b] = px(D.pos[at(k, i)], D.pos[at(k, i) + 1]); k > Math.max(0, step - 30) ? ctx.lineTo(a, b) : ctx.moveTo(a, b); }
       ctx.stroke();
@@ -101,7 +102,10 @@ function drawView(v) {
   ctx.lineWidth = 0.6; ctx.strokeStyle = "#000"; ctx.font = "10px sans-serif";
   for (let i = 0; i < D.agents; ++i) {
     const [a, b] = px(D.pos[at(step, i)], D.pos[at(step, i) + 1]);
-    ctx.fillStyle = colour(D.target[step * D.agents + i]); ctx.beginPath(); ctx.arc(a, b, r, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+    const ti = D.target[step * D.agents + i];
+    if (ti === -3) continue;  // vanished
+    ctx.fillStyle = ti === -2 ? "#ffffff" : colour(ti); ctx.beginPath(); ctx.arc(a, b, r, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+    if (ti === -2) { ctx.beginPath(); ctx.moveTo(a - r, b - r); ctx.lineTo(a + r, b + r); ctx.moveTo(a - r, b + r); ctx.lineTo(a + r, b - r); ctx.stroke(); }
     if (ids) { ctx.fillStyle = "#000"; ctx.fillText(String(i), a + r + 1, b - r); }
   }
   ctx.lineWidth = 1.5;
@@ -162,13 +166,14 @@ for (const v of views) {
     const D = v.D;
     let best = -1, bd = 64;
     for (let i = 0; i < D.agents; ++i) {
+      if (D.target[step * D.agents + i] === -3) continue;
       const [a, b] = v.px(D.pos[(step * D.agents + i) * 2], D.pos[(step * D.agents + i) * 2 + 1]);
       const d = (a - e.offsetX) ** 2 + (b - e.offsetY) ** 2;
       if (d < bd) { bd = d; best = i; }
     }
     if (best < 0) { tip.style.display = "none"; return; }
     const t = D.target[step * D.agents + best];
-    tip.textContent = "agent " + best + ", target " + (t < 0 ? "none" : t) + ", speed " + D.speed[step * D.agents + best] + " m/step";
+    tip.textContent = "agent " + best + (t === -2 ? ", failed (stopped)" : ", target " + (t < 0 ? "none" : t) + ", speed " + D.speed[step * D.agents + best] + " m/step");
     tip.style.left = (e.pageX + 12) + "px"; tip.style.top = (e.pageY + 12) + "px"; tip.style.display = "block";
   };
   v.arena.onmouseleave = () => { tip.style.display = "none"; };
@@ -249,10 +254,12 @@ std::string run_data(const RunRecord& run, const std::string& title) {
       append_rounded(d, s.position_of(i).y);
     }
   });
+  // Committed targets; a failed agent is -2 (stopped) or -3 (vanished).
+  const int failed_code = scene.failures.mode == FailureMode::vanish ? -3 : -2;
   series("target", [&](const State& s, bool& first) {
     for (int i = 0; i < n; ++i) {
       sep(first);
-      d += std::to_string(s.target_of(i));
+      d += std::to_string(s.working(i) ? s.target_of(i) : failed_code);
     }
   });
   series("speed", [&](const State& s, bool& first) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "entrap/params.hpp"
 #include "internal/format.hpp"
@@ -58,6 +59,7 @@ Scene scene_fields(const SceneSpec& spec) {
   s.target_motion = spec.target_motion;
   s.target_placement = spec.target_placement;
   s.sensing = spec.sensing;
+  s.failures = spec.failures;
   s.controller = spec.controller;
   // An empty region means the whole arena.
   const Box whole{{0.0, 0.0}, {s.arena.width, s.arena.height}};
@@ -116,6 +118,15 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
   if (s.sensing.latency < 0 || s.sensing.latency > 1000)
     fail("sensing.latency", "must be an integer in [0, 1000], got " + std::to_string(s.sensing.latency));
   check("sensing.loss", s.sensing.loss, {0.0, 1.0, false, true});
+  // (Infinite: the default, every agent knows every target and count.)
+  if (!(s.sensing.target_range > 0.0)) fail("sensing.target_range", "must be a number > 0 (metres), got " + format_number(s.sensing.target_range));
+  if (!(s.sensing.comm_range > 0.0)) fail("sensing.comm_range", "must be a number > 0 (metres), got " + format_number(s.sensing.comm_range));
+  if (s.sensing.hops < 1 || s.sensing.hops > 1000) fail("sensing.hops", "must be an integer in [1, 1000], got " + std::to_string(s.sensing.hops));
+  check("sensing.search_speed", s.sensing.search_speed, Range::non_negative());
+  if (s.sensing.local() && s.sensing.active())
+    fail("sensing.target_range",
+         "local information (target_range, comm_range) cannot be combined with the tracker model (position_noise, heading_noise, "
+         "latency, loss) yet; use one or the other");
 
   // Agents: the model, then the placement.
   const AgentModel& m = s.agent;
@@ -148,6 +159,21 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
       fail(at, "the region must lie inside the arena " + arena_text);
   };
   region("agents.region", ap.region);
+  // Failures.
+  const FailureModel& fm = s.failures;
+  const int agents = ap.positions.empty() ? ap.count : static_cast<int>(ap.positions.size());
+  for (size_t k = 0; k < fm.ids.size(); ++k) {
+    if (fm.ids[k] < 0 || fm.ids[k] >= agents)
+      fail("agents.failures.ids[" + std::to_string(k) + "]",
+           "must be an agent id in [0, " + std::to_string(agents - 1) + "], got " + std::to_string(fm.ids[k]));
+    for (size_t j = 0; j < k; ++j)
+      if (fm.ids[j] == fm.ids[k]) fail("agents.failures.ids[" + std::to_string(k) + "]", "lists agent " + std::to_string(fm.ids[k]) + " twice");
+  }
+  check("agents.failures.fraction", fm.fraction, Range::closed(0.0, 1.0));
+  check("agents.failures.probability", fm.probability, Range::closed(0.0, 1.0));
+  if (fm.at_step < 0) fail("agents.failures.at_step", "must be a step >= 0, got " + std::to_string(fm.at_step));
+  if (fm.active() && s.sensing.active())
+    fail("agents.failures", "failures cannot be combined with the tracker model (position_noise, heading_noise, latency, loss) yet");
 
   // Targets: their motion, then their placement.
   const TargetMotion& tm = s.target_motion;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <new>
+#include <numbers>
 #include <stdexcept>
 
 #ifdef _OPENMP
@@ -434,6 +435,18 @@ struct StepWorkspace {
   std::vector<std::vector<std::uint64_t>> keys;        // per thread: order keys of the all-pairs reference
   std::vector<std::int64_t> contacts, held, warnings;  // one counter per thread
   std::vector<double> penetration;                     // per thread: the largest avoided, m
+  // Local information and failures (commands_extended): the step's
+  // communication links, and per thread the targets an agent knows, their
+  // step values (cached for the lists met this step) and BFS scratch.
+  CommLinks links;
+  struct KnownCache {
+    std::int64_t step = -1;
+    std::vector<std::vector<TargetView>> lists;
+    std::vector<std::vector<double>> values;
+  };
+  std::vector<std::vector<TargetView>> known;
+  std::vector<KnownCache> known_cache;
+  std::vector<std::vector<std::int32_t>> scratch;
   AgentGrid grid;
   Reorder reorder;
   Balance balance;
@@ -473,6 +486,9 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   w.held.resize(w.threads);
   w.penetration.resize(w.threads);
   w.warnings.resize(w.threads);
+  w.known.resize(w.threads);
+  w.known_cache.resize(w.threads);
+  w.scratch.resize(w.threads);
   if (n > small_swarm) {
     // The grid also defines the canonical neighbour order, so the all-pairs
     // reference needs it too (it never re-sorts the slots).
@@ -494,7 +510,9 @@ void Simulation::set_state(State state) {
   if (state.agent_count() != state_.agent_count() || state.targets.size() != state_.targets.size() ||
       state.memory.size() != state_.memory.size() || state.id.size() != state_.id.size() || state.slot.size() != state_.slot.size() ||
       state.heading.size() != state_.heading.size() || state.sensed.size() != state_.sensed.size() ||
-      state.pose_age.size() != state_.pose_age.size())
+      state.pose_age.size() != state_.pose_age.size() || state.failed_at.size() != state_.failed_at.size() ||
+      state.search_goal.size() != state_.search_goal.size() || state.search_kind.size() != state_.search_kind.size() ||
+      state.search_until.size() != state_.search_until.size())
     throw std::invalid_argument("Simulation::set_state: the state does not fit this scene");
   const int nt = static_cast<int>(state.targets.size());
   for (const std::int32_t t : state.target)
@@ -517,6 +535,7 @@ struct StepContext {
   bool keyed;         // neighbours in (cell, id) order (else id order)
   bool sensing;       // agents act on the sensing model's packets
   bool differential;  // the differential-drive model
+  bool failures;      // the scene has failures (some agents may not work)
 };
 
 // The velocity limits that need only the agent's own command and velocity
@@ -603,6 +622,136 @@ void count_targets(const StepContext& c) {
     }
     w.targets[t].nearby = count;
   }
+  // Failed agents are no longer counted (their target is already -1).
+  if (c.failures)
+    for (int id = 0; id < n; ++id) {
+      if (s.working(id)) continue;
+      const int q = s.slot[id];
+      for (int t = 0; t < nt; ++t) {
+        const double dx = s.x[q] - s.targets[t].position.x, dy = s.y[q] - s.targets[t].position.y;
+        w.targets[t].nearby -= dx * dx + dy * dy < cr2;
+      }
+    }
+}
+
+// The step values of `known` for this step, from the thread's cache of the
+// lists already met this step (agents near the same targets know the same).
+std::span<const double> known_values(const StepContext& c, StepWorkspace::KnownCache& cache, const std::vector<TargetView>& known) {
+  if (cache.step != c.s.step) {
+    cache.step = c.s.step;
+    cache.lists.clear();
+  }
+  auto same = [](const std::vector<TargetView>& a, const std::vector<TargetView>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if (a[i].id != b[i].id || a[i].committed != b[i].committed || a[i].nearby != b[i].nearby) return false;
+    return true;
+  };
+  for (size_t i = 0; i < cache.lists.size(); ++i)
+    if (same(cache.lists[i], known)) return cache.values[i];
+  const size_t i = cache.lists.size();
+  cache.lists.push_back(known);
+  if (cache.values.size() <= i) cache.values.resize(i + 1);
+  cache.values[i].assign(c.controller.step_values_size(static_cast<int>(known.size())), 0.0);
+  c.controller.prepare_step(c.scene, known, cache.values[i]);
+  return cache.values[i];
+}
+
+// A searching agent's next goal and the drive toward it (m/step), for an
+// agent that knows no target this step (docs/robustness.md): the last known
+// position of its target until it is there, then legs of a Levy walk (the
+// targets' beta and flight scale, from its own stream), each given up when
+// reached or after twice its travel time.
+Vec2 search_drive(const StepContext& c, int k) {
+  State& s = c.s;
+  const Scene& scene = c.scene;
+  const int id = s.id[k];
+  const Vec2 p = s.position(k);
+  const double v_limit = scene.agent.v_limit;
+  const double speed = scene.sensing.search_speed > 0.0 ? scene.sensing.search_speed : 0.5 * v_limit;
+  std::int8_t& kind = s.search_kind[id];
+  Vec2& goal = s.search_goal[id];
+  if (kind == search_none) kind = search_last_known;
+  const bool there = norm(goal - p) <= v_limit;
+  if (kind == search_last_known && !there) return clip_norm(goal - p, speed);
+  if (kind == search_last_known || there || s.step >= s.search_until[id]) {
+    Rng rng = event_rng(s.seed, stream_search, static_cast<std::uint64_t>(id), s.step);
+    const TargetMotion& m = scene.target_motion;
+    const double angle = 2.0 * std::numbers::pi * rng.uniform();
+    const double longest = std::hypot(scene.arena.width, scene.arena.height);
+    const double length = std::clamp(m.flight_scale * std::abs(mantegna_step(rng, m.beta, m.sigma_u)), v_limit, longest);
+    const double margin = std::min({scene.agent.radius, 0.5 * scene.arena.width, 0.5 * scene.arena.height});
+    goal = {std::clamp(p.x + length * std::cos(angle), margin, scene.arena.width - margin),
+            std::clamp(p.y + length * std::sin(angle), margin, scene.arena.height - margin)};
+    kind = search_levy;
+    s.search_until[id] = s.step + 1 + static_cast<std::int64_t>(std::ceil(2.0 * norm(goal - p) / speed));
+  }
+  return clip_norm(goal - p, speed);
+}
+
+// Phase 1 with failures or local information, agent by agent: a failed
+// agent halts (no command); a vanished one is nobody's neighbour; under
+// local information each agent sees only the targets it knows, with the
+// counts of the agents it hears, and searches when it knows none.
+void commands_extended(const StepContext& c, const VelocityChain& chain) {
+  State& s = c.s;
+  StepWorkspace& w = c.w;
+  const Scene& scene = c.scene;
+  const SensingModel& sm = scene.sensing;
+  const bool local = sm.local();
+  const bool vanish = c.failures && scene.failures.mode == FailureMode::vanish;
+  const int nt = c.nt, mem = c.mem;
+  const double cr = c.controller.count_radius();
+  const double tr2 = sm.target_range * sm.target_range;
+  if (local && std::isfinite(sm.comm_range)) w.links = comm_links(scene, s);
+  parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+    const int self = s.id[k];
+    const std::span<const double> memory(s.memory.data() + static_cast<size_t>(k) * mem, mem);
+    const std::span<double> next_memory(w.next_memory.data() + static_cast<size_t>(k) * mem, mem);
+    if (!s.working(self)) {
+      w.desired[k] = Vec2{};
+      w.next_target[k] = -1;
+      std::copy(memory.begin(), memory.end(), next_memory.begin());
+      return;
+    }
+    std::vector<NeighbourView>& buffer = w.neighbours[tid];
+    size_t m = gather_neighbours(s, w.grid, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, 0);
+    if (vanish) m = static_cast<size_t>(std::remove_if(buffer.begin(), buffer.begin() + m, [&](const NeighbourView& v) { return !s.working(v.id); }) -
+                                        buffer.begin());
+    std::span<const TargetView> targets = w.targets;
+    std::span<const double> values = w.step_values;
+    std::vector<TargetView>& known = w.known[tid];
+    if (local) {
+      if (std::isfinite(sm.comm_range)) {
+        known_targets(scene, s, w.links, self, cr, known, w.scratch[tid]);
+      } else {
+        // Everyone hears everyone: the step's counts, for the targets in range.
+        known.clear();
+        for (const TargetView& t : w.targets)
+          if (!std::isfinite(tr2) || norm2(t.position - s.position(k)) < tr2) known.push_back(t);
+      }
+      targets = known;
+      values = known_values(c, w.known_cache[tid], known);
+    }
+    const Observation obs{self, s.position(k), s.velocity(k), s.target[k], std::span<const NeighbourView>(buffer.data(), m),
+                          targets,  &scene,        memory,        values};
+    Command cmd = c.controller.command(obs, next_memory);
+    // A target it does not know is no commitment.
+    const auto known_one = std::find_if(targets.begin(), targets.end(), [&](const TargetView& t) { return t.id == cmd.target; });
+    if (cmd.target < 0 || cmd.target >= nt || known_one == targets.end()) cmd.target = -1;
+    if (local) {
+      if (cmd.target >= 0) {
+        // Remembered: where it last saw its target.
+        s.search_goal[self] = known_one->position;
+        s.search_kind[self] = search_none;
+      } else if (targets.empty()) {
+        cmd.velocity += search_drive(c, k);
+      }
+    }
+    w.desired[k] = cmd.velocity;
+    w.next_target[k] = cmd.target;
+    if (!c.differential) chain.accelerate(k, tid);
+  });
 }
 
 // Phase 1 with the sensing model: each agent uses the packet it holds,
@@ -736,10 +885,16 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
     // The next step's sort starts from these cells.
     if (track_cells) w.grid.cell_of[k] = w.grid.cell(m.end.x, m.end.y);
   };
+  // A failed agent stays where it is.
+  auto halt = [&](int k) {
+    s.vx[k] = s.vy[k] = 0.0;
+    if (track_cells) w.grid.cell_of[k] = w.grid.cell(s.x[k], s.y[k]);
+  };
   if (c.differential) {
     const DiffDriveParams& drive = scene.agent.drive;
     const double dt = scene.control_period;
     parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+      if (c.failures && !s.working(s.id[k])) return halt(k);
       const Vec2 want = chain.wish(k, tid);
       const Vec2 p = s.position(k);
       // Wheels from the heading the robot knows (measured, with sensing);
@@ -759,6 +914,7 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
   } else {
     // The velocities came from phase 1: the moves.
     parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+      if (c.failures && !s.working(s.id[k])) return halt(k);
       const Vec2 p = s.position(k);
       settle(k, tid, p, p + w.desired[k], w.desired[k]);
     });
@@ -805,7 +961,8 @@ void Simulation::step() {
                       options_.search == NeighbourSearch::grid && n > small_swarm,
                       n > small_swarm,
                       !s.sensed.empty(),
-                      scene.agent.kind == AgentKind::differential};
+                      scene.agent.kind == AgentKind::differential,
+                      !s.failed_at.empty()};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
   if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
@@ -818,6 +975,8 @@ void Simulation::step() {
   // and the all-pairs scan give the same bits), with the velocity chain.
   if (c.sensing)
     commands_from_packets(c, chain);
+  else if (c.failures || scene.sensing.local())
+    commands_extended(c, chain);
   else if (controller.whole_step())
     commands_all_at_once(c, chain);
   else
@@ -830,6 +989,7 @@ void Simulation::step() {
   // Then the targets (evasive ones see the agents where they now are).
   for (auto& t : s.targets) move_target(scene, t, s);
   ++s.step;
+  apply_failures(scene, s);  // those failing from this state on
 }
 
 }  // namespace entrap

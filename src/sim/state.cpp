@@ -159,12 +159,126 @@ State initial_state(const Scene& scene, std::uint64_t seed) {
     s.heading.resize(s.x.size());
     for (double& h : s.heading) h = wrap_angle(2.0 * std::numbers::pi * rng.uniform());
   }
+  if (scene.failures.active()) {
+    // The scheduled failures are known from the start: the listed ids, and
+    // the fraction chosen by a partial shuffle of the ids (its own stream).
+    const FailureModel& f = scene.failures;
+    const int n = static_cast<int>(s.x.size());
+    s.failed_at.assign(n, -1);
+    for (const std::int32_t id : f.ids) s.failed_at[id] = f.at_step;
+    const int chosen = static_cast<int>(std::floor(f.fraction * n + 0.5));
+    if (chosen > 0) {
+      std::vector<std::int32_t> order(n);
+      for (int i = 0; i < n; ++i) order[i] = i;
+      Rng rng(stream_seed(seed, stream_failures, 0));
+      for (int i = 0; i < chosen; ++i) {
+        const int j = i + static_cast<int>(rng.uniform() * (n - i));
+        std::swap(order[i], order[std::min(j, n - 1)]);
+        s.failed_at[order[i]] = f.at_step;
+      }
+    }
+  }
+  if (scene.sensing.local()) {
+    // Nobody has a target yet: a first Levy leg is drawn when needed.
+    s.search_goal.assign(s.x.size(), Vec2{});
+    s.search_kind.assign(s.x.size(), search_levy);
+    s.search_until.assign(s.x.size(), -1);
+  }
   if (scene.sensing.active()) {
     // The ring holds latency + max_stale + 1 packets; all start empty.
     s.sensed.resize(static_cast<size_t>(scene.sensing.latency) + SensingModel::max_stale + 1);
     s.pose_age.assign(s.x.size(), 0);
   }
+  s.seed = seed;
+  apply_failures(scene, s);
   return s;
+}
+
+void apply_failures(const Scene& scene, State& s) {
+  if (s.failed_at.empty()) return;
+  const double p = scene.failures.probability;
+  for (int id = 0; id < s.agent_count(); ++id) {
+    std::int64_t& at = s.failed_at[id];
+    if (at >= 0 && at < s.step) continue;  // failed earlier
+    if (at != s.step && p > 0.0 && event_rng(s.seed, stream_failures, static_cast<std::uint64_t>(id) + 1, s.step).uniform() < p) at = s.step;
+    if (at != s.step) continue;
+    // It halts where it is and commits to nothing.
+    const int k = s.slot[id];
+    s.vx[k] = s.vy[k] = 0.0;
+    s.target[k] = -1;
+  }
+}
+
+CommLinks comm_links(const Scene& scene, const State& s) {
+  const int n = s.agent_count();
+  CommLinks l;
+  l.start.assign(static_cast<size_t>(n) + 1, 0);
+  const double r = scene.sensing.comm_range;
+  if (!std::isfinite(r)) return l;
+  const double r2 = r * r;
+  // Every pair, by id: the studies' swarms are small (tens to hundreds).
+  std::vector<std::vector<std::int32_t>> adj(n);
+  for (int i = 0; i < n; ++i) {
+    if (!s.working(i)) continue;
+    const Vec2 pi = s.position_of(i);
+    for (int j = i + 1; j < n; ++j)
+      if (s.working(j) && norm2(s.position_of(j) - pi) < r2) {
+        adj[i].push_back(j);
+        adj[j].push_back(i);
+      }
+  }
+  for (int i = 0; i < n; ++i) {
+    std::sort(adj[i].begin(), adj[i].end());
+    l.start[i + 1] = l.start[i] + static_cast<std::int32_t>(adj[i].size());
+    l.to.insert(l.to.end(), adj[i].begin(), adj[i].end());
+  }
+  return l;
+}
+
+void known_targets(const Scene& scene, const State& s, const CommLinks& links, int agent, double count_radius,
+                   std::vector<TargetView>& out, std::vector<std::int32_t>& scratch) {
+  out.clear();
+  const int n = s.agent_count();
+  const SensingModel& sm = scene.sensing;
+  const Vec2 p = s.position_of(agent);
+  const double tr2 = sm.target_range * sm.target_range;
+  // The agents it hears from: within `hops` links (breadth first), itself
+  // included; everyone working when comm_range is infinite.
+  scratch.assign(static_cast<size_t>(2 * n), 0);
+  std::int32_t* heard = scratch.data();   // 1 + hops from the agent, 0 unheard
+  std::int32_t* queue = heard + n;
+  int members = 0;
+  if (!std::isfinite(sm.comm_range)) {
+    for (int j = 0; j < n; ++j)
+      if (s.working(j)) queue[members++] = j;
+  } else {
+    heard[agent] = 1;
+    queue[members++] = agent;
+    for (int head = 0; head < members; ++head) {
+      const int i = queue[head];
+      if (heard[i] > sm.hops) continue;
+      for (int e = links.start[i]; e < links.start[i + 1]; ++e) {
+        const int j = links.to[e];
+        if (heard[j] != 0) continue;
+        heard[j] = heard[i] + 1;
+        queue[members++] = j;
+      }
+    }
+  }
+  const double cr2 = count_radius * count_radius;
+  for (int t = 0; t < static_cast<int>(s.targets.size()); ++t) {
+    const Vec2 tp = s.targets[t].position;
+    if (std::isfinite(tr2) && !(norm2(tp - p) < tr2)) continue;
+    TargetView v{t, tp, s.targets[t].velocity, scene.target_placement.targets[t].priority, 0, 0};
+    for (int m = 0; m < members; ++m) {
+      const int k = s.slot[queue[m]];
+      v.committed += s.target[k] == t;
+      // (As the step's count: agent minus target, squared.)
+      const double dx = s.x[k] - tp.x, dy = s.y[k] - tp.y;
+      if (cr2 > 0.0) v.nearby += dx * dx + dy * dy < cr2;
+    }
+    out.push_back(v);
+  }
 }
 
 Rng event_rng(std::uint64_t seed, std::uint64_t stream, std::uint64_t index, std::int64_t step) {
@@ -209,7 +323,9 @@ void move_target(const Scene& scene, TargetState& t, const State& agents) {
   const double r2 = m.perception_radius * m.perception_radius;
   Vec2 push{};
   bool seen = false;
+  const bool vanish = scene.failures.mode == FailureMode::vanish;
   for (int id = 0; id < agents.agent_count(); ++id) {
+    if (vanish && !agents.working(id)) continue;  // gone from the run
     const Vec2 d = t.position - agents.position_of(id);
     const double d2 = norm2(d);
     if (d2 >= r2 || d2 <= 0.0) continue;
@@ -256,6 +372,14 @@ std::uint64_t state_hash(const State& s) {
     for (size_t j = 0; j < mem; ++j) mixd(s.memory[k * mem + j]);
     if (!s.heading.empty()) mixd(s.heading[k]);
     if (!s.pose_age.empty()) mix(static_cast<std::uint64_t>(s.pose_age[i]));
+  }
+  // Failures and search, when the scene has them (by agent id).
+  for (const std::int64_t f : s.failed_at) mix(static_cast<std::uint64_t>(f));
+  for (size_t i = 0; i < s.search_kind.size(); ++i) {
+    mixd(s.search_goal[i].x);
+    mixd(s.search_goal[i].y);
+    mix(static_cast<std::uint64_t>(s.search_kind[i]));
+    mix(static_cast<std::uint64_t>(s.search_until[i]));
   }
   for (const auto& t : s.targets) {
     mixd(t.position.x);

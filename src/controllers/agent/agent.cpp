@@ -203,18 +203,20 @@ int padded_targets(std::size_t targets) { return static_cast<int>((targets + tar
 
 std::size_t AgentController::step_values_size(int targets) const { return 4 * static_cast<std::size_t>(padded_targets(targets)); }
 
-// The step values: four arrays indexed by target id, each padded to a whole
+// The step values: four arrays indexed like the targets' span (by target
+// id when every target is known), each padded to a whole
 // block with infinities: x, y, Seq's base without the agent, and with it
 // counted.
 void AgentController::prepare_step(const Scene&, std::span<const TargetView> targets, std::span<double> values) const {
   const size_t stride = static_cast<size_t>(padded_targets(targets.size()));
   std::fill(values.begin(), values.end(), std::numeric_limits<double>::infinity());
-  for (const TargetView& t : targets) {
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const TargetView& t = targets[i];
     const double n = seq_count(weights_, t);
-    values[t.id] = t.position.x;
-    values[stride + t.id] = t.position.y;
-    values[2 * stride + t.id] = seq_base(weights_, n, t.priority);
-    values[3 * stride + t.id] = seq_base(weights_, n - 1, t.priority);
+    values[i] = t.position.x;
+    values[stride + i] = t.position.y;
+    values[2 * stride + i] = seq_base(weights_, n, t.priority);
+    values[3 * stride + i] = seq_base(weights_, n - 1, t.priority);
   }
 }
 
@@ -252,14 +254,14 @@ inline void seq_pair(const SeqWeights& W, const double* values, int stride, int 
 // smallest kept (lowest id on ties). The padding's infinite positions and
 // bases never win.
 template <bool Committed, bool Distance>
-SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride) {
+SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int own, int stride) {
   SeqChoice c;
   const int nt = static_cast<int>(obs.targets.size());
   if (nt == 0) return c;
   const double* values = obs.step_values.data();
   double seq[target_block];
   for (int first = 0; first < nt; first += target_block) {
-    seq_pair<Committed, Distance>(W, values, stride, first, obs.position, obs.target, seq);
+    seq_pair<Committed, Distance>(W, values, stride, first, obs.position, own, seq);
     if (first == 0) {
       c.best = 0;
       c.best_seq = seq[0];
@@ -269,10 +271,21 @@ SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int stride) 
       c.best ^= (c.best ^ (first + j)) & better;
       c.best_seq = seq[j] < c.best_seq ? seq[j] : c.best_seq;
     }
-    const int own = obs.target - first;
-    if (own >= 0 && own < target_block) c.current_seq = seq[own];
+    const int mine = own - first;
+    if (mine >= 0 && mine < target_block) c.current_seq = seq[mine];
   }
   return c;
+}
+
+// The index of the agent's own target in its targets' span (-1: none, or
+// a target it does not know now).
+inline int own_index(const Observation& obs) {
+  const int t = obs.target;
+  if (t < 0) return -1;
+  if (t < static_cast<int>(obs.targets.size()) && obs.targets[t].id == t) return t;
+  for (size_t i = 0; i < obs.targets.size(); ++i)
+    if (obs.targets[i].id == t) return static_cast<int>(i);
+  return -1;
 }
 
 }  // namespace
@@ -315,12 +328,16 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
     const Observation* obs = batch.data() + first;
     // Eqs. 9, 10: the Seq decisions.
+    // (Indices into the targets' span; the own target's index is its id
+    // when every target is known, as in the paper.)
     for (int i = 0; i < count; ++i) {
       const int stride = padded_targets(obs[i].targets.size());
-      const SeqChoice choice =
-          W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], stride) : scan_targets<true, false>(W, obs[i], stride))
-                      : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], stride) : scan_targets<false, false>(W, obs[i], stride));
-      chosen[i] = choice.decide(P, obs[i].target);
+      const int own = own_index(obs[i]);
+      const SeqChoice choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], own, stride)
+                                                                : scan_targets<true, false>(W, obs[i], own, stride))
+                                           : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
+                                                                : scan_targets<false, false>(W, obs[i], own, stride));
+      chosen[i] = choice.decide(P, own);
     }
     // Eq. 2: the approaches to the chosen targets; two agents per register
     // where there are lanes (both with a target, neither on it).
@@ -416,7 +433,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         if (b.distance < reach[i]) add_term(v, virtual_term_with(P.obstacle, obstacle_curve_, P.wall_form, b, o.velocity));
       });
       out[first + i].velocity = v;
-      out[first + i].target = chosen[i];
+      out[first + i].target = chosen[i] < 0 ? -1 : o.targets[chosen[i]].id;
     }
     // Eq. 8: clip the speed, keep the direction (two agents per register
     // where there are lanes).

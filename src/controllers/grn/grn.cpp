@@ -253,12 +253,12 @@ Command GrnController::command(const Observation& obs, std::span<double> next_me
   const Vec2 p = obs.position;
   // z = grad(s^2) = 2 s grad s, scaled and clipped per component.
   Vec2 z{};
-  int nearest = -1;
+  int nearest = -1;  // index into obs.targets
   double best = 0.0;
-  for (const TargetView& t : obs.targets) {
-    const double d2 = norm2(t.position - p);
+  for (size_t i = 0; i < obs.targets.size(); ++i) {
+    const double d2 = norm2(obs.targets[i].position - p);
     if (nearest < 0 || d2 < best) {
-      nearest = t.id;
+      nearest = static_cast<int>(i);
       best = d2;
     }
   }
@@ -306,7 +306,7 @@ Command GrnController::command(const Observation& obs, std::span<double> next_me
     v = clip_norm(xdot * P.velocity_gain, P.v_limit);
   }
   // The GRN assigns no target; report the nearest one (for the trace and the indicators).
-  return {v, nearest};
+  return {v, nearest < 0 ? -1 : obs.targets[nearest].id};
 }
 
 GrnParams read_grn_params(ParamReader& r, double v_limit) {
