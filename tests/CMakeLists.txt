@@ -12,6 +12,7 @@ set(ENTRAP_TESTS_LIST
   test_scenario
   test_state
   test_simulation
+  test_robustness
   test_diff_drive
   test_trace
   test_indicators

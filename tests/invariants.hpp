@@ -20,7 +20,8 @@ namespace entrap::test {
 // edge and circle), speed within v_limit, the velocity change within a_max
 // except for moves that met a boundary (at most as many per step as the
 // step's contacts), targets in free space and never through a boundary, the
-// contact counters consistent, no numeric warning. With `no_contacts`, also
+// contact counters consistent, no numeric warning; a failed agent halts
+// and never moves again. With `no_contacts`, also
 // that the integrator's safety net never acted. `each`, when given, sees
 // the state after every step (and before the first).
 inline std::string first_violation(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, bool no_contacts,
@@ -57,7 +58,12 @@ inline std::string first_violation(const std::shared_ptr<const Scene>& scene, st
       if (!scene->is_free(p)) return at(k, agent + "is inside an obstacle");
       if (!scene->segment_clear(was[i], p)) return at(k, agent + "moved through a boundary");
       if (norm(v) > v_limit * (1 + 1e-12)) return at(k, agent + "is faster than v_limit");
-      jolts += norm(v - Vec2{vx[i], vy[i]}) > a_max * (1 + 1e-12);
+      // A failed agent halts at once (agents.failures) and never moves again.
+      if (!s.working(i)) {
+        if (v != Vec2{} || (s.failed_at[i] < s.step && p != was[i])) return at(k, agent + "moved after it failed");
+      } else {
+        jolts += norm(v - Vec2{vx[i], vy[i]}) > a_max * (1 + 1e-12);
+      }
       vx[i] = v.x;
       vy[i] = v.y;
       was[i] = p;

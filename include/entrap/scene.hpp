@@ -121,7 +121,10 @@ struct FailureModel {
   double fraction = 0.0;          // share of the swarm failing at at_step, [0, 1]
   std::int64_t at_step = 0;       // step
   double probability = 0.0;       // per working agent and step, [0, 1]
-  bool active() const { return !ids.empty() || fraction > 0.0 || probability > 0.0; }
+  // The scenario has a failures block (even one that fails nobody: the
+  // indicators then still say how many failed, 0).
+  bool enabled = false;
+  bool active() const { return enabled || !ids.empty() || fraction > 0.0 || probability > 0.0; }
 };
 
 // Where agents start: explicit positions, or `count` random points in a box

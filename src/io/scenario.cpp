@@ -136,13 +136,15 @@ void read_failures(ParamReader r, FailureModel& f) {
     f.ids.push_back(static_cast<std::int32_t>(v));
   }
   f.fraction = r.number("fraction", f.fraction, Range::closed(0.0, 1.0));
-  const bool scheduled = !f.ids.empty() || f.fraction > 0.0;
+  const bool scheduled = r.has("ids") || r.has("fraction");
   if (scheduled)
     f.at_step = r.integer("at_step", f.at_step, 0, 1000000000);
   else if (r.has("at_step"))
     r.fail("at_step", "applies to ids and fraction; give one of them, or use probability alone");
   f.probability = r.number("probability", f.probability, Range::closed(0.0, 1.0));
-  if (!f.active()) r.fail("", "fails no agent: give ids or fraction (with at_step), or probability");
+  // (fraction: 0 or probability: 0 is a study's baseline: failures on, none fails.)
+  if (!scheduled && !r.has("probability")) r.fail("", "fails no agent: give ids or fraction (with at_step), or probability");
+  f.enabled = true;
   r.finish();
 }
 
