@@ -48,7 +48,7 @@ int compare(const CompareOptions& o) {
     if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));
     scenes.push_back(load_scenario(o.scenario, sets, o.overlays));
   }
-  const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0);
+  const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
   const std::string out = o.out.empty() ? "runs/compare-" + scenes[0].scene->name : o.out;
   std::unique_ptr<RunFolder> folder;
   try {

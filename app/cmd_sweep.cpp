@@ -247,7 +247,7 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
   }
 
   // The tables, in point, controller, seed order.
-  const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0);
+  const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
   std::string keys;
   for (const auto& v : varied) keys += cell(v.key) + ",";
   std::string runs_csv = keys + "controller,seed";

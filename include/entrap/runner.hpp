@@ -27,8 +27,9 @@ struct IndicatorColumn {
   std::string unit;
 };
 // The indicators `entrap compare` compares, in its order; with a control
-// period, the moments in seconds too.
-std::vector<IndicatorColumn> compared_indicators(bool seconds);
+// period, the moments in seconds too; with failures (agents.failures),
+// agents_failed and mean_working_agents.
+std::vector<IndicatorColumn> compared_indicators(bool seconds, bool failures = false);
 
 // The summary of one run of `scenario` from `seed`: metrics_json of its
 // indicators and final state. Throws what the run throws.

@@ -10,7 +10,7 @@
 
 namespace entrap {
 
-std::vector<IndicatorColumn> compared_indicators(bool seconds) {
+std::vector<IndicatorColumn> compared_indicators(bool seconds, bool failures) {
   std::vector<IndicatorColumn> c = {
       {"first_step_one_target_entrapped", "step"},
       {"first_step_all_targets_entrapped_at_once", "step"},
@@ -32,6 +32,7 @@ std::vector<IndicatorColumn> compared_indicators(bool seconds) {
     c.insert(c.begin() + 3, {{"first_time_one_target_entrapped_s", "s"},
                              {"first_time_all_targets_entrapped_at_once_s", "s"},
                              {"first_time_every_target_entrapped_at_least_once_s", "s"}});
+  if (failures) c.insert(c.end(), {{"agents_failed", "agents"}, {"mean_working_agents", "agents"}});
   return c;
 }
 
