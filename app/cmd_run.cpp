@@ -135,9 +135,24 @@ int run(const RunOptions& o) {
     if (metrics.contains("first_time_one_target_entrapped_s"))
       std::printf("  at %g s per step: one target first at %s s, all at once first at %s s\n", scene.control_period,
                   shown("first_time_one_target_entrapped_s").c_str(), shown("first_time_all_targets_entrapped_at_once_s").c_str());
-    std::printf("  smallest inter-agent distance %.2f m, mean velocity correlation %.3f\n",
-                metrics["min_inter_agent_distance_m"].is_number() ? metrics["min_inter_agent_distance_m"].get<double>() : 0.0,
-                metrics["mean_velocity_correlation"].is_number() ? metrics["mean_velocity_correlation"].get<double>() : 1.0);
+    // (null: fewer than two agents, or no working agent, to measure.)
+    auto metre_text = [&](const char* key) {
+      char b[32];
+      if (!metrics[key].is_number()) return std::string("none");
+      std::snprintf(b, sizeof b, "%.2f m", metrics[key].get<double>());
+      return std::string(b);
+    };
+    auto plain_text = [&](const char* key) {
+      char b[32];
+      if (!metrics[key].is_number()) return std::string("none");
+      std::snprintf(b, sizeof b, "%.3f", metrics[key].get<double>());
+      return std::string(b);
+    };
+    std::printf("  smallest inter-agent distance %s, mean velocity correlation %s\n", metre_text("min_inter_agent_distance_m").c_str(),
+                plain_text("mean_velocity_correlation").c_str());
+    if (metrics.contains("agents_failed"))
+      std::printf("  agents failed: %lld, %.1f working on average\n", static_cast<long long>(metrics["agents_failed"].get<std::int64_t>()),
+                  metrics["mean_working_agents"].get<double>());
     std::printf("  moves stopped at a wall or obstacle: %lld (%lld held, %lld shortened), deepest avoided %.3g m\n",
                 static_cast<long long>(s.contacts), static_cast<long long>(s.held_moves), static_cast<long long>(s.shortened_moves),
                 s.max_penetration);

@@ -324,3 +324,16 @@ TEST(Robustness, EveryInvariantHoldsWithEachFeatureOn) {
         for (std::uint64_t seed = 1; seed <= 20; ++seed) EXPECT_EQ(test::first_violation(l.scene, seed, 150, false), "") << f[0];
       }
 }
+
+TEST(Failures, TheResolvedScenarioReadsBackToItself) {
+  // run.json's scenario is read again by render and replay: every failure
+  // and sensing block must resolve to the same keys (a probability alone
+  // once recorded ids and then needed at_step).
+  for (const std::string block :
+       {"agents.failures={probability: 0.01}", "agents.failures={fraction: 0.2, at_step: 5}", "agents.failures={ids: [1, 2]}",
+        "agents.failures={mode: vanish, ids: [1], probability: 0.1, at_step: 3}", "sensing.comm_range=20", "sensing.target_range=30"}) {
+    const auto l = load_scenario("paper-two-targets", {block});
+    const auto again = parse_scenario(l.resolved.dump(), "run.json");
+    EXPECT_EQ(again.resolved.dump(), l.resolved.dump()) << block;
+  }
+}

@@ -131,12 +131,15 @@ void read_drive(ParamReader r, DiffDriveParams& d) {
 // probability per step; and what a failed agent becomes.
 void read_failures(ParamReader r, FailureModel& f) {
   f.mode = r.choice("mode", "stop", {"stop", "vanish"}) == "vanish" ? FailureMode::vanish : FailureMode::stop;
-  for (const double v : r.numbers("ids", Range::non_negative())) {
-    if (v != std::floor(v) || v > 1e8) r.fail("ids", "must list whole agent ids, got " + format_number(v));
-    f.ids.push_back(static_cast<std::int32_t>(v));
-  }
-  f.fraction = r.number("fraction", f.fraction, Range::closed(0.0, 1.0));
+  // ids and fraction are read (and recorded) only when given, so that the
+  // resolved scenario reads back to itself.
   const bool scheduled = r.has("ids") || r.has("fraction");
+  if (r.has("ids"))
+    for (const double v : r.numbers("ids", Range::non_negative())) {
+      if (v != std::floor(v) || v > 1e8) r.fail("ids", "must list whole agent ids, got " + format_number(v));
+      f.ids.push_back(static_cast<std::int32_t>(v));
+    }
+  if (r.has("fraction")) f.fraction = r.number("fraction", f.fraction, Range::closed(0.0, 1.0));
   if (scheduled)
     f.at_step = r.integer("at_step", f.at_step, 0, 1000000000);
   else if (r.has("at_step"))
