@@ -59,7 +59,13 @@ std::string random_scene(std::uint64_t seed, int steps) {
   }
   const double v = std::vector<double>{1, 4, 8, 15}[pick(4)];
   const std::string controller = pick(2) ? "grn" : "agent";
-  y << "agents: {count: " << 5 + pick(56) << ", clearance: 0.5, v_limit: " << v << ", a_max: " << uniform(0.5, 30) << "}\n";
+  y << "agents: {count: " << 5 + pick(56) << ", clearance: 0.5, v_limit: " << v << ", a_max: " << uniform(0.5, 30);
+  // A quarter of the scenes with failing agents (and, below, without the tracker model).
+  const bool failures = pick(4) == 0;
+  if (failures)
+    y << ", failures: {mode: " << (pick(2) ? "stop" : "vanish") << ", fraction: " << uniform(0, 0.6) << ", at_step: " << pick(steps)
+      << ", probability: " << uniform(0, 0.01) << "}";
+  y << "}\n";
   // Levy, stationary or evasive targets (fleeing the agents it sees).
   const int motion = pick(4);
   y << "targets: {count: " << 1 + pick(4) << ", clearance: 8, speed: " << uniform(0, 2)
@@ -68,7 +74,12 @@ std::string random_scene(std::uint64_t seed, int steps) {
                       : ", motion: levy");
   if (motion == 1) y << uniform(5, 60) << "}";
   y << "}\n";
-  if (pick(2)) y << "sensing: {position_noise: " << uniform(0, 0.5) << ", latency: " << pick(4) << ", loss: " << uniform(0, 0.3) << "}\n";
+  // The tracker model, or local information (a quarter), or neither.
+  const int sensing = pick(4);
+  if (sensing == 0 && !failures)
+    y << "sensing: {position_noise: " << uniform(0, 0.5) << ", latency: " << pick(4) << ", loss: " << uniform(0, 0.3) << "}\n";
+  if (sensing == 1)
+    y << "sensing: {target_range: " << uniform(5, 150) << ", comm_range: " << uniform(3, 100) << ", hops: " << 1 + pick(3) << "}\n";
   y << "controller: {name: " << controller;
   if (controller == "grn") y << ", grn: {speed: " << 0.9 * v << "}";
   y << "}\n";
