@@ -106,6 +106,7 @@ entrap_library(entrap_core core
   src/geometry/geometry.cpp
   src/sim/random.cpp
   src/sim/scene.cpp
+  src/sim/navigation.cpp
   src/sim/scene_spec.cpp
   src/sim/state.cpp
   src/sim/simulation.cpp

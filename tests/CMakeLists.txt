@@ -13,6 +13,7 @@ set(ENTRAP_TESTS_LIST
   test_state
   test_simulation
   test_robustness
+  test_navigation
   test_diff_drive
   test_trace
   test_indicators

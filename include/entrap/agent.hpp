@@ -68,6 +68,13 @@ enum class CountMode {
   radius,     // other agents within count_radius of n (default)
 };
 
+// How the target approach (Eq. 2) and the Seq decision's distance r_itn
+// (Eq. 9) see the way to a target (docs/navigation.md).
+enum class Navigation {
+  direct,    // the straight line (the paper)
+  geodesic,  // the shortest collision-free path (Scene::navigation)
+};
+
 struct AgentParams {
   // Eq. 2: target approach.
   double v_f = 1.0;        // constant inward speed, m/step
@@ -97,6 +104,10 @@ struct AgentParams {
   CountMode count_mode = CountMode::radius;
   double count_radius = 32.0;  // metres, for CountMode::radius
   double hysteresis = 0.0;     // keep the current target unless another is better by this much (0: paper)
+  // Navigation: direct (the paper) or geodesic; the geodesic paths' nodes
+  // sit navigation_clearance metres off the obstacles' convex corners.
+  Navigation navigation = Navigation::direct;
+  double navigation_clearance = 5.0;  // metres
 };
 
 // Eq. 2: approach velocity toward target at `target` for an agent at `pos`.
@@ -140,7 +151,10 @@ int seq_decision(const AgentParams& P, const Observation& obs);
 
 class AgentController final : public Controller {
  public:
-  explicit AgentController(AgentParams params);
+  // `corner_bound`: at least the number of nodes of the scene's navigation
+  // graph (its polygons' vertices + 8 per circle), for the step values'
+  // size; only read with Navigation::geodesic.
+  explicit AgentController(AgentParams params, int corner_bound = 0);
   std::string_view name() const override { return "agent"; }
   double sensing_range() const override { return params_.r_arep; }
   double count_radius() const override { return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0; }
@@ -154,8 +168,14 @@ class AgentController final : public Controller {
   const AgentParams& params() const { return params_; }
   // Metres beyond which an obstacle cannot affect the command.
   double obstacle_range() const override { return obstacle_range_; }
+  double navigation_clearance() const override {
+    return params_.navigation == Navigation::geodesic ? params_.navigation_clearance : -1.0;
+  }
 
  private:
+  // The geodesic mode's decision and approach for one agent.
+  void geodesic_choice(const Observation& obs, int& chosen, Vec2& approach) const;
+  int corner_bound_ = 0;
   void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;
   SeqWeights weights_;

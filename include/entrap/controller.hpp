@@ -78,6 +78,9 @@ class Controller {
   // Obstacles farther than this many metres never change a command (the
   // scene's obstacle index is built for it; infinite: every obstacle matters).
   virtual double obstacle_range() const { return std::numeric_limits<double>::infinity(); }
+  // The clearance in metres of the scene's navigation graph this controller
+  // uses (Scene::navigation, built by Scene::finalize); negative: none.
+  virtual double navigation_clearance() const { return -1.0; }
   // Agents within this many metres of a target are counted in TargetView::nearby
   // (0: not needed, not counted).
   virtual double count_radius() const { return 0.0; }

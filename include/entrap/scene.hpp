@@ -24,6 +24,7 @@ ENTRAP_PUBLIC_BEGIN
 namespace entrap {
 
 class Controller;
+class NavigationGraph;
 
 // The arena [0, width] x [0, height] in metres, walled on all four sides.
 struct Arena {
@@ -216,6 +217,9 @@ struct Scene {
   int target_count() const { return static_cast<int>(target_placement.targets.size()); }
 
   ObstacleIndex obstacle_index;  // built by finalize()
+  // Shortest paths among the obstacles, built by finalize() when the
+  // controller asks for them (navigation_clearance() >= 0), else null.
+  std::shared_ptr<const NavigationGraph> navigation;
 
   // Builds the derived data (the obstacle index) once the controller is set.
   void finalize();

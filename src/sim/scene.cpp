@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "entrap/controller.hpp"
+#include "entrap/navigation.hpp"
 #include "entrap/random.hpp"
 
 namespace entrap {
@@ -61,6 +62,9 @@ void Scene::finalize() {
   double reach = std::max(agent_placement.clearance, target_motion.clearance);
   if (controller) reach = std::max(reach, controller->obstacle_range());
   obstacle_index.build(arena, obstacles, reach);
+  navigation.reset();
+  if (controller && controller->navigation_clearance() >= 0.0)
+    navigation = std::make_shared<const NavigationGraph>(*this, controller->navigation_clearance());
 }
 
 bool Scene::segment_clear(Vec2 a, Vec2 b) const {

@@ -61,6 +61,9 @@ Scene scene_fields(const SceneSpec& spec) {
   s.sensing = spec.sensing;
   s.failures = spec.failures;
   s.controller = spec.controller;
+  // The shapes as given (no boxes, either orientation): a factory may size
+  // what it keeps per obstacle.
+  for (const auto& shape : spec.obstacles) s.obstacles.push_back(Obstacle{shape, Box{}});
   // An empty region means the whole arena.
   const Box whole{{0.0, 0.0}, {s.arena.width, s.arena.height}};
   for (Box* b : {&s.agent_placement.region, &s.target_placement.region})
@@ -83,6 +86,7 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
   };
   auto scene = std::make_shared<Scene>(scene_fields(spec));
   Scene& s = *scene;
+  s.obstacles.clear();  // checked and oriented below
   const std::string arena_text = "[0, " + format_number(s.arena.width) + "] x [0, " + format_number(s.arena.height) + "]";
 
   if (spec.steps < 1) fail("steps", "must be an integer in [1, 1000000000], got " + std::to_string(spec.steps));

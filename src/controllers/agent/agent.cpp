@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "entrap/navigation.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
 #include "internal/lanes.hpp"
@@ -182,14 +183,16 @@ int seq_decision(const AgentParams& P, const Observation& obs) {
   return c.decide(P, obs.target);
 }
 
-AgentController::AgentController(AgentParams params)
+AgentController::AgentController(AgentParams params, int corner_bound)
     : params_(params),
       weights_(seq_weights(params)),
       approach_curve_(params.a_t, params.p_t),
       wall_curve_(params.wall.a, params.wall.p),
       obstacle_curve_(params.obstacle.a, params.obstacle.p),
       wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
-      obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {}
+      obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {
+  corner_bound_ = params.navigation == Navigation::geodesic ? std::max(0, corner_bound) : 0;
+}
 
 // Targets are processed in pairs (one pair per vector register); the step
 // values' arrays are padded to a whole pair.
@@ -201,13 +204,17 @@ int padded_targets(std::size_t targets) { return static_cast<int>((targets + tar
 
 }  // namespace
 
-std::size_t AgentController::step_values_size(int targets) const { return 4 * static_cast<std::size_t>(padded_targets(targets)); }
+// Geodesic navigation adds, per target, its field: the path length from the
+// target to each corner of the navigation graph (corner_bound_ each).
+std::size_t AgentController::step_values_size(int targets) const {
+  return 4 * static_cast<std::size_t>(padded_targets(targets)) + static_cast<std::size_t>(targets) * corner_bound_;
+}
 
 // The step values: four arrays indexed like the targets' span (by target
 // id when every target is known), each padded to a whole
 // block with infinities: x, y, Seq's base without the agent, and with it
 // counted.
-void AgentController::prepare_step(const Scene&, std::span<const TargetView> targets, std::span<double> values) const {
+void AgentController::prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const {
   const size_t stride = static_cast<size_t>(padded_targets(targets.size()));
   std::fill(values.begin(), values.end(), std::numeric_limits<double>::infinity());
   for (size_t i = 0; i < targets.size(); ++i) {
@@ -217,6 +224,11 @@ void AgentController::prepare_step(const Scene&, std::span<const TargetView> tar
     values[stride + i] = t.position.y;
     values[2 * stride + i] = seq_base(weights_, n, t.priority);
     values[3 * stride + i] = seq_base(weights_, n - 1, t.priority);
+  }
+  if (params_.navigation == Navigation::geodesic && scene.navigation) {
+    const NavigationGraph& g = *scene.navigation;
+    for (size_t i = 0; i < targets.size(); ++i)
+      g.target_field(scene, targets[i].position, values.subspan(4 * stride + i * corner_bound_, g.size()));
   }
 }
 
@@ -290,6 +302,51 @@ inline int own_index(const Observation& obs) {
 
 }  // namespace
 
+void AgentController::geodesic_choice(const Observation& obs, int& chosen, Vec2& approach) const {
+  const AgentParams& P = params_;
+  const SeqWeights& W = weights_;
+  const Scene& scene = *obs.scene;
+  const NavigationGraph& g = *scene.navigation;
+  const int nt = static_cast<int>(obs.targets.size());
+  const int stride = padded_targets(obs.targets.size());
+  const double* values = obs.step_values.data();
+  const int own = own_index(obs);
+  thread_local std::vector<char> visible;
+  bool looked = false;  // the corners visible from the agent, found once it needs them
+  auto way_to = [&](int t) {
+    const Vec2 tp = obs.targets[t].position;
+    if (scene.segment_clear(obs.position, tp)) return NavigationGraph::Way{norm(tp - obs.position), tp, true};
+    if (!looked) g.visible_from(scene, obs.position, visible);
+    looked = true;
+    return g.way(scene, obs.position, tp, std::span<const double>(values + 4 * stride + static_cast<size_t>(t) * corner_bound_, g.size()),
+                 visible);
+  };
+  SeqChoice c;
+  NavigationGraph::Way best;
+  for (int t = 0; t < nt; ++t) {
+    const NavigationGraph::Way w = way_to(t);
+    // A target it cannot reach is never chosen.
+    if (!std::isfinite(w.length)) continue;
+    // Seq_n with r_itn the path length; the agent counts itself as the
+    // step's count does (by its straight distance).
+    const double r2 = norm2(obs.targets[t].position - obs.position);
+    const bool self = W.committed ? own == t : r2 < W.count_radius2;
+    const double seq = (W.distance != 0.0 ? W.distance * w.length : 0.0) + values[(self ? 3 : 2) * stride + t];
+    const int before = c.best;
+    c.offer(t, seq, own);
+    if (c.best != before) best = w;
+  }
+  chosen = c.decide(P, own);
+  approach = {};
+  if (chosen < 0) return;
+  if (chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
+  // Eq. 2 toward the way's first point, at the speed of the whole path's
+  // length: the straight approach when the target is in sight.
+  const Vec2 aim = best.direct ? best.waypoint : obs.position + unit_or(best.waypoint - obs.position, Vec2{1, 0}) * best.length;
+  approach = approach_with(P, approach_curve_, obs.position, aim, obs.id);
+  if (P.clip_approach) approach = clip_norm(approach, P.v_limit);
+}
+
 Command AgentController::command(const Observation& obs, std::span<double> next_memory) const {
   Command c;
   commands(std::span<const Observation>(&obs, 1), next_memory, std::span<Command>(&c, 1));
@@ -327,10 +384,14 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
     const Observation* obs = batch.data() + first;
+    // Eqs. 9, 10 and 2 along the shortest paths (geodesic navigation).
+    const bool geodesic = params_.navigation == Navigation::geodesic && obs[0].scene->navigation;
+    if (geodesic)
+      for (int i = 0; i < count; ++i) geodesic_choice(obs[i], chosen[i], approach[i]);
     // Eqs. 9, 10: the Seq decisions.
     // (Indices into the targets' span; the own target's index is its id
     // when every target is known, as in the paper.)
-    for (int i = 0; i < count; ++i) {
+    for (int i = 0; i < count && !geodesic; ++i) {
       const int stride = padded_targets(obs[i].targets.size());
       const int own = own_index(obs[i]);
       const SeqChoice choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], own, stride)
@@ -341,7 +402,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     }
     // Eq. 2: the approaches to the chosen targets; two agents per register
     // where there are lanes (both with a target, neither on it).
-    int i0 = 0;
+    int i0 = geodesic ? count : 0;
 #if defined(__SSE2__)
     for (; i0 + 1 < count; i0 += 2) {
       if (chosen[i0] < 0 || chosen[i0 + 1] < 0) break;
@@ -497,6 +558,11 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
   P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
   d.finish();
+  P.navigation = r.choice("navigation", "direct", {"direct", "geodesic"}) == "geodesic" ? Navigation::geodesic : Navigation::direct;
+  if (P.navigation == Navigation::geodesic)
+    P.navigation_clearance = r.number("navigation_clearance", P.navigation_clearance, Range::non_negative());
+  else if (r.has("navigation_clearance"))
+    r.fail("navigation_clearance", "applies to navigation: geodesic only");
   r.finish();
   return P;
 }
