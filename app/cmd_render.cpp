@@ -16,6 +16,7 @@ struct RenderCommand {
   std::string steps;  // "0,14,240,266"
   int trail = 30;
   int width = 600;
+  bool paths = false;
   std::string name;
   std::string video;  // .mp4 or .gif
   int fps = 20;
@@ -47,6 +48,7 @@ int render_video(const RunRecord& run, const RenderCommand& o) {
   RenderOptions ro;
   ro.trail = o.trail;
   ro.panel_width = o.width;
+  ro.paths = o.paths;
   int n = 0;
   for (std::int64_t k = 0; k <= run.states.back().step; k += o.every) {
     ro.steps = {k};
@@ -78,6 +80,7 @@ int render(const RenderCommand& o) {
   RenderOptions ro;
   ro.trail = o.trail;
   ro.panel_width = o.width;
+  ro.paths = o.paths;
   std::stringstream ss(o.steps);
   for (std::string part; std::getline(ss, part, ',');) {
     if (part.empty()) continue;
@@ -125,6 +128,7 @@ std::function<int()> add_render(CLI::App& app) {
   cmd->add_option("run", o->dir, "A run folder (written by entrap run)")->required();
   cmd->add_option("--steps", o->steps, "Moments drawn side by side, e.g. 0,14,240,266 (default: the last step)");
   cmd->add_option("--trail", o->trail, "Steps of trail behind each agent")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--paths", o->paths, "Draw each agent's geodesic path to its target (controller.agent.navigation: geodesic)");
   cmd->add_option("--width", o->width, "Pixels per panel")->capture_default_str()->check(CLI::Range(100, 10000));
   cmd->add_option("--name", o->name, "File name without extension (default: snapshot or snapshots-STEPS)");
   cmd->add_option("--video", o->video, "Instead, write an animation of the whole run: FILE.mp4 or FILE.gif (needs ffmpeg)");

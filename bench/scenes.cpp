@@ -46,6 +46,11 @@ const std::vector<BenchScene>& bench_scenes() {
       {"swarm_100k", "100,000 agents, 10 targets, 1,000 obstacles", false},
       {"swarm_1m", "1,000,000 agents, 10 targets, 10,000 obstacles", false},
       {"obstacles_1k", "1,000 agents, 10 targets, 1,000 obstacles (10x denser)", true},
+      // Geodesic navigation (docs/navigation.md): its cost on the open scene
+      // and on a maze, against the direct mode.
+      {"paper_geodesic", "paper-two-targets, AGENT geodesic navigation", false},
+      {"maze_direct", "maze-serpentine: 12 agents, 2 Levy targets, AGENT direct", false},
+      {"maze_geodesic", "maze-serpentine: 12 agents, 2 Levy targets, AGENT geodesic", false},
   };
   return scenes;
 }
@@ -57,6 +62,13 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
   if (name == "swarm_100k") return parse_scenario(swarm_yaml(100000, 1000), name, overrides);
   if (name == "swarm_1m") return parse_scenario(swarm_yaml(1000000, 10000), name, overrides);
   if (name == "obstacles_1k") return parse_scenario(swarm_yaml(1000, 1000), name, overrides);
+  auto with = [&](std::vector<std::string> sets) {
+    sets.insert(sets.end(), overrides.begin(), overrides.end());
+    return sets;
+  };
+  if (name == "paper_geodesic") return load_scenario("paper-two-targets", with({"controller.agent.navigation=geodesic"}));
+  if (name == "maze_direct") return load_scenario("maze-serpentine", with({"controller.agent.navigation=direct"}));
+  if (name == "maze_geodesic") return load_scenario("maze-serpentine", with({"controller.agent.navigation=geodesic"}));
   std::string allowed;
   for (const BenchScene& b : bench_scenes()) allowed.append(allowed.empty() ? "" : ", ").append(b.name);
   throw std::runtime_error(std::string("unknown bench scene '").append(name).append("' (allowed: ").append(allowed).append(")"));

@@ -6,6 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "entrap/agent.hpp"
 #include "entrap/scenario.hpp"
@@ -137,4 +140,34 @@ TEST(Navigation, ThreadsAndSearchDoNotChangeTheBits) {
   const auto one = hash({1, NeighbourSearch::grid});
   EXPECT_EQ(hash({2, NeighbourSearch::grid}), one);
   EXPECT_EQ(hash({1, NeighbourSearch::all_pairs}), one);
+}
+
+TEST(Navigation, SnapshotAndReplayShowThePaths) {
+  // `entrap render --paths` draws a path per committed agent; the replay
+  // page carries them (with its "paths" toggle) only for geodesic runs.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "entrap_nav_render";
+  fs::remove_all(dir);
+  for (const std::string nav : {"geodesic", "direct"}) {
+    const std::string out = (dir / nav).string();
+    ASSERT_EQ(std::system((std::string(ENTRAP_BIN) + " run maze-serpentine --steps 40 --set controller.agent.navigation=" + nav +
+                           " --out " + out + " > /dev/null")
+                              .c_str()),
+              0);
+    ASSERT_EQ(std::system((std::string(ENTRAP_BIN) + " render " + out + " --paths > /dev/null").c_str()), 0);
+    std::ifstream svg(out + "/snapshot.svg"), page(out + "/replay.html");
+    const std::string s((std::istreambuf_iterator<char>(svg)), {}), p((std::istreambuf_iterator<char>(page)), {});
+    const auto paths = [&] {
+      size_t n = 0;
+      for (size_t at = s.find("class=\"path\""); at != std::string::npos; at = s.find("class=\"path\"", at + 1)) ++n;
+      return n;
+    }();
+    if (nav == "geodesic") {
+      EXPECT_EQ(paths, 12u) << "every agent committed at step 40";
+      EXPECT_NE(p.find("\"paths\":[["), std::string::npos);
+    } else {
+      EXPECT_EQ(paths, 0u);
+      EXPECT_EQ(p.find("\"paths\":[["), std::string::npos);
+    }
+  }
 }

@@ -1,5 +1,7 @@
 #include "entrap/render/render.hpp"
 
+#include "entrap/navigation.hpp"
+
 #include <cairo.h>
 
 #include <cmath>
@@ -140,6 +142,15 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
     for (std::int64_t k = from; k <= step; ++k) trail.push_back(px(run.states[k].position_of(i)));
     if (trail.size() > 1) c.polyline(trail, target_colour(s.target_of(i)), 1.2, 0.45, "trail");
   }
+  // The agents' ways to their targets (geodesic navigation).
+  if (o.paths && scene.navigation)
+    for (int i = 0; i < s.agent_count(); ++i) {
+      const int t = s.target_of(i);
+      if (t < 0 || !s.working(i)) continue;
+      std::vector<Vec2> way;
+      for (const Vec2 q : scene.navigation->path(scene, s.position_of(i), s.targets[t].position)) way.push_back(px(q));
+      if (way.size() > 1) c.polyline(way, target_colour(t), 0.9, 0.8, "path");
+    }
   // Agents drawn no smaller than 0.6 % of the arena (1.5 m in a 250 m arena) or 3 px.
   const double r_agent = std::max(3.0, std::max(scene.agent.radius, 0.006 * std::max(scene.arena.width, scene.arena.height)) * sc);
   const Rgb black{0, 0, 0};

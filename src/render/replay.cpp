@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <stdexcept>
+#include "entrap/navigation.hpp"
 #include "entrap/params.hpp"
 
 #include "entrap/run_folder.hpp"
@@ -34,6 +35,7 @@ const char* page_head = R"HTML(<!DOCTYPE html>
  <label><input id="trails" type="checkbox" checked> trails</label>
  <label><input id="sectors" type="checkbox" checked> sectors</label>
  <label><input id="ids" type="checkbox"> ids</label>
+ <label id="paths-box" style="display:none"><input id="paths" type="checkbox"> paths</label>
 </div>
 <div id="views"></div>
 <div id="tip"></div>
@@ -46,6 +48,7 @@ const colour = (k) => k < 0 ? "#8c8c8c" : palette[k % palette.length];
 const scrub = document.getElementById("scrub"), label = document.getElementById("label"), tip = document.getElementById("tip");
 const margin = 10, W = RUNS.length > 1 ? 560 : 700;
 const steps = Math.min(...RUNS.map((D) => D.steps));
+if (RUNS.some((D) => D.paths)) document.getElementById("paths-box").style.display = "";
 scrub.max = steps - 1;
 // One view (arena and timeline canvases) per run, all on the same step.
 const views = RUNS.map((D, r) => {
@@ -97,6 +100,18 @@ function drawView(v) {
       ctx.stroke();
     }
     ctx.globalAlpha = 1;
+  }
+  if (D.paths && document.getElementById("paths").checked) {
+    // Each agent's geodesic way to its committed target.
+    ctx.lineWidth = 0.9; ctx.setLineDash([5, 3]);
+    for (let i = 0; i < D.agents; ++i) {
+      const way = D.paths[step][i], t = D.target[step * D.agents + i];
+      if (!way || way.length < 4 || t < 0) continue;
+      ctx.strokeStyle = colour(t); ctx.beginPath();
+      for (let k = 0; k < way.length; k += 2) { const [a, b] = px(way[k], way[k + 1]); k ? ctx.lineTo(a, b) : ctx.moveTo(a, b); }
+      ctx.stroke();
+    }
+    ctx.setLineDash([]);
   }
   const r = Math.max(3, Math.max(D.agent_radius, 0.006 * Math.max(D.width, D.height)) * scale), ids = document.getElementById("ids").checked;
   ctx.lineWidth = 0.6; ctx.strokeStyle = "#000"; ctx.font = "10px sans-serif";
@@ -159,7 +174,7 @@ document.getElementById("play").onclick = () => playing ? pause() : play();
 document.getElementById("back").onclick = () => { pause(); setStep(step - 1); };
 document.getElementById("fwd").onclick = () => { pause(); setStep(step + 1); };
 scrub.oninput = () => { pause(); setStep(Number(scrub.value)); };
-for (const id of ["trails", "sectors", "ids"]) document.getElementById(id).onchange = draw;
+for (const id of ["trails", "sectors", "ids", "paths"]) document.getElementById(id).onchange = draw;
 for (const v of views) {
   v.timeline.onclick = (e) => { pause(); setStep((e.offsetX - margin) / ((v.timeline.width - 2 * margin) / Math.max(1, steps - 1))); };
   v.arena.onmousemove = (e) => {
@@ -289,6 +304,33 @@ std::string run_data(const RunRecord& run, const std::string& title) {
       d += std::to_string(ind.last().occupied[t]);
     }
   });
+  // Geodesic navigation: every agent's way to its target, each step (for
+  // swarms small enough that the page stays light: up to 2 million agent-steps).
+  if (scene.navigation && static_cast<double>(n) * run.states.size() <= 2e6) {
+    key("paths");
+    d += '[';
+    for (size_t k = 0; k < run.states.size(); ++k) {
+      const State& s = run.states[k];
+      d += k ? ",[" : "[";
+      for (int i = 0; i < n; ++i) {
+        d += i ? ",[" : "[";
+        const int t = s.target_of(i);
+        if (t >= 0 && s.working(i)) {
+          bool first = true;
+          for (const Vec2 q : scene.navigation->path(scene, s.position_of(i), s.targets[t].position)) {
+            if (!first) d += ',';
+            first = false;
+            append_rounded(d, q.x);
+            d += ',';
+            append_rounded(d, q.y);
+          }
+        }
+        d += ']';
+      }
+      d += ']';
+    }
+    d += "],";
+  }
   key("title");
   d.append(Json(title).dump());
   d += '}';

@@ -34,6 +34,9 @@ struct RenderOptions {
   std::vector<std::int64_t> steps;  // the moments drawn side by side (empty: the last step)
   int trail = 30;                   // steps of trail behind each agent
   int panel_width = 600;            // pixels per panel
+  // Each agent's geodesic path to its committed target (scenes with a
+  // navigation graph: AGENT's geodesic mode), dashed in the target's colour.
+  bool paths = false;
 };
 
 struct Rgb {
