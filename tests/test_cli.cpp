@@ -65,6 +65,13 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       {"evade_block_without_evade", "targets: {evade: {perception_radius: 10}}\n", "", "s.yaml:1:18: targets.evade: is read only with motion: evade"},
       {"evade_radius", "targets: {motion: evade, evade: {perception_radius: 0}}\n", "",
        "targets.evade.perception_radius: must be > 0, got 0"},
+      // Geodesic navigation (issue 16).
+      {"navigation_value", "controller: {agent: {navigation: astar}}\n", "",
+       "controller.agent.navigation: unknown value 'astar' (allowed: direct, geodesic)"},
+      {"navigation_clearance_direct", "controller: {agent: {navigation_clearance: 3}}\n", "",
+       "controller.agent.navigation_clearance: applies to navigation: geodesic only"},
+      {"navigation_clearance_negative", "controller: {agent: {navigation: geodesic, navigation_clearance: -1}}\n", "",
+       "controller.agent.navigation_clearance: must be >= 0, got -1"},
       // Failures and local information (issue 20).
       {"failures_mode", "agents: {failures: {mode: explode, fraction: 0.1}}\n", "", "agents.failures.mode: unknown value 'explode' (allowed: stop, vanish)"},
       {"failures_fraction", "agents: {failures: {fraction: 1.5}}\n", "", "agents.failures.fraction: must be in [0, 1], got 1.5"},

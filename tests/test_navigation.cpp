@@ -171,3 +171,18 @@ TEST(Navigation, SnapshotAndReplayShowThePaths) {
     }
   }
 }
+
+TEST(Navigation, TooManyCornersIsOneClearError) {
+  std::string text = "arena: {width: 1000, height: 1000}\nobstacles:\n";
+  for (int k = 0; k < 251; ++k)
+    text += "  - circle: {center: [" + std::to_string(20 + 60 * (k % 16)) + ", " + std::to_string(20 + 60 * (k / 16)) + "], radius: 2}\n";
+  EXPECT_NO_THROW(parse_scenario(text, "many.yaml"));
+  try {
+    parse_scenario(text + "controller: {agent: {navigation: geodesic}}\n", "many.yaml");
+    FAIL() << "accepted 2008 corners";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.agent.navigation: geodesic navigation handles scenes of up to 2000 obstacle corners"),
+              std::string::npos)
+        << e.what();
+  }
+}
