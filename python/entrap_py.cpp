@@ -112,7 +112,7 @@ class PyController : public Controller {
     std::size_t m = 0;
     for (const auto& o : batch) m += o.neighbours.size();
     const std::size_t nt = n ? batch[0].targets.size() : 0;
-    py::array_t<long long> ids(n), committed(n), nb_start(n + 1), nb_ids(m), nb_committed(m), t_committed(nt), t_nearby(nt);
+    py::array_t<long long> ids(n), committed(n), nb_start(n + 1), nb_ids(m), nb_committed(m), t_committed(nt), t_nearby(nt), t_ids(nt);
     py::array_t<double> pos = array2(n, 2), vel = array2(n, 2), nb_pos = array2(m, 2), nb_vel = array2(m, 2), t_pos = array2(nt, 2),
                         t_vel = array2(nt, 2), t_priority(nt);
     auto I = ids.mutable_unchecked<1>();
@@ -150,6 +150,7 @@ class PyController : public Controller {
     auto TC = t_committed.mutable_unchecked<1>();
     auto TN = t_nearby.mutable_unchecked<1>();
     auto TR = t_priority.mutable_unchecked<1>();
+    auto TI = t_ids.mutable_unchecked<1>();
     for (std::size_t t = 0; t < nt; ++t) {
       const TargetView& tv = batch[0].targets[t];
       TP(t, 0) = tv.position.x;
@@ -159,13 +160,14 @@ class PyController : public Controller {
       TC(t) = tv.committed;
       TN(t) = tv.nearby;
       TR(t) = tv.priority;
+      TI(t) = tv.id;
     }
     const Scene* scene = n ? batch[0].scene : nullptr;
     return py::module_::import("types").attr("SimpleNamespace")(
         py::arg("ids") = ids, py::arg("positions") = pos, py::arg("velocities") = vel, py::arg("committed") = committed,
         py::arg("nb_start") = nb_start, py::arg("nb_ids") = nb_ids, py::arg("nb_positions") = nb_pos, py::arg("nb_velocities") = nb_vel,
         py::arg("nb_committed") = nb_committed, py::arg("target_positions") = t_pos, py::arg("target_velocities") = t_vel,
-        py::arg("target_committed") = t_committed, py::arg("target_nearby") = t_nearby, py::arg("target_priority") = t_priority,
+        py::arg("target_committed") = t_committed, py::arg("target_nearby") = t_nearby, py::arg("target_priority") = t_priority, py::arg("target_ids") = t_ids,
         py::arg("arena") = scene ? py::make_tuple(scene->arena.width, scene->arena.height) : py::make_tuple(0.0, 0.0),
         py::arg("v_limit") = scene ? scene->agent.v_limit : 0.0);
   }

@@ -25,7 +25,7 @@ class Nearest(entrap.Controller):
         nearest = np.argmin((d ** 2).sum(axis=2), axis=1)
         to = d[np.arange(len(obs.ids)), nearest]
         v = to / np.maximum(np.linalg.norm(to, axis=1, keepdims=True), 1e-9) * obs.v_limit
-        return v, nearest
+        return v, obs.target_ids[nearest]
 
 
 def per_step(controller, agents, steps):

@@ -150,7 +150,7 @@ class Nearest(entrap.Controller):
             rows = entrap.neighbours_of(obs, i)
             away = obs.positions[i] - obs.nb_positions[rows]
             v[i] += (away / np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-9)).sum(axis=0)
-        return v, nearest
+        return v, obs.target_ids[nearest]
 
 
 def test_python_controller_races_agent_and_grn_on_the_same_targets():
@@ -196,3 +196,32 @@ def test_a_controller_that_cannot_be_made_is_a_scenario_error():
     with pytest.raises(entrap.ScenarioError, match=r"^builtin:paper-two-targets: controller.test-unmakeable: the controller could not be made: "
                                                    r"ValueError: no good \(at .*test_entrap.py\(\d+\): __init__\)$"):
         entrap.load(set={"controller.name": "test-unmakeable"})
+
+
+def test_python_controller_under_local_information_sees_known_targets_and_answers_ids():
+    # Each agent knows only the target beside it: one agent per call, its own
+    # rows, and the row's id (not its number) as the commitment.
+    seen = []
+
+    @entrap.register_controller("test-local")
+    class Local(entrap.Controller):
+        sensing_range = 12.0
+
+        def commands(self, obs):
+            n = len(obs.ids)
+            seen.append((n, obs.target_ids.tolist()))
+            if len(obs.target_ids) == 0:
+                return np.zeros((n, 2)), -np.ones(n, dtype=np.int64)
+            d = obs.target_positions[None, :, :] - obs.positions[:, None, :]
+            nearest = np.argmin((d ** 2).sum(axis=2), axis=1)
+            return np.zeros((n, 2)), obs.target_ids[nearest]
+
+    sim = entrap.load({"arena": {"width": 250, "height": 250},
+                       "agents": {"positions": [[20, 20], [200, 200]]},
+                       "targets": {"positions": [[40, 40], [220, 220]], "motion": "stationary"},
+                       "sensing": {"target_range": 40},
+                       "controller": {"name": "test-local"}}, seed=1)
+    sim.step(5)
+    assert seen and all(n == 1 for n, _ in seen)
+    assert [0] in [ids for _, ids in seen] and [1] in [ids for _, ids in seen]
+    assert list(sim.state()["committed"]) == [0, 1]
