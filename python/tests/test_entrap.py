@@ -224,4 +224,4 @@ def test_python_controller_under_local_information_sees_known_targets_and_answer
     sim.step(5)
     assert seen and all(n == 1 for n, _ in seen)
     assert [0] in [ids for _, ids in seen] and [1] in [ids for _, ids in seen]
-    assert list(sim.state()["committed"]) == [0, 1]
+    assert list(sim.state["committed"]) == [0, 1]
