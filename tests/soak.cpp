@@ -82,6 +82,8 @@ std::string random_scene(std::uint64_t seed, int steps) {
     y << "sensing: {target_range: " << uniform(5, 150) << ", comm_range: " << uniform(3, 100) << ", hops: " << 1 + pick(3) << "}\n";
   y << "controller: {name: " << controller;
   if (controller == "grn") y << ", grn: {speed: " << 0.9 * v << "}";
+  // A third of AGENT's scenes with geodesic navigation (issue 16).
+  if (controller == "agent" && pick(3) == 0) y << ", agent: {navigation: geodesic, navigation_clearance: " << uniform(0, 6) << "}";
   y << "}\n";
   return y.str();
 }
