@@ -30,6 +30,7 @@ struct RunOptions {
   bool no_trace = false;
   bool no_render = false;
   bool quiet = false;
+  std::int64_t indicators_every = 1;  // steps between the states the indicators see
 };
 
 int run(const RunOptions& o) {
@@ -63,7 +64,10 @@ int run(const RunOptions& o) {
   catch_interrupts();
   const auto t0 = std::chrono::steady_clock::now();
   // The indicators, online: metrics.csv per step, metrics.json at the end.
-  Indicators indicators(l.indicators, sim->state().agent_count(), static_cast<int>(sim->state().targets.size()));
+  IndicatorParams ip = l.indicators;
+  ip.every = o.indicators_every;
+  Indicators indicators(ip, sim->state().agent_count(), static_cast<int>(sim->state().targets.size()));
+  indicators.set_threads(resolve_threads(o.threads));
   std::ofstream metrics_csv(folder->file("metrics.csv"), std::ios::binary);
   metrics_csv << indicators.csv_header();
   indicators.add(sim->state());
@@ -82,8 +86,11 @@ int run(const RunOptions& o) {
     for (std::int64_t k = 1; k <= scene.steps; ++k) {
       sim->step();
       if (trace) trace->write(sim->state());
-      indicators.add(sim->state());
-      metrics_csv << indicators.csv_row();
+      // Every `indicators_every` steps, and the last.
+      if (k % o.indicators_every == 0 || k == scene.steps) {
+        indicators.add(sim->state());
+        metrics_csv << indicators.csv_row();
+      }
       progress.update(k);
       if (interrupted()) {
         progress.finish();
@@ -184,6 +191,11 @@ std::function<int()> add_run(CLI::App& app) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   add_overlay_option(cmd, o->overlays);
   cmd->add_option("--out", o->out, "Output folder (default: runs/NAME-seedS)");
+  cmd->add_option("--indicators-every", o->indicators_every,
+                  "Compute the indicators every K steps (and at the last): faster for large swarms; first-entrapment steps "
+                  "then come in multiples of K (docs/indicators.md)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--threads", o->threads, "Threads for the step (0: all cores); results do not depend on it")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

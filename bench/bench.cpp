@@ -1,6 +1,10 @@
 // entrap_bench: speed and memory of the step on named fixed scenes.
 //
-//   build/bench/entrap_bench [--reps N] [--csv FILE] [--markdown FILE] [--only REGEX] [benchmark flags]
+//   build/bench/entrap_bench [--reps N] [--csv FILE] [--markdown FILE] [--only REGEX] [--whole] [benchmark flags]
+//
+// --whole: instead (or with --only, as well), whole runs from placement
+// (never restored, the indicators on and off, 1 and 2 threads) at 1,000,
+// 10,000 and 100,000 agents, and 10,000 agents with 10 to 10,000 targets.
 //
 // Times steps of each scene from its placed state (median over N repetitions, Google Benchmark,
 // the repetitions of all benchmarks interleaved in random order)
@@ -20,11 +24,13 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <memory>
 #include <regex>
 #include <sstream>
 
 #include "entrap/run_folder.hpp"
+#include "entrap/indicators.hpp"
 #include "entrap/simulation.hpp"
 #include "scenes.hpp"
 
@@ -155,6 +161,47 @@ void bm_paper_run(benchmark::State& st, bool trace) {
   std::filesystem::remove(path);
 }
 
+// A whole run from placement, never restored (agents crowd onto the
+// targets, as in use), with or without the indicators.
+struct WholeRun {
+  std::string label;              // in the benchmark's name
+  std::string scene;              // a bench scene
+  std::vector<std::string> sets;  // overrides of it
+  int steps;
+};
+
+void bm_whole(benchmark::State& st, WholeRun w, int threads, bool indicators) {
+  run_on(threads == 1 ? single_core : -1);
+  const LoadedScenario l = make_bench_scene(w.scene, w.sets);
+  const int n = l.scene->agent_count(), nt = l.scene->target_count();
+  for (auto _ : st) {
+    Simulation sim(l.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
+    std::optional<Indicators> ind;
+    if (indicators) {
+      ind.emplace(l.indicators, n, nt);
+      ind->set_threads(threads);
+      ind->add(sim.state());
+    }
+    for (int k = 0; k < w.steps; ++k) {
+      sim.step();
+      if (ind) ind->add(sim.state());
+    }
+    benchmark::DoNotOptimize(sim.state().x.data());
+  }
+  st.counters["agents"] = n;
+  st.SetItemsProcessed(st.iterations() * w.steps * n);
+}
+
+std::vector<WholeRun> whole_runs() {
+  return {{"swarm_1k", "swarm_1k", {}, 400},
+          {"swarm_10k", "swarm_10k", {}, 200},
+          {"swarm_100k", "swarm_100k", {}, 50},
+          {"targets_10", "swarm_10k", {"targets.count=10"}, 100},
+          {"targets_100", "swarm_10k", {"targets.count=100"}, 100},
+          {"targets_1000", "swarm_10k", {"targets.count=1000"}, 100},
+          {"targets_10000", "swarm_10k", {"targets.count=10000"}, 100}};
+}
+
 // Collects the median of every benchmark while the console shows progress.
 class Collector : public benchmark::ConsoleReporter {
  public:
@@ -202,6 +249,7 @@ int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--memory") == 0) return memory_child(argv[2]);
   int reps = 5;
   std::string csv_path = "bench-results.csv", md_path, only = ".*";
+  bool whole = false;
   std::vector<char*> args{argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -213,6 +261,8 @@ int main(int argc, char** argv) {
       md_path = argv[++i];
     else if (a == "--only" && i + 1 < argc)
       only = argv[++i];
+    else if (a == "--whole")
+      whole = true;
     else
       args.push_back(argv[i]);
   }
@@ -233,7 +283,7 @@ int main(int argc, char** argv) {
   };
   std::vector<Config> configs;
   for (const auto& s : bench_scenes()) {
-    if (!std::regex_search(s.name, only_re)) continue;
+    if (!std::regex_search(s.name, only_re) || (whole && only == ".*")) continue;
     for (const int t : {1, 2}) {
       configs.push_back({s.name, t, NeighbourSearch::grid, "step/" + s.name + "/grid/threads:" + std::to_string(t)});
       if (s.reference)
@@ -246,7 +296,7 @@ int main(int argc, char** argv) {
         ->ReportAggregatesOnly(true)
         ->Unit(benchmark::kMicrosecond)
         ->UseRealTime();
-  const bool paper_runs = std::regex_search("paper", only_re);
+  const bool paper_runs = std::regex_search("paper", only_re) && !(whole && only == ".*");
   if (paper_runs) {
     benchmark::RegisterBenchmark("run/paper/no_output", bm_paper_run, false)
         ->Repetitions(reps)
@@ -259,6 +309,25 @@ int main(int argc, char** argv) {
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
+  // Whole runs (with --whole; they take minutes): every scene with the
+  // indicators on and off at 1 and 2 threads; the target scenes at 1 thread.
+  std::vector<std::pair<std::string, WholeRun>> wholes;
+  if (whole)
+    for (const WholeRun& w : whole_runs()) {
+      const bool targets = w.label.rfind("targets_", 0) == 0;
+      for (const int t : {1, 2})
+        for (const bool ind : {true, false}) {
+          if (targets && (t != 1 || !ind)) continue;
+          const std::string name = "whole/" + w.label + "/indicators:" + (ind ? "1" : "0") + "/threads:" + std::to_string(t);
+          if (!std::regex_search(name, only_re)) continue;
+          wholes.push_back({name, w});
+          benchmark::RegisterBenchmark(name.c_str(), bm_whole, w, t, ind)
+              ->Repetitions(w.label == "swarm_100k" ? std::max(3, reps / 2) : reps)
+              ->ReportAggregatesOnly(true)
+              ->Unit(benchmark::kMillisecond)
+              ->UseRealTime();
+        }
+    }
   int bargc = static_cast<int>(args.size());
   benchmark::Initialize(&bargc, args.data());
   choose_single_core("swarm_10k");
@@ -308,6 +377,28 @@ int main(int argc, char** argv) {
     for (const char* b : {"run/paper/no_output", "run/paper/trace"}) {
       csv << b << ",12,0,1,grid," << sec(b) << ",,,,,,\n";
       md << "| " << b << " | " << fmt(sec(b)) << " |\n";
+    }
+  }
+  if (!wholes.empty()) {
+    // Whole runs: ns per agent-step, what the indicators add, 2 threads against 1.
+    md << "\n| whole run | steps | ns/agent-step | indicators add | 2 vs 1 thread |\n|---|---|---|---|---|\n";
+    for (const auto& [name, w] : wholes) {
+      const double t = sec(name);
+      if (t <= 0) continue;
+      const int n = make_bench_scene(w.scene, w.sets).scene->agent_count();
+      const double ns = 1e9 * t / (static_cast<double>(n) * w.steps);
+      std::string added, scaling;
+      if (name.find("/indicators:1/") != std::string::npos) {
+        std::string off = name;
+        off.replace(off.find("/indicators:1/"), 14, "/indicators:0/");
+        if (sec(off) > 0) added = fmt(100.0 * (t / sec(off) - 1.0), 3) + " %";
+      }
+      if (name.find("/threads:2") != std::string::npos) {
+        const std::string one = name.substr(0, name.size() - 1) + "1";
+        if (sec(one) > 0) scaling = fmt(sec(one) / t);
+      }
+      csv << name << ',' << n << ",,,,," << t << ",," << ns << ",,,\n";
+      md << "| " << name << " | " << w.steps << " | " << fmt(ns, 3) << " | " << added << " | " << scaling << " |\n";
     }
   }
   std::cout << '\n' << md.str();

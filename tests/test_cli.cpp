@@ -350,3 +350,22 @@ TEST(Cli, CorruptedRunFoldersGetOneLineFromRenderAndReport) {
     entrap::test::expect_bad_input(rep, c.report_says, c.name);
   }
 }
+
+TEST(Cli, IndicatorsEveryKSteps) {
+  // --indicators-every 1 is the default; K > 1 sees step 0, every K-th and
+  // the last, says so in metrics.json, and keeps the run's length.
+  const fs::path dir = scratch("every");
+  ASSERT_EQ(run_cli("run paper-two-targets --steps 100 --no-render --out " + (dir / "a").string()).status, 0);
+  ASSERT_EQ(run_cli("run paper-two-targets --steps 100 --no-render --indicators-every 1 --out " + (dir / "b").string()).status, 0);
+  EXPECT_EQ(read(dir / "a" / "metrics.json"), read(dir / "b" / "metrics.json"));
+  ASSERT_EQ(run_cli("run paper-two-targets --steps 100 --no-render --indicators-every 7 --out " + (dir / "c").string()).status, 0);
+  const std::string csv = read(dir / "c" / "metrics.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 1 + 14 + 1);  // header, step 0, 7..98, 100
+  const auto m = nlohmann::json::parse(read(dir / "c" / "metrics.json"));
+  EXPECT_EQ(m["steps"], 100);
+  EXPECT_EQ(m["params"]["every"], 7);
+  EXPECT_EQ(read(dir / "a" / "trace.csv"), read(dir / "c" / "trace.csv")) << "the run itself does not change";
+  const Result bad = run_cli("run paper-two-targets --indicators-every 0 --out " + (dir / "d").string());
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "d"));
+}

@@ -1,11 +1,14 @@
 #include "entrap/indicators.hpp"
 
 #include <gtest/gtest.h>
+#include <bit>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 
+#include "entrap/random.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
@@ -204,4 +207,88 @@ TEST(ReadTrace, RejectsMalformedRowsWithTheirLine) {
   }
   std::ofstream(path) << "a,b\n";
   EXPECT_THROW(read_trace(path.string(), 1, 1, [](const State&) {}), std::runtime_error);
+}
+
+namespace {
+
+// The indicators of one state the plain way (every agent for every target,
+// every pair): what the cells and buckets of Indicators::add must equal.
+struct Plain {
+  std::vector<int> near, committed, both, occupied;
+  double min_distance = std::numeric_limits<double>::infinity();
+  int collisions = 0;
+};
+Plain plain(const State& s, const IndicatorParams& p) {
+  Plain r;
+  const int n = s.agent_count();
+  for (size_t k = 0; k < s.targets.size(); ++k) {
+    int near = 0, committed = 0, both = 0;
+    std::vector<char> occ(p.sectors, 0);
+    for (int i = 0; i < n; ++i) {
+      const Vec2 d = s.position_of(i) - s.targets[k].position;
+      const double d2 = norm2(d);
+      const bool is_near = d2 < p.count_radius * p.count_radius, is_committed = s.target_of(i) == static_cast<int>(k);
+      near += is_near;
+      committed += is_committed;
+      both += is_near && is_committed;
+      if (d2 < p.sector_radius * p.sector_radius && d2 > 0) {
+        double a = std::atan2(d.y, d.x);
+        if (a < 0) a += 2 * std::numbers::pi;
+        occ[std::min(p.sectors - 1, static_cast<int>(a / (2 * std::numbers::pi / p.sectors)))] = 1;
+      }
+    }
+    r.near.push_back(near);
+    r.committed.push_back(committed);
+    r.both.push_back(both);
+    r.occupied.push_back(static_cast<int>(std::count(occ.begin(), occ.end(), 1)));
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const double d = norm(s.position_of(j) - s.position_of(i));
+      r.min_distance = std::min(r.min_distance, d);
+      r.collisions += d < 2 * p.body_radius;
+    }
+  return r;
+}
+
+}  // namespace
+
+TEST(Indicators, CellsGiveThePlainCountsAndTheExactClosestPair) {
+  // Clustered, spread, coincident and lone agents, agents far from every
+  // target, a huge arena; each state added twice in a row to one Indicators
+  // so that the second sees the first's closest distance as its guess (and
+  // a state after a very different one, whose guess misses).
+  Rng rng(77);
+  IndicatorParams p;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = trial % 10 == 0 ? trial / 10 : 20 + static_cast<int>(rng.uniform() * 600);
+    const double side = trial % 3 == 0 ? 5000.0 : trial % 3 == 1 ? 300.0 : 60.0;
+    std::vector<Vec2> pos, targets;
+    std::vector<int> tgt;
+    for (int t = 0; t < 1 + trial % 7; ++t) targets.push_back({rng.uniform() * side, rng.uniform() * side});
+    for (int i = 0; i < n; ++i) {
+      Vec2 q{rng.uniform() * side, rng.uniform() * side};
+      if (i % 3 == 0 && !targets.empty()) q = targets[i % targets.size()] + Vec2{rng.uniform() * 40 - 20, rng.uniform() * 40 - 20};
+      if (i % 17 == 5 && !pos.empty()) q = pos.back();  // coincident with the previous agent
+      pos.push_back(q);
+      tgt.push_back(static_cast<int>(rng.uniform() * (targets.size() + 1)) - 1);
+    }
+    Indicators ind(p, n, static_cast<int>(targets.size()));
+    ind.set_threads(1 + trial % 2);
+    for (int rep = 0; rep < 3; ++rep) {
+      std::vector<Vec2> at = pos;
+      if (rep == 2)
+        for (auto& q : at) q = q * 0.01;  // everyone much closer: the guess is far too large
+      const State s = make_state(rep, at, targets, {}, tgt);
+      ind.add(s);
+      const Plain want = plain(s, p);
+      const StepIndicators& got = ind.last();
+      EXPECT_EQ(got.near, want.near) << trial;
+      EXPECT_EQ(got.committed, want.committed) << trial;
+      EXPECT_EQ(got.near_committed, want.both) << trial;
+      EXPECT_EQ(got.occupied, want.occupied) << trial;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(got.min_distance), std::bit_cast<std::uint64_t>(want.min_distance)) << trial << " rep " << rep;
+      EXPECT_EQ(got.collisions, want.collisions) << trial << " rep " << rep;
+    }
+  }
 }

@@ -28,6 +28,9 @@ struct IndicatorParams {
   // The scene has failures: only working agents are counted, and the
   // summary says who failed when (agents_failed, failures).
   bool failures = false;
+  // The states added are every `every` steps apart (entrap run
+  // --indicators-every): recorded in the summary's params when above 1.
+  std::int64_t every = 1;
 };
 
 // What one step shows.
@@ -50,7 +53,11 @@ class Indicators {
   Indicators(IndicatorParams params, int agents, int targets);
 
   // Adds the state of the next step (steps must come in order, from 0).
+  // Costs O(agents + targets) per step (buckets of agents, no sort; the
+  // buffers are kept, so after the first steps nothing is allocated).
   void add(const State& state);
+  // Threads add() may use (default 1); the values do not depend on it.
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
 
   // Per-step values of the last state added.
   const StepIndicators& last() const { return last_; }
@@ -81,9 +88,12 @@ class Indicators {
   int agents_, targets_;
   std::int64_t steps_seen_ = 0;
   StepIndicators last_;
-  std::vector<double> prev_vx_, prev_vy_, prev_x_, prev_y_;
-  std::vector<int> prev_target_;
-  std::vector<double> travelled_;  // per agent, metres
+  // Each agent's last step, by id, together (one cache line per agent).
+  struct Previous {
+    double x = 0, y = 0, vx = 0, vy = 0, travelled = 0;
+    int target = -1;
+  };
+  std::vector<Previous> prev_;
   std::vector<double> corr_;
   std::optional<std::int64_t> first_one_, first_all_;
   std::vector<std::optional<std::int64_t>> first_each_;
@@ -100,6 +110,30 @@ class Indicators {
   std::int64_t switches_ = 0;
   std::vector<std::int64_t> failed_step_;  // by agent id: the first step it was seen failed (-1: never)
   std::int64_t working_steps_ = 0;         // agent-steps of working agents from step 1 on
+ public:
+  // Points (the counted agents) sorted into square cells, for the queries
+  // of add(): agents near a target, pairs of close agents.
+  struct Buckets {
+    Vec2 lo;
+    double cell = 1.0, inv = 1.0;
+    int nx = 1, ny = 1;
+    std::vector<std::int32_t> start;  // nx * ny + 1 offsets into items
+    std::vector<std::int32_t> items;  // point indices, ascending within a cell
+    // Cells of at least `cell` metres over the points' bounding box, no
+    // more than about max(4 points, 1024) of them (larger cells then).
+    void build(const std::vector<Vec2>& points, double cell);
+    int cx(double x) const;
+    int cy(double y) const;
+  };
+
+ private:
+  int threads_ = 1;
+  std::vector<char> works_;          // by agent id, this step
+  std::vector<Vec2> pos_;            // the counted agents' positions, in slot order
+  std::vector<std::int32_t> tgt_;    // their committed targets
+  std::vector<int> committed_tally_;
+  Buckets near_cells_, pair_cells_;
+  double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells
 };
 
 }  // namespace entrap

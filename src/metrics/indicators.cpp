@@ -17,12 +17,7 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
     : params_(params),
       agents_(agents),
       targets_(targets),
-      prev_vx_(agents),
-      prev_vy_(agents),
-      prev_x_(agents),
-      prev_y_(agents),
-      prev_target_(agents, -1),
-      travelled_(agents, 0.0),
+      prev_(agents),
       corr_(agents, 1.0),
       first_each_(targets),
       sum_near_(targets),
@@ -58,6 +53,77 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 
 }  // namespace
 
+void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell) {
+  const size_t n = points.size();
+  Vec2 hi = lo = n ? points[0] : Vec2{};
+  for (const Vec2 p : points) {
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
+  }
+  const double w = hi.x - lo.x, h = hi.y - lo.y;
+  const double max_cells = std::max(4.0 * static_cast<double>(n), 1024.0);
+  cell = std::max(min_cell, 1e-9);
+  while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 1.5;
+  inv = 1.0 / cell;
+  nx = static_cast<int>(w * inv) + 1;
+  ny = static_cast<int>(h * inv) + 1;
+  start.assign(static_cast<size_t>(nx) * ny + 1, 0);
+  items.resize(n);
+  // A counting sort: cells in row-major order, points ascending in each.
+  for (const Vec2 p : points) ++start[static_cast<size_t>(cy(p.y)) * nx + cx(p.x) + 1];
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  for (size_t i = 0; i < n; ++i) {
+    const size_t c = static_cast<size_t>(cy(points[i].y)) * nx + cx(points[i].x);
+    items[start[c]++] = static_cast<std::int32_t>(i);
+  }
+  for (size_t c = start.size() - 1; c > 0; --c) start[c] = start[c - 1];
+  start[0] = 0;
+}
+
+int Indicators::Buckets::cx(double x) const { return std::clamp(static_cast<int>(std::floor((x - lo.x) * inv)), 0, nx - 1); }
+int Indicators::Buckets::cy(double y) const { return std::clamp(static_cast<int>(std::floor((y - lo.y) * inv)), 0, ny - 1); }
+
+namespace {
+
+// Smallest distance and pairs closer than `touch` among `p`, from buckets
+// of at least `reach` metres: exact when the smallest distance is below
+// the cells' size (every such pair lies in neighbouring cells); else
+// {inf, touching} and the caller falls back to the sweep. Pairs are
+// visited once each (a cell, then its forward neighbours).
+std::pair<double, int> closest_in_cells(const std::vector<Vec2>& p, const Indicators::Buckets& b, double touch, int threads) {
+  double best = std::numeric_limits<double>::infinity();
+  int touching = 0;
+  const int cells = b.nx * b.ny;
+  constexpr int forward[4][2] = {{1, -1}, {1, 0}, {1, 1}, {0, 1}};
+#pragma omp parallel for schedule(dynamic, 256) reduction(min : best) reduction(+ : touching) num_threads(threads) if (threads > 1)
+  for (int c = 0; c < cells; ++c) {
+    const int x = c % b.nx, y = c / b.nx;
+    const int a0 = b.start[c], a1 = b.start[c + 1];
+    for (int u = a0; u < a1; ++u) {
+      const Vec2 pu = p[b.items[u]];
+      for (int v = u + 1; v < a1; ++v) {
+        const double d = norm(p[b.items[v]] - pu);
+        best = std::min(best, d);
+        touching += d < touch;
+      }
+      for (const auto& f : forward) {
+        const int xx = x + f[0], yy = y + f[1];
+        if (xx < 0 || xx >= b.nx || yy < 0 || yy >= b.ny) continue;
+        const int cc = yy * b.nx + xx;
+        for (int v = b.start[cc]; v < b.start[cc + 1]; ++v) {
+          const double d = norm(p[b.items[v]] - pu);
+          best = std::min(best, d);
+          touching += d < touch;
+        }
+      }
+    }
+  }
+  if (!(best < b.cell)) return {std::numeric_limits<double>::infinity(), touching};
+  return {best, touching};
+}
+
+}  // namespace
+
 void Indicators::add(const State& s) {
   StepIndicators& r = last_;
   r.step = s.step;
@@ -65,45 +131,62 @@ void Indicators::add(const State& s) {
   const double sector = 2.0 * std::numbers::pi / S;
   const double cr2 = params_.count_radius * params_.count_radius;
   const double sr2 = params_.sector_radius * params_.sector_radius;
-  bool all = targets_ > 0;
-  bool any = false;
-  std::vector<char> occupied(S);
+  const double reach = std::max(params_.count_radius, params_.sector_radius);
   // Only working agents count (failures: the state says who has failed).
   int working = agents_;
-  std::vector<char> works;
+  works_.assign(agents_, 1);
   if (!s.failed_at.empty()) {
-    works.resize(agents_);
     working = 0;
     for (int i = 0; i < agents_; ++i) {
-      works[i] = s.working(i);
-      working += works[i];
-      if (!works[i] && failed_step_[i] < 0) failed_step_[i] = s.step;
+      works_[i] = s.working(i);
+      working += works_[i];
+      if (!works_[i] && failed_step_[i] < 0) failed_step_[i] = s.step;
     }
   }
-  auto counted = [&](int i) { return works.empty() || works[i]; };
   r.working = working;
+  // The counted agents in slot order (the state's own order: read in
+  // sequence; the queries below do not depend on the order).
+  pos_.clear();
+  tgt_.clear();
+  committed_tally_.assign(targets_ + 1, 0);
+  for (int k = 0; k < agents_; ++k) {
+    if (!works_[s.id[k]]) continue;
+    pos_.push_back({s.x[k], s.y[k]});
+    const int t = s.target[k];
+    tgt_.push_back(t);
+    ++committed_tally_[t >= 0 && t < targets_ ? t + 1 : 0];
+  }
+  // Per target: the agents near it and their sectors, from the cells
+  // within reach of it (each target its own entries).
+  near_cells_.build(pos_, reach);
+  const Buckets& nb = near_cells_;
+  bool all = targets_ > 0;
+  bool any = false;
+#pragma omp parallel for schedule(dynamic, 1) reduction(&& : all) reduction(|| : any) num_threads(threads_) if (threads_ > 1 && targets_ > 1)
   for (int k = 0; k < targets_; ++k) {
     const Vec2 t = s.targets[k].position;
-    int near = 0, committed = 0, both = 0;
-    std::fill(occupied.begin(), occupied.end(), 0);
-    for (int i = 0; i < agents_; ++i) {
-      if (!counted(i)) continue;
-      const Vec2 d = s.position_of(i) - t;
-      const double d2 = norm2(d);
-      const bool is_near = d2 < cr2, is_committed = s.target_of(i) == k;
-      near += is_near;
-      committed += is_committed;
-      both += is_near && is_committed;
-      if (d2 < sr2 && d2 > 0.0) {
-        double a = std::atan2(d.y, d.x);
-        if (a < 0.0) a += 2.0 * std::numbers::pi;
-        occupied[std::min(S - 1, static_cast<int>(a / sector))] = 1;
-      }
-    }
+    int near = 0, both = 0;
+    char occupied[360] = {};
+    for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy)
+      for (int c = yy * nb.nx + nb.cx(t.x - reach); c <= yy * nb.nx + nb.cx(t.x + reach); ++c)
+        for (int q = nb.start[c]; q < nb.start[c + 1]; ++q) {
+          const int idx = nb.items[q];
+          const Vec2 d = pos_[idx] - t;
+          const double d2 = norm2(d);
+          const bool is_near = d2 < cr2;
+          near += is_near;
+          both += is_near && tgt_[idx] == k;
+          if (d2 < sr2 && d2 > 0.0) {
+            double a = std::atan2(d.y, d.x);
+            if (a < 0.0) a += 2.0 * std::numbers::pi;
+            occupied[std::min(S - 1, static_cast<int>(a / sector))] = 1;
+          }
+        }
+    const int committed = committed_tally_[k + 1];
     r.near[k] = near;
     r.committed[k] = committed;
     r.near_committed[k] = both;
-    r.occupied[k] = static_cast<int>(std::count(occupied.begin(), occupied.end(), 1));
+    r.occupied[k] = static_cast<int>(std::count(occupied, occupied + S, 1));
     const bool entrapped = r.occupied[k] == S;
     all = all && entrapped;
     any = any || entrapped;
@@ -113,27 +196,34 @@ void Indicators::add(const State& s) {
     sum_occupancy_[k] += static_cast<double>(r.occupied[k]) / S;
     steps_entrapped_[k] += entrapped;
   }
-  // Path lengths, velocity correlation and decision switches (from step 1).
-  double corr_sum = 0.0;
-  for (int i = 0; i < agents_; ++i) {
-    const Vec2 p = s.position_of(i), v = s.velocity_of(i);
-    const int target = s.target_of(i);
-    if (steps_seen_ > 0) travelled_[i] += norm(p - Vec2{prev_x_[i], prev_y_[i]});
-    if (steps_seen_ > 0 && counted(i)) {
-      const Vec2 u{prev_vx_[i], prev_vy_[i]};
+  // Path lengths, velocity correlation and decision switches (from step 1);
+  // the correlations are summed in id order afterwards (the same bits
+  // whatever the threads).
+  std::int64_t switches = 0;
+  const bool later = steps_seen_ > 0;
+  // (By slot: the state in sequence, each agent's record by its id.)
+#pragma omp parallel for schedule(static) reduction(+ : switches) num_threads(threads_) if (threads_ > 1 && agents_ > 4096)
+  for (int k = 0; k < agents_; ++k) {
+    const int i = s.id[k];
+    Previous& q = prev_[i];
+    const Vec2 p{s.x[k], s.y[k]}, v{s.vx[k], s.vy[k]};
+    const int target = s.target[k];
+    if (later) q.travelled += norm(p - Vec2{q.x, q.y});
+    if (later && works_[i]) {
+      const Vec2 u{q.vx, q.vy};
       const double a = norm(v), b = norm(u);
       corr_[i] = (a == 0.0 && b == 0.0) ? 1.0 : (a == 0.0 || b == 0.0) ? 0.0 : std::clamp(dot(v, u) / (a * b), -1.0, 1.0);
-      corr_sum += corr_[i];
-      switches_ += prev_target_[i] >= 0 && target != prev_target_[i];
+      switches += q.target >= 0 && target != q.target;
     }
-    prev_x_[i] = p.x;
-    prev_y_[i] = p.y;
-    prev_vx_[i] = v.x;
-    prev_vy_[i] = v.y;
-    prev_target_[i] = target;
+    q = {p.x, p.y, v.x, v.y, q.travelled, target};
   }
-  r.mean_velocity_correlation = steps_seen_ > 0 && working > 0 ? corr_sum / working : 1.0;
-  if (steps_seen_ > 0) {
+  switches_ += switches;
+  double corr_sum = 0.0;
+  if (later)
+    for (int i = 0; i < agents_; ++i)
+      if (works_[i]) corr_sum += corr_[i];
+  r.mean_velocity_correlation = later && working > 0 ? corr_sum / working : 1.0;
+  if (later) {
     sum_corr_ += corr_sum;
     corr_count_ += working;
     working_steps_ += working;
@@ -148,18 +238,24 @@ void Indicators::add(const State& s) {
   if (any && !first_one_) first_one_ = s.step;
   if (all && !first_all_) {
     first_all_ = s.step;
-    distance_to_entrap_ = agents_ > 0 ? std::accumulate(travelled_.begin(), travelled_.end(), 0.0) / agents_ : 0.0;
+    double travelled = 0.0;  // (summed in id order)
+    for (const Previous& q : prev_) travelled += q.travelled;
+    distance_to_entrap_ = agents_ > 0 ? travelled / agents_ : 0.0;
   }
-  // Safety: the closest pair and collisions.
-  std::vector<Vec2> pos;
-  pos.reserve(agents_);
-  for (int i = 0; i < agents_; ++i)
-    if (counted(i)) pos.push_back(s.position_of(i));
-  const auto [closest, touching] = closest_pairs(pos, 2.0 * params_.body_radius);
-  r.min_distance = closest;
-  r.collisions = touching;
-  overall_min_distance_ = std::min(overall_min_distance_, closest);
-  total_collisions_ += touching;
+  // Safety: the closest pair and collisions, from cells a little larger
+  // than the last step's closest distance (the sweep when that misses).
+  const double touch = 2.0 * params_.body_radius;
+  std::pair<double, int> pairs{std::numeric_limits<double>::infinity(), 0};
+  if (pos_.size() >= 2) {
+    pair_cells_.build(pos_, std::max(touch, 1.25 * pair_guess_));
+    pairs = closest_in_cells(pos_, pair_cells_, touch, threads_);
+    if (!std::isfinite(pairs.first)) pairs = closest_pairs(pos_, touch);  // (sorts pos_: its last use)
+    pair_guess_ = std::isfinite(pairs.first) ? pairs.first : 0.0;
+  }
+  r.min_distance = pairs.first;
+  r.collisions = pairs.second;
+  overall_min_distance_ = std::min(overall_min_distance_, pairs.first);
+  total_collisions_ += pairs.second;
   ++steps_seen_;
 }
 
@@ -182,7 +278,9 @@ Json Indicators::summary() const {
                  {"sectors", params_.sectors},
                  {"sector_radius", params_.sector_radius},
                  {"body_radius", params_.body_radius}};
-  j["steps"] = steps_seen_ > 0 ? steps_seen_ - 1 : 0;
+  if (params_.every > 1) j["params"]["every"] = params_.every;
+  // (The last step seen: the run's length, also with every > 1.)
+  j["steps"] = steps_seen_ > 0 ? last_.step : 0;
   j["first_step_one_target_entrapped"] = step_or_never(first_one_);
   j["first_step_all_targets_entrapped_at_once"] = step_or_never(first_all_);
   j["first_step_every_target_entrapped_at_least_once"] = step_or_never(first_all_each());
@@ -200,8 +298,9 @@ Json Indicators::summary() const {
   j["collision_pair_steps"] = total_collisions_;
   j["mean_velocity_correlation"] = corr_count_ > 0 ? Json(sum_corr_ / corr_count_) : Json(nullptr);
   // Per working agent-step (every agent-step without failures).
-  const double agent_steps = params_.failures ? static_cast<double>(std::max<std::int64_t>(1, working_steps_))
-                                              : static_cast<double>(agents_) * std::max<std::int64_t>(1, steps_seen_ - 1);
+  // (With every > 1: switches between the states seen, per 100 steps.)
+  const double agent_steps = params_.failures ? static_cast<double>(std::max<std::int64_t>(1, working_steps_ * params_.every))
+                                              : static_cast<double>(agents_) * std::max<std::int64_t>(1, steps_seen_ > 0 ? last_.step : 0);
   j["decision_switches_per_agent_per_100_steps"] = 100.0 * switches_ / agent_steps;
   const double n = static_cast<double>(std::max<std::int64_t>(1, steps_seen_));
   j["fraction_of_steps_all_targets_entrapped"] = steps_all_entrapped_ / n;
