@@ -12,6 +12,7 @@
 
 #include "entrap/agent.hpp"
 #include "entrap/scenario.hpp"
+#include "entrap/scene_spec.hpp"
 #include "entrap/simulation.hpp"
 #include "invariants.hpp"
 
@@ -185,4 +186,23 @@ TEST(Navigation, TooManyCornersIsOneClearError) {
               std::string::npos)
         << e.what();
   }
+}
+
+TEST(Navigation, AControllerMadeInCodeWithoutTheBoundIsOneClearError) {
+  // A program that builds AGENT itself for a geodesic scene must pass
+  // navigation_corner_bound(scene): without it the first step says so.
+  const auto l = load_scenario("maze-u-trap");
+  AgentParams P = std::dynamic_pointer_cast<const AgentController>(l.scene->controller)->params();
+  SceneSpec spec;
+  spec.arena = l.scene->arena;
+  for (const auto& o : l.scene->obstacles) spec.obstacles.push_back(o.shape);
+  spec.agent_placement = l.scene->agent_placement;
+  spec.target_placement = l.scene->target_placement;
+  spec.target_motion = l.scene->target_motion;
+  spec.controller = std::make_shared<AgentController>(P);  // no bound
+  Simulation bad(compile_scene(spec), 1);
+  EXPECT_THROW(bad.step(), std::invalid_argument);
+  spec.controller = std::make_shared<AgentController>(P, navigation_corner_bound(*l.scene));
+  Simulation good(compile_scene(spec), 1);
+  EXPECT_NO_THROW(good.run(20));
 }

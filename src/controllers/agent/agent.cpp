@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "entrap/navigation.hpp"
 #include "entrap/params.hpp"
@@ -227,6 +229,10 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   }
   if (params_.navigation == Navigation::geodesic && scene.navigation) {
     const NavigationGraph& g = *scene.navigation;
+    // (A controller made in code must be given the scene's bound.)
+    if (g.size() > corner_bound_)
+      throw std::invalid_argument("AgentController: geodesic navigation needs corner_bound >= " + std::to_string(g.size()) +
+                                  " for this scene (navigation_corner_bound(scene)), got " + std::to_string(corner_bound_));
     for (size_t i = 0; i < targets.size(); ++i)
       g.target_field(scene, targets[i].position, values.subspan(4 * stride + i * corner_bound_, g.size()));
   }
