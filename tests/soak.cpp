@@ -83,7 +83,7 @@ std::string random_scene(std::uint64_t seed, int steps) {
   y << "controller: {name: " << controller;
   if (controller == "grn") y << ", grn: {speed: " << 0.9 * v << "}";
   // A third of AGENT's scenes with geodesic navigation (issue 16).
-  if (controller == "agent" && pick(3) == 0) y << ", agent: {navigation: geodesic, navigation_clearance: " << uniform(0, 6) << "}";
+  if (controller == "agent" && pick(3) == 0) y << ", agent: {navigation: geodesic, navigation_clearance: " << uniform(0.05, 6) << "}";
   y << "}\n";
   return y.str();
 }

@@ -71,7 +71,9 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       {"navigation_clearance_direct", "controller: {agent: {navigation_clearance: 3}}\n", "",
        "controller.agent.navigation_clearance: applies to navigation: geodesic only"},
       {"navigation_clearance_negative", "controller: {agent: {navigation: geodesic, navigation_clearance: -1}}\n", "",
-       "controller.agent.navigation_clearance: must be >= 0, got -1"},
+       "controller.agent.navigation_clearance: must be > 0, got -1"},
+      {"navigation_clearance_zero", "controller: {agent: {navigation: geodesic, navigation_clearance: 0}}\n", "",
+       "controller.agent.navigation_clearance: must be > 0, got 0"},
       // Failures and local information (issue 20).
       {"failures_mode", "agents: {failures: {mode: explode, fraction: 0.1}}\n", "", "agents.failures.mode: unknown value 'explode' (allowed: stop, vanish)"},
       {"failures_fraction", "agents: {failures: {fraction: 1.5}}\n", "", "agents.failures.fraction: must be in [0, 1], got 1.5"},

@@ -566,7 +566,8 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   d.finish();
   P.navigation = r.choice("navigation", "direct", {"direct", "geodesic"}) == "geodesic" ? Navigation::geodesic : Navigation::direct;
   if (P.navigation == Navigation::geodesic)
-    P.navigation_clearance = r.number("navigation_clearance", P.navigation_clearance, Range::non_negative());
+    // (> 0: with 0 the nodes sit on the corners, touch the obstacles and are dropped.)
+    P.navigation_clearance = r.number("navigation_clearance", P.navigation_clearance, Range::positive());
   else if (r.has("navigation_clearance"))
     r.fail("navigation_clearance", "applies to navigation: geodesic only");
   r.finish();
