@@ -131,7 +131,7 @@ TEST(Navigation, GeodesicKeepsEveryInvariantOnEveryBuiltin) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) EXPECT_EQ(test::first_violation(e.scene, seed, 300, false), "");
 }
 
-TEST(Navigation, ThreadsAndSearchDoNotChangeTheBits) {
+TEST(Navigation, ThreadsAndTheNeighbourSearchDoNotChangeTheBits) {
   const auto l = load_scenario("maze-serpentine", {"agents.count=600", "agents.min_spacing=2.5", "agents.region={min: [5, 5], max: [295, 68]}"});
   auto hash = [&](SimulationOptions o) {
     Simulation sim(l.scene, 4, o);

@@ -62,6 +62,9 @@ class NavigationGraph {
   };
   // `visible`: visible_from(p), computed once for every target of an agent.
   Way way(const Scene& scene, Vec2 p, Vec2 target, std::span<const double> field, const std::vector<char>& visible) const;
+  // The same for a target known not to be in sight: through the best
+  // visible corner (lowest index on ties).
+  Way via_corners(Vec2 p, std::span<const double> field, const std::vector<char>& visible) const;
 
   // The whole path from p to `target` (p first, the target last; empty when
   // unreachable), for drawing.

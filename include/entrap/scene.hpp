@@ -107,6 +107,10 @@ struct SensingModel {
   // added to its controller's answer (0: half the agents' v_limit).
   double search_speed = 0.0;
   bool local() const { return target_range < std::numeric_limits<double>::infinity() || comm_range < std::numeric_limits<double>::infinity(); }
+  // An agent at `agent` knows the target at `target` (metres).
+  bool knows(Vec2 agent, Vec2 target) const {
+    return !(target_range < std::numeric_limits<double>::infinity()) || norm2(target - agent) < target_range * target_range;
+  }
 };
 
 // Agents that break down during a run (docs/robustness.md). An agent fails

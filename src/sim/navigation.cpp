@@ -106,14 +106,12 @@ void NavigationGraph::target_field(const Scene& scene, Vec2 target, std::span<do
 
 NavigationGraph::Way NavigationGraph::way(const Scene& scene, Vec2 p, Vec2 target, std::span<const double> field,
                                           const std::vector<char>& visible) const {
+  if (scene.segment_clear(p, target)) return {norm(target - p), target, true};
+  return via_corners(p, field, visible);
+}
+
+NavigationGraph::Way NavigationGraph::via_corners(Vec2 p, std::span<const double> field, const std::vector<char>& visible) const {
   Way w;
-  if (scene.segment_clear(p, target)) {
-    w.length = norm(target - p);
-    w.waypoint = target;
-    w.direct = true;
-    return w;
-  }
-  // Through the best visible corner (lowest index on ties).
   for (size_t c = 0; c < corners_.size(); ++c) {
     if (!visible[c] || field[c] == inf) continue;
     const double d = norm(corners_[c] - p) + field[c];

@@ -702,12 +702,13 @@ void commands_extended(const StepContext& c, const VelocityChain& chain) {
   const bool vanish = c.failures && scene.failures.mode == FailureMode::vanish;
   const int nt = c.nt, mem = c.mem;
   const double cr = c.controller.count_radius();
-  const double tr2 = sm.target_range * sm.target_range;
   if (local && std::isfinite(sm.comm_range)) w.links = comm_links(scene, s);
   parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
     const int self = s.id[k];
     const std::span<const double> memory(s.memory.data() + static_cast<size_t>(k) * mem, mem);
     const std::span<double> next_memory(w.next_memory.data() + static_cast<size_t>(k) * mem, mem);
+    // A failed agent gets no command: a zero wish, which phase 2 turns into
+    // no move and a zero velocity (holonomic and differential alike).
     if (!s.working(self)) {
       w.desired[k] = Vec2{};
       w.next_target[k] = -1;
@@ -728,7 +729,7 @@ void commands_extended(const StepContext& c, const VelocityChain& chain) {
         // Everyone hears everyone: the step's counts, for the targets in range.
         known.clear();
         for (const TargetView& t : w.targets)
-          if (!std::isfinite(tr2) || norm2(t.position - s.position(k)) < tr2) known.push_back(t);
+          if (sm.knows(s.position(k), t.position)) known.push_back(t);
       }
       targets = known;
       values = known_values(c, w.known_cache[tid], known);
@@ -885,16 +886,10 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
     // The next step's sort starts from these cells.
     if (track_cells) w.grid.cell_of[k] = w.grid.cell(m.end.x, m.end.y);
   };
-  // A failed agent stays where it is.
-  auto halt = [&](int k) {
-    s.vx[k] = s.vy[k] = 0.0;
-    if (track_cells) w.grid.cell_of[k] = w.grid.cell(s.x[k], s.y[k]);
-  };
   if (c.differential) {
     const DiffDriveParams& drive = scene.agent.drive;
     const double dt = scene.control_period;
     parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
-      if (c.failures && !s.working(s.id[k])) return halt(k);
       const Vec2 want = chain.wish(k, tid);
       const Vec2 p = s.position(k);
       // Wheels from the heading the robot knows (measured, with sensing);
@@ -914,7 +909,6 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
   } else {
     // The velocities came from phase 1: the moves.
     parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
-      if (c.failures && !s.working(s.id[k])) return halt(k);
       const Vec2 p = s.position(k);
       settle(k, tid, p, p + w.desired[k], w.desired[k]);
     });

@@ -241,7 +241,6 @@ void known_targets(const Scene& scene, const State& s, const CommLinks& links, i
   const int n = s.agent_count();
   const SensingModel& sm = scene.sensing;
   const Vec2 p = s.position_of(agent);
-  const double tr2 = sm.target_range * sm.target_range;
   // The agents it hears from: within `hops` links (breadth first), itself
   // included; everyone working when comm_range is infinite.
   scratch.assign(static_cast<size_t>(2 * n), 0);
@@ -268,7 +267,7 @@ void known_targets(const Scene& scene, const State& s, const CommLinks& links, i
   const double cr2 = count_radius * count_radius;
   for (int t = 0; t < static_cast<int>(s.targets.size()); ++t) {
     const Vec2 tp = s.targets[t].position;
-    if (std::isfinite(tr2) && !(norm2(tp - p) < tr2)) continue;
+    if (!sm.knows(p, tp)) continue;
     TargetView v{t, tp, s.targets[t].velocity, scene.target_placement.targets[t].priority, 0, 0};
     for (int m = 0; m < members; ++m) {
       const int k = s.slot[queue[m]];

@@ -324,8 +324,8 @@ void AgentController::geodesic_choice(const Observation& obs, int& chosen, Vec2&
     if (scene.segment_clear(obs.position, tp)) return NavigationGraph::Way{norm(tp - obs.position), tp, true};
     if (!looked) g.visible_from(scene, obs.position, visible);
     looked = true;
-    return g.way(scene, obs.position, tp, std::span<const double>(values + 4 * stride + static_cast<size_t>(t) * corner_bound_, g.size()),
-                 visible);
+    return g.via_corners(obs.position, std::span<const double>(values + 4 * stride + static_cast<size_t>(t) * corner_bound_, g.size()),
+                         visible);
   };
   SeqChoice c;
   NavigationGraph::Way best;
