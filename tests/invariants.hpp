@@ -14,6 +14,13 @@
 
 namespace entrap::test {
 
+// The state hash after `steps` steps of `scene` from `seed`.
+inline std::uint64_t final_hash(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, SimulationOptions o = {}) {
+  Simulation sim(scene, seed, o);
+  sim.run(steps);
+  return state_hash(sim.state());
+}
+
 // Runs `steps` steps of `scene` from `seed` and returns the first broken
 // invariant ("" when none): finite poses in free space, no move segment that
 // touches a wall or an obstacle (exactly: the segment against every polygon

@@ -133,11 +133,7 @@ TEST(Navigation, GeodesicKeepsEveryInvariantOnEveryBuiltin) {
 
 TEST(Navigation, ThreadsAndTheNeighbourSearchDoNotChangeTheBits) {
   const auto l = load_scenario("maze-serpentine", {"agents.count=600", "agents.min_spacing=2.5", "agents.region={min: [5, 5], max: [295, 68]}"});
-  auto hash = [&](SimulationOptions o) {
-    Simulation sim(l.scene, 4, o);
-    sim.run(100);
-    return state_hash(sim.state());
-  };
+  auto hash = [&](SimulationOptions o) { return test::final_hash(l.scene, 4, 100, o); };
   const auto one = hash({1, NeighbourSearch::grid});
   EXPECT_EQ(hash({2, NeighbourSearch::grid}), one);
   EXPECT_EQ(hash({1, NeighbourSearch::all_pairs}), one);

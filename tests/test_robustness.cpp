@@ -16,6 +16,7 @@
 #include "invariants.hpp"
 
 using namespace entrap;
+using entrap::test::final_hash;
 
 namespace {
 
@@ -30,12 +31,6 @@ std::string trace_of(const std::shared_ptr<const Scene>& scene, std::uint64_t se
     trace.write(sim.state());
   }
   return text.str();
-}
-
-std::uint64_t final_hash(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, SimulationOptions o = {}) {
-  Simulation sim(scene, seed, o);
-  sim.run(steps);
-  return state_hash(sim.state());
 }
 
 // A controller that records what every agent observed (the last step's)

@@ -9,18 +9,13 @@
 #include "invariants.hpp"
 
 using namespace entrap;
+using entrap::test::final_hash;
 
 namespace {
 
 // The invariants of tests/invariants.hpp, as a test failure.
 void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, bool no_contacts = true) {
   EXPECT_EQ(test::first_violation(scene, seed, steps, no_contacts), "");
-}
-
-std::uint64_t final_hash(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, SimulationOptions o = {}) {
-  Simulation sim(scene, seed, o);
-  sim.run(steps);
-  return state_hash(sim.state());
 }
 
 }  // namespace
