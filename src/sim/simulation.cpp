@@ -440,7 +440,9 @@ struct StepWorkspace {
   // step values (cached for the lists met this step) and BFS scratch.
   CommLinks links;
   struct KnownCache {
+    static constexpr size_t size = 16;  // lists kept (then the oldest is replaced)
     std::int64_t step = -1;
+    size_t next = 0;  // the entry replaced next once full
     std::vector<std::vector<TargetView>> lists;
     std::vector<std::vector<double>> values;
   };
@@ -635,11 +637,14 @@ void count_targets(const StepContext& c) {
 }
 
 // The step values of `known` for this step, from the thread's cache of the
-// lists already met this step (agents near the same targets know the same).
+// last lists met this step (agents near the same targets know the same;
+// a bounded cache, so that agents that all know different counts cost one
+// prepare_step each and no more).
 std::span<const double> known_values(const StepContext& c, StepWorkspace::KnownCache& cache, const std::vector<TargetView>& known) {
   if (cache.step != c.s.step) {
     cache.step = c.s.step;
     cache.lists.clear();
+    cache.next = 0;
   }
   auto same = [](const std::vector<TargetView>& a, const std::vector<TargetView>& b) {
     if (a.size() != b.size()) return false;
@@ -649,8 +654,14 @@ std::span<const double> known_values(const StepContext& c, StepWorkspace::KnownC
   };
   for (size_t i = 0; i < cache.lists.size(); ++i)
     if (same(cache.lists[i], known)) return cache.values[i];
-  const size_t i = cache.lists.size();
-  cache.lists.push_back(known);
+  size_t i = cache.lists.size();
+  if (i < StepWorkspace::KnownCache::size) {
+    cache.lists.push_back(known);
+  } else {
+    i = cache.next;
+    cache.next = (cache.next + 1) % StepWorkspace::KnownCache::size;
+    cache.lists[i] = known;
+  }
   if (cache.values.size() <= i) cache.values.resize(i + 1);
   cache.values[i].assign(c.controller.step_values_size(static_cast<int>(known.size())), 0.0);
   c.controller.prepare_step(c.scene, known, cache.values[i]);
