@@ -10,6 +10,7 @@
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
 #include "internal/lanes.hpp"
+#include "internal/target_index.hpp"
 
 namespace entrap {
 
@@ -208,8 +209,23 @@ int padded_targets(std::size_t targets) { return static_cast<int>((targets + tar
 
 // Geodesic navigation adds, per target, its field: the path length from the
 // target to each corner of the navigation graph (corner_bound_ each).
+// Then, with many targets, the targets' grid (internal/target_index.hpp)
+// with the first four arrays copied in its cell order.
+namespace {
+std::size_t index_offset(int targets, int corner_bound) {
+  return 4 * static_cast<std::size_t>(padded_targets(targets)) + static_cast<std::size_t>(targets) * corner_bound;
+}
+// The grid of an observation's step values (none when they have no room for one).
+target_index::Grid grid_of(const Observation& o, int corner_bound) {
+  const int nt = static_cast<int>(o.targets.size());
+  const std::size_t at = index_offset(nt, corner_bound);
+  if (o.step_values.size() <= at) return {};
+  return target_index::view(o.step_values.data() + at, nt, padded_targets(nt));
+}
+}  // namespace
+
 std::size_t AgentController::step_values_size(int targets) const {
-  return 4 * static_cast<std::size_t>(padded_targets(targets)) + static_cast<std::size_t>(targets) * corner_bound_;
+  return index_offset(targets, corner_bound_) + target_index::size(targets, 4, padded_targets(targets));
 }
 
 // The step values: four arrays indexed like the targets' span (by target
@@ -236,6 +252,13 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
     for (size_t i = 0; i < targets.size(); ++i)
       g.target_field(scene, targets[i].position, values.subspan(4 * stride + i * corner_bound_, g.size()));
   }
+  // The grid: each cell keeps the smallest of its targets' two bases.
+  const int nt = static_cast<int>(targets.size());
+  const double* v = values.data();
+  target_index::build(
+      nt, 4, static_cast<int>(stride), [&](int i) { return targets[i].position; },
+      [&](int i) { return std::min(v[2 * stride + i], v[3 * stride + i]); }, [&](int j, int i) { return v[j * stride + i]; },
+      values.subspan(index_offset(nt, corner_bound_)));
 }
 
 namespace {
@@ -291,6 +314,52 @@ SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int own, int
     }
     const int mine = own - first;
     if (mine >= 0 && mine < target_block) c.current_seq = seq[mine];
+  }
+  return c;
+}
+
+// The same choice from the targets' grid (many targets): the own target
+// first, then the cells ring by ring around the agent, each skipped when
+// the lower bound of its Seq (its box's distance, its smallest base)
+// exceeds the best so far, and the search ended when no farther ring can
+// win. Every Seq offered is computed as the scan computes it (seq_pair,
+// lane by lane the same bits), and ties go to the lowest index, so the
+// choice is the scan's. Needs W.distance >= 0.
+template <bool Committed, bool Distance>
+SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int stride, const target_index::Grid& g) {
+  SeqChoice c;
+  const double* values = obs.step_values.data();
+  const Vec2 p = obs.position;
+  double seq[target_block];
+  auto offer = [&](int index, double s) {
+    if (c.best < 0 || s < c.best_seq || (s == c.best_seq && index < c.best)) {
+      c.best = index;
+      c.best_seq = s;
+    }
+  };
+  if (own >= 0) {
+    seq_pair<Committed, Distance>(W, values, stride, own - (own & 1), p, own, seq);
+    c.current_seq = seq[own & 1];
+    offer(own, c.current_seq);
+  }
+  const int own_place = own >= 0 ? static_cast<int>(g.place[own]) : -1;
+  auto visit = [&](int cell) {
+    const int b = g.first(cell), e = g.last(cell);
+    if (b == e) return;
+    const double bound = (Distance ? W.distance * std::sqrt(g.gap2(cell, p)) : 0.0) + g.cell_key(cell);
+    if (bound > c.best_seq) return;
+    for (int k = b; k < e; k += target_block) {
+      seq_pair<Committed, Distance>(W, g.copy, g.stride, k, p, own_place, seq);
+      offer(g.index(k), seq[0]);
+      if (k + 1 < e) offer(g.index(k + 1), seq[1]);
+    }
+  };
+  const int cx = g.column(p.x), cy = g.row(p.y);
+  for (int r = 0;; ++r) {
+    const double gap = g.ring_gap(p, cx, cy, r);
+    if (!(gap < std::numeric_limits<double>::infinity())) break;
+    if ((Distance ? W.distance * gap : 0.0) + g.key_min > c.best_seq) break;
+    g.ring(cx, cy, r, visit);
   }
   return c;
 }
@@ -387,6 +456,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   Vec2 approach[chunk];
   double reach[chunk], far2[chunk];
   int chosen[chunk];
+  target_index::Grid grid[chunk];
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
     const Observation* obs = batch.data() + first;
@@ -398,14 +468,25 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     // (Indices into the targets' span; the own target's index is its id
     // when every target is known, as in the paper.)
     for (int i = 0; i < count && !geodesic; ++i) {
-      const int stride = padded_targets(obs[i].targets.size());
+      const int nt = static_cast<int>(obs[i].targets.size());
+      const int stride = padded_targets(nt);
       const int own = own_index(obs[i]);
-      const SeqChoice choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], own, stride)
-                                                                : scan_targets<true, false>(W, obs[i], own, stride))
-                                           : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
-                                                                : scan_targets<false, false>(W, obs[i], own, stride));
+      grid[i] = grid_of(obs[i], corner_bound_);
+      SeqChoice choice;
+      if (grid[i] && W.distance >= 0.0)
+        choice = W.committed ? (W.distance != 0.0 ? seek_targets<true, true>(W, obs[i], own, stride, grid[i])
+                                                  : seek_targets<true, false>(W, obs[i], own, stride, grid[i]))
+                             : (W.distance != 0.0 ? seek_targets<false, true>(W, obs[i], own, stride, grid[i])
+                                                  : seek_targets<false, false>(W, obs[i], own, stride, grid[i]));
+      else
+        choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], own, stride)
+                                                  : scan_targets<true, false>(W, obs[i], own, stride))
+                             : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
+                                                  : scan_targets<false, false>(W, obs[i], own, stride));
       chosen[i] = choice.decide(P, own);
     }
+    if (geodesic)
+      for (int i = 0; i < count; ++i) grid[i] = grid_of(obs[i], corner_bound_);
     // Eq. 2: the approaches to the chosen targets; two agents per register
     // where there are lanes (both with a target, neither on it).
     int i0 = geodesic ? count : 0;
@@ -484,9 +565,25 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
-      for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
-        const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
-        if (dx * dx + dy * dy < r_trep2) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
+      if (grid[i]) {
+        // (Many targets: those of the grid's cells within r_trep, then in
+        // id order, the same test and sum as the scan below.)
+        thread_local std::vector<int> close;
+        close.clear();
+        grid[i].within(p, P.r_trep, r_trep2, [&](int cell) {
+          for (int k = grid[i].first(cell); k < grid[i].last(cell); ++k) {
+            const int t = grid[i].index(k);
+            const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
+            if (dx * dx + dy * dy < r_trep2) close.push_back(t);
+          }
+        });
+        std::sort(close.begin(), close.end());
+        for (const int t : close) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
+      } else {
+        for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
+          const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
+          if (dx * dx + dy * dy < r_trep2) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
+        }
       }
       add_term(v, approach[i]);
       const Arena& arena = o.scene->arena;

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <numeric>
 
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"
+#include "internal/target_index.hpp"
 
 namespace entrap {
 
@@ -231,21 +233,42 @@ std::vector<FeaturePoint> grn_feature_points(const GrnParams& P, const Scene& sc
   return pts;
 }
 
-std::size_t GrnController::step_values_size(int targets) const {
+namespace {
+
+// Doubles of the pattern's implicit function for `targets` targets.
+std::size_t pattern_size(const GrnParams& P, int targets) {
   // An upper bound on the feature points: per target its own point, boundary
   // and obstacle points; per link (at most targets - 1) its sides, middle and
   // shape points.
-  const double spacing = 2.0 * std::numbers::pi * params_.R_entrap / std::max(1, params_.n_boundary);
-  const int per_link = 2 * (static_cast<int>(std::ceil(params_.group_distance / spacing)) + 1) + 3;
-  const int points =
-      targets * (1 + params_.n_boundary + params_.n_outer + params_.max_obstacle_points) + std::max(0, targets - 1) * per_link;
+  const double spacing = 2.0 * std::numbers::pi * P.R_entrap / std::max(1, P.n_boundary);
+  const int per_link = 2 * (static_cast<int>(std::ceil(P.group_distance / spacing)) + 1) + 3;
+  const int points = targets * (1 + P.n_boundary + P.n_outer + P.max_obstacle_points) + std::max(0, targets - 1) * per_link;
   return ImplicitFunction::size_for(static_cast<size_t>(points));
+}
+
+// The targets' grid after the pattern (many targets: internal/target_index.hpp),
+// for the nearest target; none when the values have no room for one.
+target_index::Grid grid_of(const GrnParams& P, const Observation& obs) {
+  const int nt = static_cast<int>(obs.targets.size());
+  const std::size_t at = pattern_size(P, nt);
+  if (obs.step_values.size() <= at) return {};
+  return target_index::view(obs.step_values.data() + at, nt, 0);
+}
+
+}  // namespace
+
+std::size_t GrnController::step_values_size(int targets) const {
+  return pattern_size(params_, targets) + target_index::size(targets, 0, 0);
 }
 
 void GrnController::prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const {
   std::fill(values.begin(), values.end(), 0.0);
   ImplicitFunction f;
-  if (!targets.empty() && f.fit(grn_feature_points(params_, scene, targets))) f.write(values);
+  const int nt = static_cast<int>(targets.size());
+  const std::size_t at = pattern_size(params_, nt);
+  if (!targets.empty() && f.fit(grn_feature_points(params_, scene, targets))) f.write(values.first(at));
+  target_index::build(
+      nt, 0, 0, [&](int i) { return targets[i].position; }, [](int) { return 0.0; }, [](int, int) { return 0.0; }, values.subspan(at));
 }
 
 Command GrnController::command(const Observation& obs, std::span<double> next_memory) const {
@@ -253,13 +276,36 @@ Command GrnController::command(const Observation& obs, std::span<double> next_me
   const Vec2 p = obs.position;
   // z = grad(s^2) = 2 s grad s, scaled and clipped per component.
   Vec2 z{};
-  int nearest = -1;  // index into obs.targets
+  int nearest = -1;  // index into obs.targets (the lowest of equally near ones)
   double best = 0.0;
-  for (size_t i = 0; i < obs.targets.size(); ++i) {
-    const double d2 = norm2(obs.targets[i].position - p);
-    if (nearest < 0 || d2 < best) {
-      nearest = static_cast<int>(i);
-      best = d2;
+  if (const target_index::Grid g = grid_of(P, obs)) {
+    // Many targets: the grid's cells ring by ring, each skipped when its
+    // box is farther than the nearest so far (the same squared distances
+    // as the scan below, so the same choice).
+    auto visit = [&](int cell) {
+      if (g.last(cell) == g.first(cell) || (nearest >= 0 && g.gap2(cell, p) > best)) return;
+      for (int k = g.first(cell); k < g.last(cell); ++k) {
+        const int i = g.index(k);
+        const double d2 = norm2(obs.targets[i].position - p);
+        if (nearest < 0 || d2 < best || (d2 == best && i < nearest)) {
+          nearest = i;
+          best = d2;
+        }
+      }
+    };
+    const int cx = g.column(p.x), cy = g.row(p.y);
+    for (int r = 0;; ++r) {
+      const double gap = g.ring_gap(p, cx, cy, r);
+      if (!(gap < std::numeric_limits<double>::infinity()) || (nearest >= 0 && gap * gap > best)) break;
+      g.ring(cx, cy, r, visit);
+    }
+  } else {
+    for (size_t i = 0; i < obs.targets.size(); ++i) {
+      const double d2 = norm2(obs.targets[i].position - p);
+      if (nearest < 0 || d2 < best) {
+        nearest = static_cast<int>(i);
+        best = d2;
+      }
     }
   }
   const double far = P.outer_radius * P.R_entrap;

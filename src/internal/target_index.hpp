@@ -1,0 +1,219 @@
+#pragma once
+// The targets in a grid of their own (internal), written into a
+// controller's step values by prepare_step, so that an agent's command
+// visits the targets near it instead of all of them: the targets within a
+// radius (AGENT's Eq. 4), or the best target under a score whose lower bound
+// grows with the distance (AGENT's Seq decision, GRN's nearest target).
+// Exact: the queries return what a scan of every target returns, ties
+// included (docs/performance.md, "Many targets").
+//
+// Layout, from the region's first double (all doubles; indices stored as
+// exact integers):
+//   [0] G (cells per side; 0: no index), [1] x0, [2] y0 (metres: the grid's
+//   corner), [3] w (metres per cell), [4] 1 / w, [5] the smallest key;
+//   per cell 5: its targets' x min, x max, y min, y max, smallest key;
+//   G*G + 1 cell starts into the cell order;
+//   per target its span index, in cell order (ascending within a cell);
+//   per target its place in the cell order, by span index;
+//   `copies` arrays of `stride` doubles: per-target values in cell order
+//   (padded with infinity).
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <span>
+
+#include "entrap/vec2.hpp"
+
+namespace entrap::target_index {
+
+// Below this many targets no index is built (a scan is cheaper); tests set
+// it to compare the index with the scan. The results are the same either way.
+inline std::atomic<int>& threshold() {
+  static std::atomic<int> t{48};
+  return t;
+}
+
+// Cells per side for `targets` targets (about two targets per cell).
+inline int cells_per_side(int targets) { return std::max(1, static_cast<int>(std::sqrt(targets / 2.0))); }
+
+// Doubles the region needs for `targets` targets with `copies` per-target
+// arrays of `stride` doubles each (0 when no index would be built).
+inline std::size_t size(int targets, int copies, int stride) {
+  if (targets < threshold().load(std::memory_order_relaxed)) return 1;
+  const std::size_t g = static_cast<std::size_t>(cells_per_side(targets));
+  return 6 + 5 * g * g + g * g + 1 + 2 * static_cast<std::size_t>(targets) + static_cast<std::size_t>(copies) * stride;
+}
+
+// A view of a built region.
+struct Grid {
+  int G = 0;  // 0: none
+  double x0 = 0, y0 = 0, w = 1, inv = 1, key_min = 0;
+  const double* cell = nullptr;   // 5 per cell
+  const double* start = nullptr;  // G*G + 1
+  const double* order = nullptr;  // span index by cell-order place
+  const double* place = nullptr;  // cell-order place by span index
+  const double* copy = nullptr;   // the copies, `stride` apart
+  int targets = 0, stride = 0;
+
+  explicit operator bool() const { return G > 0; }
+  int column(double x) const { return std::clamp(static_cast<int>(std::floor((x - x0) * inv)), 0, G - 1); }
+  int row(double y) const { return std::clamp(static_cast<int>(std::floor((y - y0) * inv)), 0, G - 1); }
+  int first(int c) const { return static_cast<int>(start[c]); }
+  int last(int c) const { return static_cast<int>(start[c + 1]); }
+  int index(int k) const { return static_cast<int>(order[k]); }
+
+  // A lower bound of dx*dx + dy*dy (as the scans compute it, dx = tx - p.x)
+  // for every target of cell c: from the cell's own box, with the same
+  // correctly rounded operations, so the bound holds bit for bit.
+  double gap2(int c, Vec2 p) const {
+    const double* b = cell + 5 * static_cast<std::size_t>(c);
+    const double gx = p.x < b[0] ? b[0] - p.x : p.x > b[1] ? p.x - b[1] : 0.0;
+    const double gy = p.y < b[2] ? b[2] - p.y : p.y > b[3] ? p.y - b[3] : 0.0;
+    return gx * gx + gy * gy;
+  }
+  double cell_key(int c) const { return cell[5 * static_cast<std::size_t>(c) + 4]; }
+
+  // A lower bound (metres, less a margin for the rounding of the cells'
+  // edges) of the distance from p to any target in a cell of Chebyshev
+  // ring r or farther around cell (cx, cy); infinity when there is none.
+  double ring_gap(Vec2 p, int cx, int cy, int r) const {
+    if (r == 0) return 0.0;
+    const double margin = 1e-9 * (w + std::abs(x0) + std::abs(y0) + std::abs(p.x) + std::abs(p.y));
+    double g = std::numeric_limits<double>::infinity();
+    if (cx - r >= 0) g = std::min(g, p.x - (x0 + (cx - r + 1) * w));
+    if (cx + r < G) g = std::min(g, (x0 + (cx + r) * w) - p.x);
+    if (cy - r >= 0) g = std::min(g, p.y - (y0 + (cy - r + 1) * w));
+    if (cy + r < G) g = std::min(g, (y0 + (cy + r) * w) - p.y);
+    if (!std::isfinite(g)) return g;
+    return std::max(0.0, g - margin);
+  }
+
+  // Calls f(cell) for the cells of ring r around (cx, cy) inside the grid.
+  template <class F>
+  void ring(int cx, int cy, int r, F&& f) const {
+    if (r == 0) {
+      f(cy * G + cx);
+      return;
+    }
+    const int x_lo = std::max(0, cx - r), x_hi = std::min(G - 1, cx + r);
+    for (const int y : {cy - r, cy + r})
+      if (y >= 0 && y < G)
+        for (int x = x_lo; x <= x_hi; ++x) f(y * G + x);
+    const int y_lo = std::max(0, cy - r + 1), y_hi = std::min(G - 1, cy + r - 1);
+    for (const int x : {cx - r, cx + r})
+      if (x >= 0 && x < G)
+        for (int y = y_lo; y <= y_hi; ++y) f(y * G + x);
+  }
+
+  // Calls f(cell) for every cell that may hold a target closer than r to p
+  // (its squared distance below r2 = r * r, as the scans compute it).
+  template <class F>
+  void within(Vec2 p, double r, double r2, F&& f) const {
+    const double m = r * (1.0 + 1e-9) + 1e-9 * (w + std::abs(p.x) + std::abs(p.y));
+    const int c0 = column(p.x - m), c1 = column(p.x + m), r0 = row(p.y - m), r1 = row(p.y + m);
+    for (int y = r0; y <= r1; ++y)
+      for (int x = c0; x <= c1; ++x) {
+        const int c = y * G + x;
+        if (last(c) > first(c) && gap2(c, p) < r2) f(c);
+      }
+  }
+};
+
+// Reads the region `at` (as written by build).
+inline Grid view(const double* at, int targets, int stride) {
+  Grid g;
+  g.G = static_cast<int>(at[0]);
+  if (g.G <= 0) return g;
+  g.x0 = at[1];
+  g.y0 = at[2];
+  g.w = at[3];
+  g.inv = at[4];
+  g.key_min = at[5];
+  const std::size_t cells = static_cast<std::size_t>(g.G) * g.G;
+  g.cell = at + 6;
+  g.start = g.cell + 5 * cells;
+  g.order = g.start + cells + 1;
+  g.place = g.order + targets;
+  g.copy = g.place + targets;
+  g.targets = targets;
+  g.stride = stride;
+  return g;
+}
+
+// Builds the region `out` (size(targets, copies, stride) doubles) for
+// targets at positions pos(i), with per-target key key(i) (the cells keep
+// their smallest) and the per-target values value(j, i) of copy j. No index
+// (G = 0) under the threshold, or when a position or key is not finite.
+template <class Pos, class Key, class Value>
+void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& value, std::span<double> out) {
+  out[0] = 0.0;
+  if (targets < threshold().load(std::memory_order_relaxed) || out.size() < size(targets, copies, stride)) return;
+  const int G = cells_per_side(targets);
+  double lo_x = pos(0).x, lo_y = pos(0).y, hi_x = lo_x, hi_y = lo_y, key_min = key(0);
+  for (int i = 0; i < targets; ++i) {
+    const Vec2 p = pos(i);
+    const double k = key(i);
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(k)) return;
+    lo_x = std::min(lo_x, p.x);
+    hi_x = std::max(hi_x, p.x);
+    lo_y = std::min(lo_y, p.y);
+    hi_y = std::max(hi_y, p.y);
+    key_min = std::min(key_min, k);
+  }
+  const double extent = std::max(hi_x - lo_x, hi_y - lo_y);
+  const double w = extent > 0.0 ? extent / G * (1.0 + 1e-12) : 1.0;
+  out[1] = lo_x;
+  out[2] = lo_y;
+  out[3] = w;
+  out[4] = 1.0 / w;
+  out[5] = key_min;
+  out[0] = G;
+  const std::size_t cells = static_cast<std::size_t>(G) * G;
+  double* cell = out.data() + 6;
+  double* start = cell + 5 * cells;
+  double* order = start + cells + 1;
+  double* place = order + targets;
+  double* copy = place + targets;
+  const Grid g = view(out.data(), targets, stride);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < cells; ++c) {
+    cell[5 * c] = inf;
+    cell[5 * c + 1] = -inf;
+    cell[5 * c + 2] = inf;
+    cell[5 * c + 3] = -inf;
+    cell[5 * c + 4] = inf;
+  }
+  // A counting sort into cells (ascending span index within each).
+  std::fill(start, start + cells + 1, 0.0);
+  for (int i = 0; i < targets; ++i) {
+    const Vec2 p = pos(i);
+    start[static_cast<std::size_t>(g.row(p.y)) * G + g.column(p.x) + 1] += 1.0;
+  }
+  for (std::size_t c = 1; c <= cells; ++c) start[c] += start[c - 1];
+  for (int i = 0; i < targets; ++i) {
+    const Vec2 p = pos(i);
+    const std::size_t c = static_cast<std::size_t>(g.row(p.y)) * G + g.column(p.x);
+    double* b = cell + 5 * c;
+    b[0] = std::min(b[0], p.x);
+    b[1] = std::max(b[1], p.x);
+    b[2] = std::min(b[2], p.y);
+    b[3] = std::max(b[3], p.y);
+    b[4] = std::min(b[4], key(i));
+    const int k = static_cast<int>(start[c]);
+    start[c] += 1.0;
+    order[k] = i;
+    place[i] = k;
+  }
+  for (std::size_t c = cells; c > 0; --c) start[c] = start[c - 1];
+  start[0] = 0.0;
+  for (int j = 0; j < copies; ++j) {
+    double* a = copy + static_cast<std::size_t>(j) * stride;
+    std::fill(a, a + stride, inf);
+    for (int k = 0; k < targets; ++k) a[k] = value(j, static_cast<int>(order[k]));
+  }
+}
+
+}  // namespace entrap::target_index

@@ -1,0 +1,244 @@
+// The targets' grid (internal/target_index.hpp): AGENT's Seq decision and
+// Eq. 4 and GRN's nearest target over many targets, exactly as the scan of
+// every target (issue 14). Each test compares the grid against the scan by
+// moving the threshold at which the grid is built.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+
+#include "entrap/agent.hpp"
+#include "entrap/grn.hpp"
+#include "entrap/random.hpp"
+#include "entrap/scenario.hpp"
+#include "entrap/simulation.hpp"
+#include "internal/target_index.hpp"
+#include "invariants.hpp"
+
+using namespace entrap;
+using entrap::test::final_hash;
+
+namespace {
+
+// Sets the threshold for the scope (1: always the grid; huge: never).
+struct Threshold {
+  int before;
+  explicit Threshold(int t) : before(target_index::threshold().load()) { target_index::threshold() = t; }
+  ~Threshold() { target_index::threshold() = before; }
+};
+constexpr int always = 1, never = 1 << 30;
+
+// Target clouds made to break a grid: uniform, clustered (many targets on
+// a few points: exact ties), on one vertical line (no extent in x), all on
+// one point, spread over 5 km with a few far outliers, and on the points of
+// a 10 m lattice (equal distances from lattice points, across cells).
+std::vector<TargetView> cloud(int kind, int nt, Rng& rng) {
+  std::vector<TargetView> t;
+  for (int i = 0; i < nt; ++i) {
+    Vec2 p;
+    switch (kind) {
+      case 0: p = {rng.uniform(0, 400), rng.uniform(0, 400)}; break;
+      case 1: p = std::array<Vec2, 3>{Vec2{100, 100}, Vec2{100.5, 300}, Vec2{300, 200}}[static_cast<int>(rng.uniform(0, 3))]; break;
+      case 2: p = {200, rng.uniform(0, 400)}; break;
+      case 3: p = {123.25, 321.5}; break;
+      case 5: p = {10.0 * std::floor(rng.uniform(0, 6)), 10.0 * std::floor(rng.uniform(0, 6))}; break;
+      default: p = i % 17 == 0 ? Vec2{rng.uniform(-5000, 5000), rng.uniform(-5000, 5000)} : Vec2{rng.uniform(0, 400), rng.uniform(0, 400)};
+    }
+    t.push_back({i, p, {}, std::floor(rng.uniform(0, 3)), static_cast<std::int32_t>(rng.uniform(0, 4)),
+                 static_cast<std::int32_t>(rng.uniform(0, 4))});
+  }
+  return t;
+}
+
+// A point near the cloud: anywhere, on a target, on a point of the 5 m
+// lattice, or far outside.
+Vec2 probe(const std::vector<TargetView>& t, Rng& rng) {
+  const double u = rng.uniform(0, 1);
+  if (u > 0.7) return {5.0 * std::floor(rng.uniform(0, 12)), 5.0 * std::floor(rng.uniform(0, 12))};
+  if (u < 0.2) return t[static_cast<size_t>(rng.uniform(0, static_cast<double>(t.size())))].position;
+  if (u < 0.3) return {rng.uniform(-3000, 3000), rng.uniform(-3000, 3000)};
+  return {rng.uniform(-20, 420), rng.uniform(-20, 420)};
+}
+
+std::vector<double> grid_of(const std::vector<TargetView>& t) {
+  const int nt = static_cast<int>(t.size());
+  std::vector<double> region(target_index::size(nt, 0, 0));
+  target_index::build(
+      nt, 0, 0, [&](int i) { return t[i].position; }, [](int) { return 0.0; }, [](int, int) { return 0.0; }, region);
+  return region;
+}
+
+}  // namespace
+
+TEST(TargetIndex, EveryCellWithACloseTargetIsVisited) {
+  const Threshold on(always);
+  Rng rng(41);
+  for (int trial = 0; trial < 400; ++trial) {
+    const int nt = std::array{1, 2, 7, 50, 333}[trial % 5];
+    const auto t = cloud(trial % 6, nt, rng);
+    const auto region = grid_of(t);
+    const target_index::Grid g = target_index::view(region.data(), nt, 0);
+    ASSERT_TRUE(g);
+    for (int q = 0; q < 20; ++q) {
+      const Vec2 p = probe(t, rng);
+      const double r = std::array{0.0, 0.5, 20.0, 150.0}[q % 4], r2 = r * r;
+      std::vector<int> found;
+      g.within(p, r, r2, [&](int c) {
+        for (int k = g.first(c); k < g.last(c); ++k) {
+          const int i = g.index(k);
+          const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
+          if (dx * dx + dy * dy < r2) found.push_back(i);
+          // Each target's squared distance is at least its cell's bound.
+          ASSERT_GE(dx * dx + dy * dy, g.gap2(c, p));
+        }
+      });
+      std::sort(found.begin(), found.end());
+      std::vector<int> all;
+      for (int i = 0; i < nt; ++i) {
+        const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
+        if (dx * dx + dy * dy < r2) all.push_back(i);
+      }
+      ASSERT_EQ(found, all) << "trial " << trial << " probe " << q;
+    }
+  }
+}
+
+TEST(TargetIndex, RingsBoundEveryFartherTarget) {
+  // The distance bound of ring r holds for every target in that ring or beyond.
+  const Threshold on(always);
+  Rng rng(43);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int nt = std::array{10, 50, 333}[trial % 3];
+    const auto t = cloud(trial % 6, nt, rng);
+    const auto region = grid_of(t);
+    const target_index::Grid g = target_index::view(region.data(), nt, 0);
+    for (int q = 0; q < 10; ++q) {
+      const Vec2 p = probe(t, rng);
+      const int cx = g.column(p.x), cy = g.row(p.y);
+      for (int i = 0; i < nt; ++i) {
+        const int ring = std::max(std::abs(g.column(t[i].position.x) - cx), std::abs(g.row(t[i].position.y) - cy));
+        for (int r = 0; r <= ring; ++r) ASSERT_LE(g.ring_gap(p, cx, cy, r), norm(t[i].position - p)) << trial << " " << i << " " << r;
+      }
+      // The rings together visit every cell once.
+      std::vector<int> seen(static_cast<size_t>(g.G) * g.G, 0);
+      for (int r = 0; r < 2 * g.G; ++r) g.ring(cx, cy, r, [&](int c) { ++seen[c]; });
+      ASSERT_EQ(std::count(seen.begin(), seen.end(), 1), g.G * g.G);
+    }
+  }
+}
+
+TEST(TargetIndex, AgentCommandsEqualTheScan) {
+  // Every command (velocity bits and target) of AGENT with the grid equals
+  // the scan's: both count modes, hysteresis, priorities, a zero or
+  // negative distance weight, negative count weights, and clouds with ties.
+  const LoadedScenario loaded = load_scenario("scene1-obstacles");
+  const Scene& scene = *loaded.scene;
+  Rng rng(47);
+  int decisions = 0, moved = 0;
+  for (int variant = 0; variant < 8; ++variant) {
+    AgentParams P;
+    P.count_mode = variant % 2 ? CountMode::committed : CountMode::radius;
+    P.hysteresis = variant == 2 ? 15.0 : 0.0;
+    P.w_priority = variant == 3 ? 7.0 : 0.0;
+    P.w_distance = variant == 4 ? 0.0 : variant == 5 ? -1.0 : 1.0;
+    P.w_count = variant == 6 ? -20.0 : 20.0;
+    P.r_trep = variant == 7 ? 150.0 : P.r_trep;
+    const AgentController ctl{P};
+    for (int trial = 0; trial < 40; ++trial) {
+      const int nt = std::array{49, 64, 101, 500}[trial % 4];
+      const auto targets = cloud(trial % 6, nt, rng);
+      std::vector<double> scan_values, grid_values;
+      {
+        const Threshold off(never);
+        scan_values.assign(ctl.step_values_size(nt), 0.0);
+        ctl.prepare_step(scene, targets, scan_values);
+      }
+      {
+        const Threshold on(always);
+        grid_values.assign(ctl.step_values_size(nt), 0.0);
+        ctl.prepare_step(scene, targets, grid_values);
+      }
+      ASSERT_GT(grid_values.size(), scan_values.size());
+      for (int q = 0; q < 40; ++q) {
+        const Vec2 p = probe(targets, rng);
+        const int current = static_cast<int>(rng.uniform(-1, nt));
+        const Observation a{0, p, {0, 0}, current, {}, targets, &scene, {}, scan_values};
+        const Observation b{0, p, {0, 0}, current, {}, targets, &scene, {}, grid_values};
+        const Command ca = ctl.command(a, {}), cb = ctl.command(b, {});
+        ASSERT_EQ(ca.target, cb.target) << "variant " << variant << " trial " << trial;
+        ASSERT_EQ(std::memcmp(&ca.velocity, &cb.velocity, sizeof(Vec2)), 0) << "variant " << variant << " trial " << trial;
+        ASSERT_EQ(ca.target, seq_decision(P, a));
+        decisions += ca.target >= 0;
+        moved += ca.velocity.x != 0.0 || ca.velocity.y != 0.0;
+      }
+    }
+  }
+  EXPECT_GT(decisions, 10000);
+  EXPECT_GT(moved, 10000);
+}
+
+TEST(TargetIndex, GrnNearestEqualsTheScan) {
+  const LoadedScenario loaded = load_scenario("scene1-obstacles", {"controller.name=grn"});
+  const Scene& scene = *loaded.scene;
+  const Controller& ctl = *scene.controller;
+  Rng rng(53);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int nt = std::array{9, 20, 33}[trial % 3];
+    const auto targets = cloud(trial % 6, nt, rng);
+    std::vector<double> scan_values, grid_values;
+    {
+      const Threshold off(never);
+      scan_values.assign(ctl.step_values_size(nt), 0.0);
+      ctl.prepare_step(scene, targets, scan_values);
+    }
+    {
+      const Threshold on(always);
+      grid_values.assign(ctl.step_values_size(nt), 0.0);
+      ctl.prepare_step(scene, targets, grid_values);
+    }
+    std::vector<double> memory(ctl.memory_per_agent(), 0.25), next(ctl.memory_per_agent());
+    for (int q = 0; q < 100; ++q) {
+      const Vec2 p = probe(targets, rng);
+      const Observation a{0, p, {1, 0}, -1, {}, targets, &scene, memory, scan_values};
+      const Observation b{0, p, {1, 0}, -1, {}, targets, &scene, memory, grid_values};
+      const Command ca = ctl.command(a, next), cb = ctl.command(b, next);
+      // The nearest target, lowest id of equally near ones.
+      int nearest = 0;
+      for (int i = 1; i < nt; ++i)
+        if (norm2(targets[i].position - p) < norm2(targets[nearest].position - p)) nearest = i;
+      ASSERT_EQ(cb.target, nearest) << trial;
+      ASSERT_EQ(ca.target, cb.target);
+      ASSERT_EQ(std::memcmp(&ca.velocity, &cb.velocity, sizeof(Vec2)), 0);
+    }
+  }
+}
+
+TEST(TargetIndex, WholeRunsWithManyTargetsAreTheScansBitForBit) {
+  // 100 Levy targets and 400 agents (AGENT in both count modes, with local
+  // sensing, and GRN with 20 targets): the same state hash with the grid as
+  // with the scan, at 1 and 2 threads.
+  const std::vector<std::vector<std::string>> cases = {
+      {"targets.count=100", "agents.count=400", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
+       "targets.region.max=[960, 960]"},
+      {"targets.count=100", "agents.count=400", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
+       "targets.region.max=[960, 960]", "controller.agent.decision.count_mode=committed"},
+      {"targets.count=100", "agents.count=400", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
+       "targets.region.max=[960, 960]", "sensing.target_range=150"},
+      {"targets.count=20", "agents.count=200", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
+       "targets.region.max=[960, 960]", "controller.name=grn"},
+  };
+  for (const auto& sets : cases) {
+    const LoadedScenario l = load_scenario("open-arena", sets);
+    std::uint64_t scan = 0;
+    {
+      const Threshold off(never);
+      scan = final_hash(l.scene, 3, 150);
+    }
+    const Threshold on(always);
+    EXPECT_EQ(final_hash(l.scene, 3, 150, {1, NeighbourSearch::grid}), scan) << sets.back();
+    EXPECT_EQ(final_hash(l.scene, 3, 150, {2, NeighbourSearch::grid}), scan) << sets.back();
+    EXPECT_NE(final_hash(l.scene, 4, 150), scan);
+  }
+}
