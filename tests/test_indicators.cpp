@@ -292,3 +292,34 @@ TEST(Indicators, CellsGiveThePlainCountsAndTheExactClosestPair) {
     }
   }
 }
+
+TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
+  // Random directions, and directions a few ulps either side of every
+  // sector boundary and of the axes, at lengths from 1e-6 to 1e4 m.
+  Rng rng(91);
+  int near_boundary = 0;
+  for (const int S : {1, 2, 3, 4, 5, 6, 7, 8, 12, 360}) {
+    const double sector = 2 * std::numbers::pi / S;
+    auto want = [&](Vec2 d) {
+      double a = std::atan2(d.y, d.x);
+      if (a < 0) a += 2 * std::numbers::pi;
+      return std::min(S - 1, static_cast<int>(a / sector));
+    };
+    for (int i = 0; i < 20000; ++i) {
+      const double len = std::pow(10.0, rng.uniform(-6, 4));
+      double angle = rng.uniform(0, 2 * std::numbers::pi);
+      if (i % 2) {
+        angle = sector * std::floor(rng.uniform(0, S + 1));
+        for (int u = static_cast<int>(rng.uniform(-4, 5)); u != 0; u += u > 0 ? -1 : 1)
+          angle = std::nextafter(angle, u > 0 ? 10.0 : -10.0);
+        ++near_boundary;
+      }
+      const Vec2 d{len * std::cos(angle), len * std::sin(angle)};
+      if (d.x == 0 && d.y == 0) continue;
+      ASSERT_EQ(indicator_sector(d, S), want(d)) << "S " << S << " angle " << angle;
+    }
+    for (const Vec2 d : {Vec2{1, 0}, Vec2{0, 1}, Vec2{-1, 0}, Vec2{0, -1}, Vec2{-1, -0.0}, Vec2{-0.0, 1}, Vec2{1, -1e-300}, Vec2{-1, 1e-300}})
+      ASSERT_EQ(indicator_sector(d, S), want(d)) << "S " << S << " axis " << d.x << " " << d.y;
+  }
+  EXPECT_GT(near_boundary, 90000);
+}

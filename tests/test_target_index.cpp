@@ -66,7 +66,7 @@ std::vector<double> grid_of(const std::vector<TargetView>& t) {
   const int nt = static_cast<int>(t.size());
   std::vector<double> region(target_index::size(nt, 0, 0));
   target_index::build(
-      nt, 0, 0, [&](int i) { return t[i].position; }, [](int) { return 0.0; }, [](int, int) { return 0.0; }, region);
+      nt, 0, 0, [&](int i) { return t[i].position; }, [](int, int) { return 0.0; }, [](int, int) { return 0.0; }, region);
   return region;
 }
 

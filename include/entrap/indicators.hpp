@@ -5,6 +5,7 @@
 
 #include "entrap/export.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -32,6 +33,12 @@ struct IndicatorParams {
   // --indicators-every): recorded in the summary's params when above 1.
   std::int64_t every = 1;
 };
+
+// The world-fixed sector (0 .. sectors - 1) of an agent at `offset`
+// metres from a target (offset not zero): sector k spans the angles
+// [k, k + 1) * 2 pi / sectors, counted from the x axis toward y; exactly
+// min(sectors - 1, int(a / (2 pi / sectors))) with a = atan2 in [0, 2 pi).
+int indicator_sector(Vec2 offset, int sectors);
 
 // What one step shows.
 struct StepIndicators {
@@ -122,8 +129,9 @@ class Indicators {
     // Cells of at least `cell` metres over the points' bounding box, no
     // more than about max(4 points, 1024) of them (larger cells then).
     void build(const std::vector<Vec2>& points, double cell);
-    int cx(double x) const;
-    int cy(double y) const;
+    int cx(double x) const { return clamp_cell(std::floor((x - lo.x) * inv), nx); }
+    int cy(double y) const { return clamp_cell(std::floor((y - lo.y) * inv), ny); }
+    static int clamp_cell(double c, int n) { return c < 0.0 ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
   };
 
  private:

@@ -10,8 +10,10 @@
 // Layout, from the region's first double (all doubles; indices stored as
 // exact integers):
 //   [0] G (cells per side; 0: no index), [1] x0, [2] y0 (metres: the grid's
-//   corner), [3] w (metres per cell), [4] 1 / w, [5] the smallest key;
-//   per cell 5: its targets' x min, x max, y min, y max, smallest key;
+//   corner), [3] w (metres per cell), [4] 1 / w, [5] the smallest first
+//   key, [6] the smallest of both keys;
+//   per cell 6: its targets' x min, x max, y min, y max, smallest first key,
+//   smallest of both keys;
 //   G*G + 1 cell starts into the cell order;
 //   per target its span index, in cell order (ascending within a cell);
 //   per target its place in the cell order, by span index;
@@ -37,21 +39,22 @@ inline std::atomic<int>& threshold() {
 }
 
 // Cells per side for `targets` targets (about two targets per cell).
-inline int cells_per_side(int targets) { return std::max(1, static_cast<int>(std::sqrt(targets / 2.0))); }
+inline int cells_per_side(int targets) { return std::max(1, static_cast<int>(std::sqrt(targets / 4.0))); }
 
 // Doubles the region needs for `targets` targets with `copies` per-target
 // arrays of `stride` doubles each (0 when no index would be built).
 inline std::size_t size(int targets, int copies, int stride) {
   if (targets < threshold().load(std::memory_order_relaxed)) return 1;
   const std::size_t g = static_cast<std::size_t>(cells_per_side(targets));
-  return 6 + 5 * g * g + g * g + 1 + 2 * static_cast<std::size_t>(targets) + static_cast<std::size_t>(copies) * stride;
+  return 7 + 6 * g * g + g * g + 1 + 2 * static_cast<std::size_t>(targets) + static_cast<std::size_t>(copies) * stride;
 }
 
 // A view of a built region.
 struct Grid {
   int G = 0;  // 0: none
-  double x0 = 0, y0 = 0, w = 1, inv = 1, key_min = 0;
-  const double* cell = nullptr;   // 5 per cell
+  double x0 = 0, y0 = 0, w = 1, inv = 1;
+  double key_min = 0, keys_min = 0;  // the smallest first key, the smallest of both
+  const double* cell = nullptr;   // 6 per cell
   const double* start = nullptr;  // G*G + 1
   const double* order = nullptr;  // span index by cell-order place
   const double* place = nullptr;  // cell-order place by span index
@@ -69,12 +72,14 @@ struct Grid {
   // for every target of cell c: from the cell's own box, with the same
   // correctly rounded operations, so the bound holds bit for bit.
   double gap2(int c, Vec2 p) const {
-    const double* b = cell + 5 * static_cast<std::size_t>(c);
+    const double* b = cell + 6 * static_cast<std::size_t>(c);
     const double gx = p.x < b[0] ? b[0] - p.x : p.x > b[1] ? p.x - b[1] : 0.0;
     const double gy = p.y < b[2] ? b[2] - p.y : p.y > b[3] ? p.y - b[3] : 0.0;
     return gx * gx + gy * gy;
   }
-  double cell_key(int c) const { return cell[5 * static_cast<std::size_t>(c) + 4]; }
+  // The smallest first key of cell c's targets, and the smallest of both.
+  double cell_key(int c) const { return cell[6 * static_cast<std::size_t>(c) + 4]; }
+  double cell_keys(int c) const { return cell[6 * static_cast<std::size_t>(c) + 5]; }
 
   // A lower bound (metres, less a margin for the rounding of the cells'
   // edges) of the distance from p to any target in a cell of Chebyshev
@@ -132,9 +137,10 @@ inline Grid view(const double* at, int targets, int stride) {
   g.w = at[3];
   g.inv = at[4];
   g.key_min = at[5];
+  g.keys_min = at[6];
   const std::size_t cells = static_cast<std::size_t>(g.G) * g.G;
-  g.cell = at + 6;
-  g.start = g.cell + 5 * cells;
+  g.cell = at + 7;
+  g.start = g.cell + 6 * cells;
   g.order = g.start + cells + 1;
   g.place = g.order + targets;
   g.copy = g.place + targets;
@@ -144,19 +150,21 @@ inline Grid view(const double* at, int targets, int stride) {
 }
 
 // Builds the region `out` (size(targets, copies, stride) doubles) for
-// targets at positions pos(i), with per-target key key(i) (the cells keep
-// their smallest) and the per-target values value(j, i) of copy j. No index
+// targets at positions pos(i), with two keys per target, key(i, 0) and
+// key(i, 1) (the cells keep the smallest first key and the smallest of
+// both), and the per-target values value(j, i) of copy j. No index
 // (G = 0) under the threshold, or when a position or key is not finite.
 template <class Pos, class Key, class Value>
 void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& value, std::span<double> out) {
   out[0] = 0.0;
   if (targets < threshold().load(std::memory_order_relaxed) || out.size() < size(targets, copies, stride)) return;
   const int G = cells_per_side(targets);
-  double lo_x = pos(0).x, lo_y = pos(0).y, hi_x = lo_x, hi_y = lo_y, key_min = key(0);
+  double lo_x = pos(0).x, lo_y = pos(0).y, hi_x = lo_x, hi_y = lo_y, key_min = key(0, 0), keys_min = key_min;
   for (int i = 0; i < targets; ++i) {
     const Vec2 p = pos(i);
-    const double k = key(i);
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(k)) return;
+    const double k = key(i, 0), k1 = key(i, 1);
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(k) || !std::isfinite(k1)) return;
+    keys_min = std::min({keys_min, k, k1});
     lo_x = std::min(lo_x, p.x);
     hi_x = std::max(hi_x, p.x);
     lo_y = std::min(lo_y, p.y);
@@ -170,21 +178,23 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
   out[3] = w;
   out[4] = 1.0 / w;
   out[5] = key_min;
+  out[6] = keys_min;
   out[0] = G;
   const std::size_t cells = static_cast<std::size_t>(G) * G;
-  double* cell = out.data() + 6;
-  double* start = cell + 5 * cells;
+  double* cell = out.data() + 7;
+  double* start = cell + 6 * cells;
   double* order = start + cells + 1;
   double* place = order + targets;
   double* copy = place + targets;
   const Grid g = view(out.data(), targets, stride);
   const double inf = std::numeric_limits<double>::infinity();
   for (std::size_t c = 0; c < cells; ++c) {
-    cell[5 * c] = inf;
-    cell[5 * c + 1] = -inf;
-    cell[5 * c + 2] = inf;
-    cell[5 * c + 3] = -inf;
-    cell[5 * c + 4] = inf;
+    cell[6 * c] = inf;
+    cell[6 * c + 1] = -inf;
+    cell[6 * c + 2] = inf;
+    cell[6 * c + 3] = -inf;
+    cell[6 * c + 4] = inf;
+    cell[6 * c + 5] = inf;
   }
   // A counting sort into cells (ascending span index within each).
   std::fill(start, start + cells + 1, 0.0);
@@ -196,12 +206,13 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
   for (int i = 0; i < targets; ++i) {
     const Vec2 p = pos(i);
     const std::size_t c = static_cast<std::size_t>(g.row(p.y)) * G + g.column(p.x);
-    double* b = cell + 5 * c;
+    double* b = cell + 6 * c;
     b[0] = std::min(b[0], p.x);
     b[1] = std::max(b[1], p.x);
     b[2] = std::min(b[2], p.y);
     b[3] = std::max(b[3], p.y);
-    b[4] = std::min(b[4], key(i));
+    b[4] = std::min(b[4], key(i, 0));
+    b[5] = std::min({b[5], key(i, 0), key(i, 1)});
     const int k = static_cast<int>(start[c]);
     start[c] += 1.0;
     order[k] = i;

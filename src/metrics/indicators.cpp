@@ -80,8 +80,6 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
   start[0] = 0;
 }
 
-int Indicators::Buckets::cx(double x) const { return std::clamp(static_cast<int>(std::floor((x - lo.x) * inv)), 0, nx - 1); }
-int Indicators::Buckets::cy(double y) const { return std::clamp(static_cast<int>(std::floor((y - lo.y) * inv)), 0, ny - 1); }
 
 namespace {
 
@@ -89,40 +87,73 @@ namespace {
 // of at least `reach` metres: exact when the smallest distance is below
 // the cells' size (every such pair lies in neighbouring cells); else
 // {inf, touching} and the caller falls back to the sweep. Pairs are
-// visited once each (a cell, then its forward neighbours).
+// visited once each (a cell, then its forward neighbours). Squared
+// distances compared, one root at the end (the root is monotone: the same
+// bits as the smallest root); a pair touches when its root is below
+// `touch`, tested exactly for the few pairs near it.
 std::pair<double, int> closest_in_cells(const std::vector<Vec2>& p, const Indicators::Buckets& b, double touch, int threads) {
-  double best = std::numeric_limits<double>::infinity();
+  double best2 = std::numeric_limits<double>::infinity();
   int touching = 0;
   const int cells = b.nx * b.ny;
+  const double near2 = touch * touch * (1.0 + 1e-12);
   constexpr int forward[4][2] = {{1, -1}, {1, 0}, {1, 1}, {0, 1}};
-#pragma omp parallel for schedule(dynamic, 256) reduction(min : best) reduction(+ : touching) num_threads(threads) if (threads > 1)
-  for (int c = 0; c < cells; ++c) {
+  auto cell_pairs = [&](int c, double& best, int& touches) {
     const int x = c % b.nx, y = c / b.nx;
     const int a0 = b.start[c], a1 = b.start[c + 1];
+    auto pair = [&](Vec2 u, Vec2 v) {
+      const double d2 = norm2(v - u);
+      best = std::min(best, d2);
+      if (d2 < near2) touches += std::sqrt(d2) < touch;
+    };
     for (int u = a0; u < a1; ++u) {
       const Vec2 pu = p[b.items[u]];
-      for (int v = u + 1; v < a1; ++v) {
-        const double d = norm(p[b.items[v]] - pu);
-        best = std::min(best, d);
-        touching += d < touch;
-      }
+      for (int v = u + 1; v < a1; ++v) pair(pu, p[b.items[v]]);
       for (const auto& f : forward) {
         const int xx = x + f[0], yy = y + f[1];
         if (xx < 0 || xx >= b.nx || yy < 0 || yy >= b.ny) continue;
         const int cc = yy * b.nx + xx;
-        for (int v = b.start[cc]; v < b.start[cc + 1]; ++v) {
-          const double d = norm(p[b.items[v]] - pu);
-          best = std::min(best, d);
-          touching += d < touch;
-        }
+        for (int v = b.start[cc]; v < b.start[cc + 1]; ++v) pair(pu, p[b.items[v]]);
       }
     }
+  };
+  if (threads > 1) {
+#pragma omp parallel for schedule(dynamic, 256) reduction(min : best2) reduction(+ : touching) num_threads(threads)
+    for (int c = 0; c < cells; ++c) cell_pairs(c, best2, touching);
+  } else {
+    for (int c = 0; c < cells; ++c) cell_pairs(c, best2, touching);
   }
+  const double best = std::sqrt(best2);
   if (!(best < b.cell)) return {std::numeric_limits<double>::infinity(), touching};
   return {best, touching};
 }
 
+// The sector (0 .. S - 1) of offset d from a target, as
+// min(S - 1, int(a / sector)) with a = atan2(d.y, d.x) in [0, 2 pi): first
+// from an approximation of the angle (error below 1e-5 rad), kept when it
+// lies farther than 1e-4 rad from every sector boundary (the exact angle
+// is then in the same sector), else from atan2 itself. The same sector
+// bit for bit, at a fraction of atan2's cost.
+inline int sector_of(Vec2 d, int S, double sector) {
+  constexpr double two_pi = 2.0 * std::numbers::pi, margin = 1e-4;
+  const double ax = std::abs(d.x), ay = std::abs(d.y);
+  const double z = ax >= ay ? ay / ax : ax / ay;  // (d is not 0)
+  const double z2 = z * z;
+  // atan on [0, 1] (Abramowitz and Stegun 4.4.49, |error| <= 1e-5).
+  double t = z * (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
+  if (ay > ax) t = 0.5 * std::numbers::pi - t;
+  if (d.x < 0.0) t = std::numbers::pi - t;
+  if (d.y < 0.0) t = two_pi - t;
+  const double q = t / sector;
+  const double k = std::floor(q);
+  if ((q - k) * sector > margin && (k + 1.0 - q) * sector > margin && k >= 0.0 && k < S) return static_cast<int>(k);
+  double a = std::atan2(d.y, d.x);
+  if (a < 0.0) a += two_pi;
+  return std::min(S - 1, static_cast<int>(a / sector));
+}
+
 }  // namespace
+
+int indicator_sector(Vec2 offset, int sectors) { return sector_of(offset, sectors, 2.0 * std::numbers::pi / sectors); }
 
 void Indicators::add(const State& s) {
   StepIndicators& r = last_;
@@ -160,12 +191,10 @@ void Indicators::add(const State& s) {
   // within reach of it (each target its own entries).
   near_cells_.build(pos_, reach);
   const Buckets& nb = near_cells_;
-  bool all = targets_ > 0;
-  bool any = false;
-#pragma omp parallel for schedule(dynamic, 1) reduction(&& : all) reduction(|| : any) num_threads(threads_) if (threads_ > 1 && targets_ > 1)
-  for (int k = 0; k < targets_; ++k) {
+  // (Once all sectors are occupied, the agents left only count.)
+  auto count_target = [&](int k) {
     const Vec2 t = s.targets[k].position;
-    int near = 0, both = 0;
+    int near = 0, both = 0, filled = 0;
     char occupied[360] = {};
     for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy)
       for (int c = yy * nb.nx + nb.cx(t.x - reach); c <= yy * nb.nx + nb.cx(t.x + reach); ++c)
@@ -176,25 +205,34 @@ void Indicators::add(const State& s) {
           const bool is_near = d2 < cr2;
           near += is_near;
           both += is_near && tgt_[idx] == k;
-          if (d2 < sr2 && d2 > 0.0) {
-            double a = std::atan2(d.y, d.x);
-            if (a < 0.0) a += 2.0 * std::numbers::pi;
-            occupied[std::min(S - 1, static_cast<int>(a / sector))] = 1;
+          if (filled < S && d2 < sr2 && d2 > 0.0) {
+            char& o = occupied[sector_of(d, S, sector)];
+            filled += !o;
+            o = 1;
           }
         }
     const int committed = committed_tally_[k + 1];
     r.near[k] = near;
     r.committed[k] = committed;
     r.near_committed[k] = both;
-    r.occupied[k] = static_cast<int>(std::count(occupied, occupied + S, 1));
-    const bool entrapped = r.occupied[k] == S;
-    all = all && entrapped;
-    any = any || entrapped;
+    r.occupied[k] = filled;
+    const bool entrapped = filled == S;
     if (entrapped && !first_each_[k]) first_each_[k] = s.step;
     sum_near_[k] += near;
     sum_committed_[k] += committed;
-    sum_occupancy_[k] += static_cast<double>(r.occupied[k]) / S;
+    sum_occupancy_[k] += static_cast<double>(filled) / S;
     steps_entrapped_[k] += entrapped;
+  };
+  if (threads_ > 1 && targets_ > 1) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
+    for (int k = 0; k < targets_; ++k) count_target(k);
+  } else {
+    for (int k = 0; k < targets_; ++k) count_target(k);
+  }
+  bool all = targets_ > 0, any = false;
+  for (int k = 0; k < targets_; ++k) {
+    all = all && r.occupied[k] == S;
+    any = any || r.occupied[k] == S;
   }
   // Path lengths, velocity correlation and decision switches (from step 1);
   // the correlations are summed in id order afterwards (the same bits

@@ -252,12 +252,13 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
     for (size_t i = 0; i < targets.size(); ++i)
       g.target_field(scene, targets[i].position, values.subspan(4 * stride + i * corner_bound_, g.size()));
   }
-  // The grid: each cell keeps the smallest of its targets' two bases.
+  // The grid: each cell keeps the smallest base without the agent and the
+  // smallest of both.
   const int nt = static_cast<int>(targets.size());
   const double* v = values.data();
   target_index::build(
       nt, 4, static_cast<int>(stride), [&](int i) { return targets[i].position; },
-      [&](int i) { return std::min(v[2 * stride + i], v[3 * stride + i]); }, [&](int j, int i) { return v[j * stride + i]; },
+      [&](int i, int j) { return v[(2 + j) * stride + i]; }, [&](int j, int i) { return v[j * stride + i]; },
       values.subspan(index_offset(nt, corner_bound_)));
 }
 
@@ -324,7 +325,10 @@ SeqChoice scan_targets(const SeqWeights& W, const Observation& obs, int own, int
 // exceeds the best so far, and the search ended when no farther ring can
 // win. Every Seq offered is computed as the scan computes it (seq_pair,
 // lane by lane the same bits), and ties go to the lowest index, so the
-// choice is the scan's. Needs W.distance >= 0.
+// choice is the scan's. Needs W.distance >= 0. The bounds need not hold
+// for the own target (offered first): so with committed counting every
+// other target's base is the one without the agent, and with radius
+// counting so is that of every target farther than the count radius.
 template <bool Committed, bool Distance>
 SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int stride, const target_index::Grid& g) {
   SeqChoice c;
@@ -346,7 +350,9 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
   auto visit = [&](int cell) {
     const int b = g.first(cell), e = g.last(cell);
     if (b == e) return;
-    const double bound = (Distance ? W.distance * std::sqrt(g.gap2(cell, p)) : 0.0) + g.cell_key(cell);
+    const double gap2 = g.gap2(cell, p);
+    const double key = Committed || gap2 >= W.count_radius2 ? g.cell_key(cell) : g.cell_keys(cell);
+    const double bound = (Distance ? W.distance * std::sqrt(gap2) : 0.0) + key;
     if (bound > c.best_seq) return;
     for (int k = b; k < e; k += target_block) {
       seq_pair<Committed, Distance>(W, g.copy, g.stride, k, p, own_place, seq);
@@ -358,7 +364,8 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
   for (int r = 0;; ++r) {
     const double gap = g.ring_gap(p, cx, cy, r);
     if (!(gap < std::numeric_limits<double>::infinity())) break;
-    if ((Distance ? W.distance * gap : 0.0) + g.key_min > c.best_seq) break;
+    const double key = Committed || gap * gap > W.count_radius2 ? g.key_min : g.keys_min;
+    if ((Distance ? W.distance * gap : 0.0) + key > c.best_seq) break;
     g.ring(cx, cy, r, visit);
   }
   return c;

@@ -268,7 +268,7 @@ void GrnController::prepare_step(const Scene& scene, std::span<const TargetView>
   const std::size_t at = pattern_size(params_, nt);
   if (!targets.empty() && f.fit(grn_feature_points(params_, scene, targets))) f.write(values.first(at));
   target_index::build(
-      nt, 0, 0, [&](int i) { return targets[i].position; }, [](int) { return 0.0; }, [](int, int) { return 0.0; }, values.subspan(at));
+      nt, 0, 0, [&](int i) { return targets[i].position; }, [](int, int) { return 0.0; }, [](int, int) { return 0.0; }, values.subspan(at));
 }
 
 Command GrnController::command(const Observation& obs, std::span<double> next_memory) const {
