@@ -95,12 +95,14 @@ class Indicators {
   int agents_, targets_;
   std::int64_t steps_seen_ = 0;
   StepIndicators last_;
-  // Each agent's last step, by id, together (one cache line per agent).
+  // Each agent's last step, together (one cache line per agent).
   struct Previous {
     double x = 0, y = 0, vx = 0, vy = 0, travelled = 0;
+    double speed = 0;  // norm(v), computed as the correlation computes it
     int target = -1;
   };
-  std::vector<Previous> prev_;
+  std::vector<Previous> prev_, prev_next_;  // by the last step's slot
+  std::vector<std::int32_t> last_slot_;     // by agent id: its slot in prev_ (-1: none yet)
   std::vector<double> corr_;
   std::optional<std::int64_t> first_one_, first_all_;
   std::vector<std::optional<std::int64_t>> first_each_;
@@ -126,12 +128,18 @@ class Indicators {
     int nx = 1, ny = 1;
     std::vector<std::int32_t> start;  // nx * ny + 1 offsets into items
     std::vector<std::int32_t> items;  // point indices, ascending within a cell
+    std::vector<Vec2> sorted;         // the points in the order of items
+    std::vector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
+    std::vector<std::int32_t> col_of, row_of;  // by point index: its cell's column and row
     // Cells of at least `cell` metres over the points' bounding box, no
-    // more than about max(4 points, 1024) of them (larger cells then).
-    void build(const std::vector<Vec2>& points, double cell);
-    int cx(double x) const { return clamp_cell(std::floor((x - lo.x) * inv), nx); }
-    int cy(double y) const { return clamp_cell(std::floor((y - lo.y) * inv), ny); }
-    static int clamp_cell(double c, int n) { return c < 0.0 ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
+    // more than about max(cells_per_point * points, 1024) of them (larger
+    // cells then).
+    void build(const std::vector<Vec2>& points, double cell, double cells_per_point);
+    int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
+    int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
+    // floor(c) clamped to [0, n - 1] (the cast truncates, which is the
+    // floor for the c >= 0 that remain).
+    static int clamp_cell(double c, int n) { return !(c > 0.0) ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
   };
 
  private:

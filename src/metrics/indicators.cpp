@@ -18,6 +18,7 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
       agents_(agents),
       targets_(targets),
       prev_(agents),
+      last_slot_(agents, -1),
       corr_(agents, 1.0),
       first_each_(targets),
       sum_near_(targets),
@@ -53,7 +54,7 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 
 }  // namespace
 
-void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell) {
+void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell, double cells_per_point) {
   const size_t n = points.size();
   Vec2 hi = lo = n ? points[0] : Vec2{};
   for (const Vec2 p : points) {
@@ -61,7 +62,7 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
     hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
   }
   const double w = hi.x - lo.x, h = hi.y - lo.y;
-  const double max_cells = std::max(4.0 * static_cast<double>(n), 1024.0);
+  const double max_cells = std::max(cells_per_point * static_cast<double>(n), 1024.0);
   cell = std::max(min_cell, 1e-9);
   while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 1.5;
   inv = 1.0 / cell;
@@ -69,58 +70,70 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
   ny = static_cast<int>(h * inv) + 1;
   start.assign(static_cast<size_t>(nx) * ny + 1, 0);
   items.resize(n);
+  sorted.resize(n);
   // A counting sort: cells in row-major order, points ascending in each.
-  for (const Vec2 p : points) ++start[static_cast<size_t>(cy(p.y)) * nx + cx(p.x) + 1];
+  col_of.resize(n);
+  row_of.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    col_of[i] = cx(points[i].x);
+    row_of[i] = cy(points[i].y);
+    ++start[static_cast<size_t>(row_of[i]) * nx + col_of[i] + 1];
+  }
+  sorted_cx.resize(n);
+  sorted_cy.resize(n);
   for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
   for (size_t i = 0; i < n; ++i) {
-    const size_t c = static_cast<size_t>(cy(points[i].y)) * nx + cx(points[i].x);
-    items[start[c]++] = static_cast<std::int32_t>(i);
+    const std::int32_t at = start[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
+    items[at] = static_cast<std::int32_t>(i);
+    sorted[at] = points[i];
+    sorted_cx[at] = col_of[i];
+    sorted_cy[at] = row_of[i];
   }
   for (size_t c = start.size() - 1; c > 0; --c) start[c] = start[c - 1];
   start[0] = 0;
 }
 
-
 namespace {
 
-// Smallest distance and pairs closer than `touch` among `p`, from buckets
-// of at least `reach` metres: exact when the smallest distance is below
-// the cells' size (every such pair lies in neighbouring cells); else
-// {inf, touching} and the caller falls back to the sweep. Pairs are
-// visited once each (a cell, then its forward neighbours). Squared
-// distances compared, one root at the end (the root is monotone: the same
-// bits as the smallest root); a pair touches when its root is below
-// `touch`, tested exactly for the few pairs near it.
-std::pair<double, int> closest_in_cells(const std::vector<Vec2>& p, const Indicators::Buckets& b, double touch, int threads) {
+// Smallest distance and pairs closer than `touch` among the bucketed
+// points: exact when the smallest distance is below the cells' size
+// (every such pair lies in neighbouring cells); else {inf, touching} and
+// the caller falls back to the sweep. Each point meets the points after it
+// in its cell and the next cell of its row, then the three cells below it
+// in the next row: two runs of the cell order, every neighbouring pair
+// once. Squared distances compared, one root at the end (the root is
+// monotone: the same bits as the smallest root); a pair touches when its
+// root is below `touch`, tested exactly for the few pairs near it.
+std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double touch, int threads) {
+  const std::vector<Vec2>& p = b.sorted;
+  const int n = static_cast<int>(p.size());
   double best2 = std::numeric_limits<double>::infinity();
   int touching = 0;
-  const int cells = b.nx * b.ny;
   const double near2 = touch * touch * (1.0 + 1e-12);
-  constexpr int forward[4][2] = {{1, -1}, {1, 0}, {1, 1}, {0, 1}};
-  auto cell_pairs = [&](int c, double& best, int& touches) {
-    const int x = c % b.nx, y = c / b.nx;
-    const int a0 = b.start[c], a1 = b.start[c + 1];
-    auto pair = [&](Vec2 u, Vec2 v) {
-      const double d2 = norm2(v - u);
-      best = std::min(best, d2);
-      if (d2 < near2) touches += std::sqrt(d2) < touch;
+  auto points = [&](int lo, int hi, double& best, int& touches) {
+    auto run = [&](Vec2 u, int v0, int v1) {
+      for (int v = v0; v < v1; ++v) {
+        const double d2 = norm2(p[v] - u);
+        best = std::min(best, d2);
+        if (d2 < near2) touches += std::sqrt(d2) < touch;
+      }
     };
-    for (int u = a0; u < a1; ++u) {
-      const Vec2 pu = p[b.items[u]];
-      for (int v = u + 1; v < a1; ++v) pair(pu, p[b.items[v]]);
-      for (const auto& f : forward) {
-        const int xx = x + f[0], yy = y + f[1];
-        if (xx < 0 || xx >= b.nx || yy < 0 || yy >= b.ny) continue;
-        const int cc = yy * b.nx + xx;
-        for (int v = b.start[cc]; v < b.start[cc + 1]; ++v) pair(pu, p[b.items[v]]);
+    for (int u = lo; u < hi; ++u) {
+      const int x = b.sorted_cx[u], y = b.sorted_cy[u], c = y * b.nx + x;
+      run(p[u], u + 1, b.start[c + (x + 1 < b.nx ? 2 : 1)]);
+      if (y + 1 < b.ny) {
+        const int below = c + b.nx;
+        run(p[u], b.start[below - (x > 0 ? 1 : 0)], b.start[below + (x + 1 < b.nx ? 2 : 1)]);
       }
     }
   };
-  if (threads > 1) {
-#pragma omp parallel for schedule(dynamic, 256) reduction(min : best2) reduction(+ : touching) num_threads(threads)
-    for (int c = 0; c < cells; ++c) cell_pairs(c, best2, touching);
+  if (threads > 1 && n >= 4096) {
+#pragma omp parallel for schedule(static) reduction(min : best2) reduction(+ : touching) num_threads(threads)
+    for (int t = 0; t < threads; ++t)
+      points(static_cast<int>(static_cast<std::int64_t>(n) * t / threads), static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / threads),
+             best2, touching);
   } else {
-    for (int c = 0; c < cells; ++c) cell_pairs(c, best2, touching);
+    points(0, n, best2, touching);
   }
   const double best = std::sqrt(best2);
   if (!(best < b.cell)) return {std::numeric_limits<double>::infinity(), touching};
@@ -143,8 +156,8 @@ inline int sector_of(Vec2 d, int S, double sector) {
   if (ay > ax) t = 0.5 * std::numbers::pi - t;
   if (d.x < 0.0) t = std::numbers::pi - t;
   if (d.y < 0.0) t = two_pi - t;
-  const double q = t / sector;
-  const double k = std::floor(q);
+  const double q = t / sector;  // (>= 0: the cast is the floor)
+  const double k = static_cast<double>(static_cast<int>(q));
   if ((q - k) * sector > margin && (k + 1.0 - q) * sector > margin && k >= 0.0 && k < S) return static_cast<int>(k);
   double a = std::atan2(d.y, d.x);
   if (a < 0.0) a += two_pi;
@@ -189,8 +202,15 @@ void Indicators::add(const State& s) {
   }
   // Per target: the agents near it and their sectors, from the cells
   // within reach of it (each target its own entries).
-  near_cells_.build(pos_, reach);
-  const Buckets& nb = near_cells_;
+  // The closest pair's cells, a little larger than the last step's closest
+  // distance; the targets' queries use them too when that visits fewer
+  // cells than there are agents, else cells of their own reach.
+  const double touch = 2.0 * params_.body_radius;
+  if (pos_.size() >= 2) pair_cells_.build(pos_, std::max(touch, 1.25 * pair_guess_), 4.0);
+  const double span = 2.0 * reach * pair_cells_.inv + 2.0;
+  const bool reuse = pos_.size() >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(pos_.size());
+  if (!reuse) near_cells_.build(pos_, reach, 4.0);
+  const Buckets& nb = reuse ? pair_cells_ : near_cells_;
   // (Once all sectors are occupied, the agents left only count.)
   auto count_target = [&](int k) {
     const Vec2 t = s.targets[k].position;
@@ -199,12 +219,11 @@ void Indicators::add(const State& s) {
     for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy)
       for (int c = yy * nb.nx + nb.cx(t.x - reach); c <= yy * nb.nx + nb.cx(t.x + reach); ++c)
         for (int q = nb.start[c]; q < nb.start[c + 1]; ++q) {
-          const int idx = nb.items[q];
-          const Vec2 d = pos_[idx] - t;
+          const Vec2 d = nb.sorted[q] - t;
           const double d2 = norm2(d);
           const bool is_near = d2 < cr2;
           near += is_near;
-          both += is_near && tgt_[idx] == k;
+          both += is_near && tgt_[nb.items[q]] == k;
           if (filled < S && d2 < sr2 && d2 > 0.0) {
             char& o = occupied[sector_of(d, S, sector)];
             filled += !o;
@@ -239,22 +258,35 @@ void Indicators::add(const State& s) {
   // whatever the threads).
   std::int64_t switches = 0;
   const bool later = steps_seen_ > 0;
-  // (By slot: the state in sequence, each agent's record by its id.)
-#pragma omp parallel for schedule(static) reduction(+ : switches) num_threads(threads_) if (threads_ > 1 && agents_ > 4096)
-  for (int k = 0; k < agents_; ++k) {
+  // (By slot: the state in sequence, each agent's record where its slot
+  // was last step; slots change little from step to step, so the records
+  // too are read nearly in sequence.)
+  prev_next_.resize(agents_);
+  auto agent = [&](int k, std::int64_t& sw) {
     const int i = s.id[k];
-    Previous& q = prev_[i];
+    const Previous q = last_slot_[i] >= 0 ? prev_[last_slot_[i]] : Previous{};
     const Vec2 p{s.x[k], s.y[k]}, v{s.vx[k], s.vy[k]};
     const int target = s.target[k];
-    if (later) q.travelled += norm(p - Vec2{q.x, q.y});
+    const double speed = norm(v);
+    double travelled = q.travelled;
+    if (later) travelled += norm(p - Vec2{q.x, q.y});
     if (later && works_[i]) {
       const Vec2 u{q.vx, q.vy};
-      const double a = norm(v), b = norm(u);
+      const double a = speed, b = q.speed;
       corr_[i] = (a == 0.0 && b == 0.0) ? 1.0 : (a == 0.0 || b == 0.0) ? 0.0 : std::clamp(dot(v, u) / (a * b), -1.0, 1.0);
-      switches += q.target >= 0 && target != q.target;
+      sw += q.target >= 0 && target != q.target;
     }
-    q = {p.x, p.y, v.x, v.y, q.travelled, target};
+    prev_next_[k] = {p.x, p.y, v.x, v.y, travelled, speed, target};
+  };
+  if (threads_ > 1 && agents_ > 4096) {
+#pragma omp parallel for schedule(static) reduction(+ : switches) num_threads(threads_)
+    for (int k = 0; k < agents_; ++k) agent(k, switches);
+  } else {
+    for (int k = 0; k < agents_; ++k) agent(k, switches);
   }
+  // (Each slot k read only its own agent's entry above.)
+  for (int k = 0; k < agents_; ++k) last_slot_[s.id[k]] = k;
+  prev_.swap(prev_next_);
   switches_ += switches;
   double corr_sum = 0.0;
   if (later)
@@ -277,16 +309,14 @@ void Indicators::add(const State& s) {
   if (all && !first_all_) {
     first_all_ = s.step;
     double travelled = 0.0;  // (summed in id order)
-    for (const Previous& q : prev_) travelled += q.travelled;
+    for (int i = 0; i < agents_; ++i) travelled += prev_[last_slot_[i]].travelled;
     distance_to_entrap_ = agents_ > 0 ? travelled / agents_ : 0.0;
   }
   // Safety: the closest pair and collisions, from cells a little larger
   // than the last step's closest distance (the sweep when that misses).
-  const double touch = 2.0 * params_.body_radius;
   std::pair<double, int> pairs{std::numeric_limits<double>::infinity(), 0};
   if (pos_.size() >= 2) {
-    pair_cells_.build(pos_, std::max(touch, 1.25 * pair_guess_));
-    pairs = closest_in_cells(pos_, pair_cells_, touch, threads_);
+    pairs = closest_in_cells(pair_cells_, touch, threads_);
     if (!std::isfinite(pairs.first)) pairs = closest_pairs(pos_, touch);  // (sorts pos_: its last use)
     pair_guess_ = std::isfinite(pairs.first) ? pairs.first : 0.0;
   }
