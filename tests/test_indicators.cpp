@@ -261,7 +261,8 @@ TEST(Indicators, CellsGiveThePlainCountsAndTheExactClosestPair) {
   Rng rng(77);
   IndicatorParams p;
   for (int trial = 0; trial < 60; ++trial) {
-    const int n = trial % 10 == 0 ? trial / 10 : 20 + static_cast<int>(rng.uniform() * 600);
+    // (Trials 19, 39 and 59: enough agents for the threads to split the work.)
+    const int n = trial % 20 == 19 ? 5000 + trial : trial % 10 == 0 ? trial / 10 : 20 + static_cast<int>(rng.uniform() * 600);
     const double side = trial % 3 == 0 ? 5000.0 : trial % 3 == 1 ? 300.0 : 60.0;
     std::vector<Vec2> pos, targets;
     std::vector<int> tgt;
@@ -274,7 +275,7 @@ TEST(Indicators, CellsGiveThePlainCountsAndTheExactClosestPair) {
       tgt.push_back(static_cast<int>(rng.uniform() * (targets.size() + 1)) - 1);
     }
     Indicators ind(p, n, static_cast<int>(targets.size()));
-    ind.set_threads(1 + trial % 2);
+    ind.set_threads(1 + trial % 2);  // (the large trials at 2)
     for (int rep = 0; rep < 3; ++rep) {
       std::vector<Vec2> at = pos;
       if (rep == 2)

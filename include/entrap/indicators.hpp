@@ -103,7 +103,7 @@ class Indicators {
   };
   std::vector<Previous> prev_, prev_next_;  // by the last step's slot
   std::vector<std::int32_t> last_slot_;     // by agent id: its slot in prev_ (-1: none yet)
-  std::vector<double> corr_;
+  std::vector<double> corr_, corr_slot_;  // by id, and by this step's slot
   std::optional<std::int64_t> first_one_, first_all_;
   std::vector<std::optional<std::int64_t>> first_each_;
   std::optional<double> distance_to_entrap_;
@@ -134,7 +134,8 @@ class Indicators {
     // Cells of at least `cell` metres over the points' bounding box, no
     // more than about max(cells_per_point * points, 1024) of them (larger
     // cells then).
-    void build(const std::vector<Vec2>& points, double cell, double cells_per_point);
+    void build(const std::vector<Vec2>& points, double cell, double cells_per_point, int threads = 1);
+    std::vector<std::int32_t> counts;  // per thread and cell (the build's)
     int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
     int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
     // floor(c) clamped to [0, n - 1] (the cast truncates, which is the

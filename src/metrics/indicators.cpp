@@ -1,5 +1,7 @@
 #include "entrap/indicators.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -54,43 +56,80 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 
 }  // namespace
 
-void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell, double cells_per_point) {
-  const size_t n = points.size();
-  Vec2 hi = lo = n ? points[0] : Vec2{};
-  for (const Vec2 p : points) {
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
-  }
-  const double w = hi.x - lo.x, h = hi.y - lo.y;
-  const double max_cells = std::max(cells_per_point * static_cast<double>(n), 1024.0);
-  cell = std::max(min_cell, 1e-9);
-  while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 1.5;
-  inv = 1.0 / cell;
-  nx = static_cast<int>(w * inv) + 1;
-  ny = static_cast<int>(h * inv) + 1;
-  start.assign(static_cast<size_t>(nx) * ny + 1, 0);
+void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell, double cells_per_point, int threads) {
+  const int n = static_cast<int>(points.size());
+  const int T = threads > 1 && n >= 4096 ? threads : 1;
   items.resize(n);
   sorted.resize(n);
-  // A counting sort: cells in row-major order, points ascending in each.
   col_of.resize(n);
   row_of.resize(n);
-  for (size_t i = 0; i < n; ++i) {
-    col_of[i] = cx(points[i].x);
-    row_of[i] = cy(points[i].y);
-    ++start[static_cast<size_t>(row_of[i]) * nx + col_of[i] + 1];
-  }
   sorted_cx.resize(n);
   sorted_cy.resize(n);
-  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  for (size_t i = 0; i < n; ++i) {
-    const std::int32_t at = start[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
-    items[at] = static_cast<std::int32_t>(i);
-    sorted[at] = points[i];
-    sorted_cx[at] = col_of[i];
-    sorted_cy[at] = row_of[i];
+  std::vector<Vec2> lows(T), highs(T);
+  // A counting sort, cells in row-major order, points ascending in each:
+  // each thread counts its run of the points per cell, the cells' starts
+  // are summed over the threads in order, and each thread places its run
+  // after those of the threads before it (the serial sort's order).
+#pragma omp parallel num_threads(T) if (T > 1)
+  {
+    const int t = omp_get_thread_num();
+    const int a = static_cast<int>(static_cast<std::int64_t>(n) * t / T), b = static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / T);
+    Vec2 l = a < b ? points[a] : Vec2{}, h = l;
+    for (int i = a; i < b; ++i) {
+      l = {std::min(l.x, points[i].x), std::min(l.y, points[i].y)};
+      h = {std::max(h.x, points[i].x), std::max(h.y, points[i].y)};
+    }
+    lows[t] = l;
+    highs[t] = h;
+#pragma omp barrier
+#pragma omp single
+    {
+      Vec2 hi = lo = n ? points[0] : Vec2{};
+      for (int u = 0; u < T; ++u) {
+        if (static_cast<std::int64_t>(n) * u / T == static_cast<std::int64_t>(n) * (u + 1) / T) continue;
+        lo = {std::min(lo.x, lows[u].x), std::min(lo.y, lows[u].y)};
+        hi = {std::max(hi.x, highs[u].x), std::max(hi.y, highs[u].y)};
+      }
+      const double w = hi.x - lo.x, hh = hi.y - lo.y;
+      const double max_cells = std::max(cells_per_point * static_cast<double>(n), 1024.0);
+      cell = std::max(min_cell, 1e-9);
+      while ((w / cell + 1) * (hh / cell + 1) > max_cells) cell *= 1.5;
+      inv = 1.0 / cell;
+      nx = static_cast<int>(w * inv) + 1;
+      ny = static_cast<int>(hh * inv) + 1;
+      start.assign(static_cast<size_t>(nx) * ny + 1, 0);
+      counts.assign(static_cast<size_t>(nx) * ny * T, 0);
+    }
+    const size_t cells = static_cast<size_t>(nx) * ny;
+    std::int32_t* mine = counts.data() + cells * t;
+    for (int i = a; i < b; ++i) {
+      col_of[i] = cx(points[i].x);
+      row_of[i] = cy(points[i].y);
+      ++mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]];
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      // (Cell by cell, thread by thread: each thread's first place per cell.)
+      std::int32_t at = 0;
+      for (size_t c = 0; c < cells; ++c) {
+        start[c] = at;
+        for (int u = 0; u < T; ++u) {
+          const std::int32_t k = counts[cells * u + c];
+          counts[cells * u + c] = at;
+          at += k;
+        }
+      }
+      start[cells] = at;
+    }
+    for (int i = a; i < b; ++i) {
+      const std::int32_t at = mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
+      items[at] = i;
+      sorted[at] = points[i];
+      sorted_cx[at] = col_of[i];
+      sorted_cy[at] = row_of[i];
+    }
   }
-  for (size_t c = start.size() - 1; c > 0; --c) start[c] = start[c - 1];
-  start[0] = 0;
 }
 
 namespace {
@@ -178,8 +217,9 @@ void Indicators::add(const State& s) {
   const double reach = std::max(params_.count_radius, params_.sector_radius);
   // Only working agents count (failures: the state says who has failed).
   int working = agents_;
-  works_.assign(agents_, 1);
-  if (!s.failed_at.empty()) {
+  const bool all_work = s.failed_at.empty();
+  if (!all_work) {
+    works_.assign(agents_, 1);
     working = 0;
     for (int i = 0; i < agents_; ++i) {
       works_[i] = s.working(i);
@@ -190,15 +230,26 @@ void Indicators::add(const State& s) {
   r.working = working;
   // The counted agents in slot order (the state's own order: read in
   // sequence; the queries below do not depend on the order).
-  pos_.clear();
-  tgt_.clear();
   committed_tally_.assign(targets_ + 1, 0);
-  for (int k = 0; k < agents_; ++k) {
-    if (!works_[s.id[k]]) continue;
-    pos_.push_back({s.x[k], s.y[k]});
-    const int t = s.target[k];
-    tgt_.push_back(t);
-    ++committed_tally_[t >= 0 && t < targets_ ? t + 1 : 0];
+  if (all_work) {
+    pos_.resize(agents_);
+    tgt_.resize(agents_);
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && agents_ >= 4096)
+    for (int k = 0; k < agents_; ++k) {
+      pos_[k] = {s.x[k], s.y[k]};
+      tgt_[k] = s.target[k];
+    }
+    for (int k = 0; k < agents_; ++k) ++committed_tally_[tgt_[k] >= 0 && tgt_[k] < targets_ ? tgt_[k] + 1 : 0];
+  } else {
+    pos_.clear();
+    tgt_.clear();
+    for (int k = 0; k < agents_; ++k) {
+      if (!works_[s.id[k]]) continue;
+      pos_.push_back({s.x[k], s.y[k]});
+      const int t = s.target[k];
+      tgt_.push_back(t);
+      ++committed_tally_[t >= 0 && t < targets_ ? t + 1 : 0];
+    }
   }
   // Per target: the agents near it and their sectors, from the cells
   // within reach of it (each target its own entries).
@@ -206,10 +257,10 @@ void Indicators::add(const State& s) {
   // distance; the targets' queries use them too when that visits fewer
   // cells than there are agents, else cells of their own reach.
   const double touch = 2.0 * params_.body_radius;
-  if (pos_.size() >= 2) pair_cells_.build(pos_, std::max(touch, 1.25 * pair_guess_), 4.0);
+  if (pos_.size() >= 2) pair_cells_.build(pos_, std::max(touch, 1.25 * pair_guess_), 4.0, threads_);
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
   const bool reuse = pos_.size() >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(pos_.size());
-  if (!reuse) near_cells_.build(pos_, reach, 4.0);
+  if (!reuse) near_cells_.build(pos_, reach, 4.0, threads_);
   const Buckets& nb = reuse ? pair_cells_ : near_cells_;
   // (Once all sectors are occupied, the agents left only count.)
   auto count_target = [&](int k) {
@@ -262,19 +313,23 @@ void Indicators::add(const State& s) {
   // was last step; slots change little from step to step, so the records
   // too are read nearly in sequence.)
   prev_next_.resize(agents_);
+  corr_slot_.resize(agents_);
   auto agent = [&](int k, std::int64_t& sw) {
     const int i = s.id[k];
-    const Previous q = last_slot_[i] >= 0 ? prev_[last_slot_[i]] : Previous{};
+    const int j = last_slot_[i];
+    const Previous q = j >= 0 ? prev_[j] : Previous{};
     const Vec2 p{s.x[k], s.y[k]}, v{s.vx[k], s.vy[k]};
     const int target = s.target[k];
     const double speed = norm(v);
     double travelled = q.travelled;
     if (later) travelled += norm(p - Vec2{q.x, q.y});
-    if (later && works_[i]) {
+    if (later && (all_work || works_[i])) {
       const Vec2 u{q.vx, q.vy};
       const double a = speed, b = q.speed;
-      corr_[i] = (a == 0.0 && b == 0.0) ? 1.0 : (a == 0.0 || b == 0.0) ? 0.0 : std::clamp(dot(v, u) / (a * b), -1.0, 1.0);
+      corr_slot_[k] = (a == 0.0 && b == 0.0) ? 1.0 : (a == 0.0 || b == 0.0) ? 0.0 : std::clamp(dot(v, u) / (a * b), -1.0, 1.0);
       sw += q.target >= 0 && target != q.target;
+    } else {
+      corr_slot_[k] = corr_[i];  // (kept)
     }
     prev_next_[k] = {p.x, p.y, v.x, v.y, travelled, speed, target};
   };
@@ -285,13 +340,19 @@ void Indicators::add(const State& s) {
     for (int k = 0; k < agents_; ++k) agent(k, switches);
   }
   // (Each slot k read only its own agent's entry above.)
-  for (int k = 0; k < agents_; ++k) last_slot_[s.id[k]] = k;
+  if (s.slot.size() == static_cast<size_t>(agents_))
+    last_slot_ = s.slot;
+  else
+    for (int k = 0; k < agents_; ++k) last_slot_[s.id[k]] = k;
   prev_.swap(prev_next_);
   switches_ += switches;
+  // The correlations by id, and their sum in id order.
   double corr_sum = 0.0;
-  if (later)
-    for (int i = 0; i < agents_; ++i)
-      if (works_[i]) corr_sum += corr_[i];
+  for (int i = 0; i < agents_; ++i) {
+    const double c = corr_slot_[last_slot_[i]];
+    corr_[i] = c;
+    if (later && (all_work || works_[i])) corr_sum += c;
+  }
   r.mean_velocity_correlation = later && working > 0 ? corr_sum / working : 1.0;
   if (later) {
     sum_corr_ += corr_sum;

@@ -575,15 +575,29 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       if (grid[i]) {
         // (Many targets: those of the grid's cells within r_trep, then in
         // id order, the same test and sum as the scan below.)
-        thread_local std::vector<int> close;
-        close.clear();
+        // (On the stack up to 64 of them; more, which takes targets
+        // closer together than a body, in a vector.)
+        int few[64];
+        int found = 0;
+        std::vector<int> many;
         grid[i].within(p, P.r_trep, r_trep2, [&](int cell) {
           for (int k = grid[i].first(cell); k < grid[i].last(cell); ++k) {
             const int t = grid[i].index(k);
             const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
-            if (dx * dx + dy * dy < r_trep2) close.push_back(t);
+            if (dx * dx + dy * dy < r_trep2) {
+              if (found < 64)
+                few[found] = t;
+              else
+                many.push_back(t);
+              ++found;
+            }
           }
         });
+        std::span<int> close(few, std::min(found, 64));
+        if (found > 64) {
+          many.insert(many.end(), few, few + 64);
+          close = many;
+        }
         std::sort(close.begin(), close.end());
         for (const int t : close) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
       } else {
