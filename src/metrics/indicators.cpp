@@ -97,31 +97,41 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
       inv = 1.0 / cell;
       nx = static_cast<int>(w * inv) + 1;
       ny = static_cast<int>(hh * inv) + 1;
-      start.assign(static_cast<size_t>(nx) * ny + 1, 0);
-      counts.assign(static_cast<size_t>(nx) * ny * T, 0);
+      start.resize(static_cast<size_t>(nx) * ny + 1);
+      counts.resize(static_cast<size_t>(nx) * ny * T);
+      runs.assign(T + 1, 0);
     }
     const size_t cells = static_cast<size_t>(nx) * ny;
     std::int32_t* mine = counts.data() + cells * t;
+    std::fill(mine, mine + cells, 0);
     for (int i = a; i < b; ++i) {
       col_of[i] = cx(points[i].x);
       row_of[i] = cy(points[i].y);
       ++mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]];
     }
+    // Each thread's first place per cell (cell by cell, thread by thread),
+    // the cells split between the threads: their points counted, the
+    // counts summed in thread order, then the places.
+    const size_t c0 = cells * t / T, c1 = cells * (t + 1) / T;
+#pragma omp barrier
+    std::int32_t total = 0;
+    for (size_t c = c0; c < c1; ++c)
+      for (int u = 0; u < T; ++u) total += counts[cells * u + c];
+    runs[t + 1] = total;
 #pragma omp barrier
 #pragma omp single
-    {
-      // (Cell by cell, thread by thread: each thread's first place per cell.)
-      std::int32_t at = 0;
-      for (size_t c = 0; c < cells; ++c) {
-        start[c] = at;
-        for (int u = 0; u < T; ++u) {
-          const std::int32_t k = counts[cells * u + c];
-          counts[cells * u + c] = at;
-          at += k;
-        }
+    for (int u = 0; u < T; ++u) runs[u + 1] += runs[u];
+    std::int32_t at = runs[t];
+    for (size_t c = c0; c < c1; ++c) {
+      start[c] = at;
+      for (int u = 0; u < T; ++u) {
+        const std::int32_t k = counts[cells * u + c];
+        counts[cells * u + c] = at;
+        at += k;
       }
-      start[cells] = at;
     }
+    if (t == T - 1) start[cells] = at;
+#pragma omp barrier
     for (int i = a; i < b; ++i) {
       const std::int32_t at = mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
       items[at] = i;
