@@ -216,8 +216,9 @@ std::size_t index_offset(int targets, int corner_bound) {
   return 4 * static_cast<std::size_t>(padded_targets(targets)) + static_cast<std::size_t>(targets) * corner_bound;
 }
 // The grid of an observation's step values (none when they have no room for one).
-target_index::Grid grid_of(const Observation& o, int corner_bound) {
+inline target_index::Grid grid_of(const Observation& o, int corner_bound) {
   const int nt = static_cast<int>(o.targets.size());
+  if (nt < target_index::threshold().load(std::memory_order_relaxed)) return {};
   const std::size_t at = index_offset(nt, corner_bound);
   if (o.step_values.size() <= at) return {};
   return target_index::view(o.step_values.data() + at, nt, padded_targets(nt));
@@ -463,7 +464,6 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   Vec2 approach[chunk];
   double reach[chunk], far2[chunk];
   int chosen[chunk];
-  target_index::Grid grid[chunk];
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
     const Observation* obs = batch.data() + first;
@@ -478,13 +478,13 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const int nt = static_cast<int>(obs[i].targets.size());
       const int stride = padded_targets(nt);
       const int own = own_index(obs[i]);
-      grid[i] = grid_of(obs[i], corner_bound_);
+      const target_index::Grid grid = grid_of(obs[i], corner_bound_);
       SeqChoice choice;
-      if (grid[i] && W.distance >= 0.0)
-        choice = W.committed ? (W.distance != 0.0 ? seek_targets<true, true>(W, obs[i], own, stride, grid[i])
-                                                  : seek_targets<true, false>(W, obs[i], own, stride, grid[i]))
-                             : (W.distance != 0.0 ? seek_targets<false, true>(W, obs[i], own, stride, grid[i])
-                                                  : seek_targets<false, false>(W, obs[i], own, stride, grid[i]));
+      if (grid && W.distance >= 0.0)
+        choice = W.committed ? (W.distance != 0.0 ? seek_targets<true, true>(W, obs[i], own, stride, grid)
+                                                  : seek_targets<true, false>(W, obs[i], own, stride, grid))
+                             : (W.distance != 0.0 ? seek_targets<false, true>(W, obs[i], own, stride, grid)
+                                                  : seek_targets<false, false>(W, obs[i], own, stride, grid));
       else
         choice = W.committed ? (W.distance != 0.0 ? scan_targets<true, true>(W, obs[i], own, stride)
                                                   : scan_targets<true, false>(W, obs[i], own, stride))
@@ -492,8 +492,6 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
                                                   : scan_targets<false, false>(W, obs[i], own, stride));
       chosen[i] = choice.decide(P, own);
     }
-    if (geodesic)
-      for (int i = 0; i < count; ++i) grid[i] = grid_of(obs[i], corner_bound_);
     // Eq. 2: the approaches to the chosen targets; two agents per register
     // where there are lanes (both with a target, neither on it).
     int i0 = geodesic ? count : 0;
@@ -572,7 +570,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
-      if (grid[i]) {
+      if (const target_index::Grid grid = grid_of(o, corner_bound_)) {
         // (Many targets: those of the grid's cells within r_trep, then in
         // id order, the same test and sum as the scan below.)
         // (On the stack up to 64 of them; more, which takes targets
@@ -580,9 +578,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         int few[64];
         int found = 0;
         std::vector<int> many;
-        grid[i].within(p, P.r_trep, r_trep2, [&](int cell) {
-          for (int k = grid[i].first(cell); k < grid[i].last(cell); ++k) {
-            const int t = grid[i].index(k);
+        grid.within(p, P.r_trep, r_trep2, [&](int cell) {
+          for (int k = grid.first(cell); k < grid.last(cell); ++k) {
+            const int t = grid.index(k);
             const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
             if (dx * dx + dy * dy < r_trep2) {
               if (found < 64)
