@@ -70,6 +70,22 @@ std::vector<double> grid_of(const std::vector<TargetView>& t) {
   return region;
 }
 
+// A controller's step values for `targets` without the grid and with it.
+std::pair<std::vector<double>, std::vector<double>> step_values_both_ways(const Controller& ctl, const Scene& scene,
+                                                                          const std::vector<TargetView>& targets) {
+  const int nt = static_cast<int>(targets.size());
+  std::pair<std::vector<double>, std::vector<double>> v;
+  {
+    const Threshold off(never);
+    v.first.assign(ctl.step_values_size(nt), 0.0);
+    ctl.prepare_step(scene, targets, v.first);
+  }
+  const Threshold on(always);
+  v.second.assign(ctl.step_values_size(nt), 0.0);
+  ctl.prepare_step(scene, targets, v.second);
+  return v;
+}
+
 }  // namespace
 
 TEST(TargetIndex, EveryCellWithACloseTargetIsVisited) {
@@ -149,17 +165,7 @@ TEST(TargetIndex, AgentCommandsEqualTheScan) {
     for (int trial = 0; trial < 40; ++trial) {
       const int nt = std::array{49, 64, 101, 500}[trial % 4];
       const auto targets = cloud(trial % 6, nt, rng);
-      std::vector<double> scan_values, grid_values;
-      {
-        const Threshold off(never);
-        scan_values.assign(ctl.step_values_size(nt), 0.0);
-        ctl.prepare_step(scene, targets, scan_values);
-      }
-      {
-        const Threshold on(always);
-        grid_values.assign(ctl.step_values_size(nt), 0.0);
-        ctl.prepare_step(scene, targets, grid_values);
-      }
+      const auto [scan_values, grid_values] = step_values_both_ways(ctl, scene, targets);
       ASSERT_GT(grid_values.size(), scan_values.size());
       for (int q = 0; q < 40; ++q) {
         const Vec2 p = probe(targets, rng);
@@ -187,17 +193,7 @@ TEST(TargetIndex, GrnNearestEqualsTheScan) {
   for (int trial = 0; trial < 30; ++trial) {
     const int nt = std::array{9, 20, 33}[trial % 3];
     const auto targets = cloud(trial % 6, nt, rng);
-    std::vector<double> scan_values, grid_values;
-    {
-      const Threshold off(never);
-      scan_values.assign(ctl.step_values_size(nt), 0.0);
-      ctl.prepare_step(scene, targets, scan_values);
-    }
-    {
-      const Threshold on(always);
-      grid_values.assign(ctl.step_values_size(nt), 0.0);
-      ctl.prepare_step(scene, targets, grid_values);
-    }
+    const auto [scan_values, grid_values] = step_values_both_ways(ctl, scene, targets);
     std::vector<double> memory(ctl.memory_per_agent(), 0.25), next(ctl.memory_per_agent());
     for (int q = 0; q < 100; ++q) {
       const Vec2 p = probe(targets, rng);
