@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <stdexcept>
 
 #include "entrap/random.hpp"
 #include "entrap/run_folder.hpp"
@@ -323,4 +324,15 @@ TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
       ASSERT_EQ(indicator_sector(d, S), want(d)) << "S " << S << " axis " << d.x << " " << d.y;
   }
   EXPECT_GT(near_boundary, 90000);
+}
+
+TEST(Indicators, SectorsOutsideOneTo360AreRefused) {
+  for (const int sectors : {0, -1, 361}) {
+    IndicatorParams p;
+    p.sectors = sectors;
+    EXPECT_THROW(Indicators(p, 3, 1), std::invalid_argument) << sectors;
+  }
+  IndicatorParams p;
+  p.sectors = 360;
+  EXPECT_NO_THROW(Indicators(p, 3, 1));
 }

@@ -22,7 +22,7 @@ namespace entrap {
 
 struct IndicatorParams {
   double count_radius = 32.0;     // R_count: "agents near a target", metres
-  int sectors = 6;                // world-fixed sectors around each target
+  int sectors = 6;                // world-fixed sectors around each target (1 to 360)
   double sector_radius = 32.0;    // radius of the sector circle, metres
   double body_radius = 0.5;       // collisions: two agents closer than twice this, metres
   double seconds_per_step = 0.0;  // the scene's control period (0: no times in seconds)

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 
 #include "entrap/run_folder.hpp"
 
@@ -29,6 +30,8 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
       steps_entrapped_(targets),
       overall_min_distance_(std::numeric_limits<double>::infinity()),
       failed_step_(agents, -1) {
+  if (params.sectors < 1 || params.sectors > 360)
+    throw std::invalid_argument("Indicators: sectors must be 1 to 360, got " + std::to_string(params.sectors));
   last_.near.resize(targets);
   last_.committed.resize(targets);
   last_.near_committed.resize(targets);
@@ -276,7 +279,8 @@ void Indicators::add(const State& s) {
   auto count_target = [&](int k) {
     const Vec2 t = s.targets[k].position;
     int near = 0, both = 0, filled = 0;
-    char occupied[360] = {};
+    char occupied[360];
+    std::fill(occupied, occupied + S, 0);
     for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy)
       for (int c = yy * nb.nx + nb.cx(t.x - reach); c <= yy * nb.nx + nb.cx(t.x + reach); ++c)
         for (int q = nb.start[c]; q < nb.start[c + 1]; ++q) {
