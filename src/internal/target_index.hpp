@@ -15,7 +15,8 @@
 //   per cell 6: its targets' x min, x max, y min, y max, smallest first key,
 //   smallest of both keys;
 //   G*G + 1 cell starts into the cell order;
-//   per target its span index, in cell order (ascending within a cell);
+//   per target its span index, in cell order (within a cell by first key,
+//   then ascending);
 //   per target its place in the cell order, by span index;
 //   `copies` arrays of `stride` doubles: per-target values in cell order
 //   (padded with infinity).
@@ -220,6 +221,17 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
   }
   for (std::size_t c = cells; c > 0; --c) start[c] = start[c - 1];
   start[0] = 0.0;
+  // Within each cell, by first key (then index): a search can leave a cell
+  // at the first target whose bound no longer wins.
+  for (std::size_t c = 0; c < cells; ++c) {
+    double* b = order + static_cast<std::size_t>(start[c]);
+    double* e = order + static_cast<std::size_t>(start[c + 1]);
+    std::sort(b, e, [&](double u, double v) {
+      const double ku = key(static_cast<int>(u), 0), kv = key(static_cast<int>(v), 0);
+      return ku < kv || (ku == kv && u < v);
+    });
+  }
+  for (int k = 0; k < targets; ++k) place[static_cast<int>(order[k])] = k;
   for (int j = 0; j < copies; ++j) {
     double* a = copy + static_cast<std::size_t>(j) * stride;
     std::fill(a, a + stride, inf);

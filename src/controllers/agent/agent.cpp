@@ -352,10 +352,14 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
     const int b = g.first(cell), e = g.last(cell);
     if (b == e) return;
     const double gap2 = g.gap2(cell, p);
-    const double key = Committed || gap2 >= W.count_radius2 ? g.cell_key(cell) : g.cell_keys(cell);
-    const double bound = (Distance ? W.distance * std::sqrt(gap2) : 0.0) + key;
-    if (bound > c.best_seq) return;
+    const bool beyond = Committed || gap2 >= W.count_radius2;  // (every target but the own one without the agent)
+    const double dist = Distance ? W.distance * std::sqrt(gap2) : 0.0;
+    if (dist + (beyond ? g.cell_key(cell) : g.cell_keys(cell)) > c.best_seq) return;
+    // (The cell's targets by their base without the agent: beyond the
+    // count radius, the first whose bound does not win ends the cell.)
+    const double* base_out = g.copy + 2 * static_cast<std::size_t>(g.stride);
     for (int k = b; k < e; k += target_block) {
+      if (beyond && dist + base_out[k] > c.best_seq) break;
       seq_pair<Committed, Distance>(W, g.copy, g.stride, k, p, own_place, seq);
       offer(g.index(k), seq[0]);
       if (k + 1 < e) offer(g.index(k + 1), seq[1]);
