@@ -68,7 +68,9 @@ std::string random_scene(std::uint64_t seed, int steps) {
   y << "}\n";
   // Levy, stationary or evasive targets (fleeing the agents it sees).
   const int motion = pick(4);
-  y << "targets: {count: " << 1 + pick(4) << ", clearance: 8, speed: " << uniform(0, 2)
+  // A fifth of AGENT's scenes with 48 to 80 targets: the targets' grid.
+  const bool many = controller == "agent" && pick(5) == 0;
+  y << "targets: {count: " << (many ? 48 + pick(33) : 1 + pick(4)) << ", clearance: 8, speed: " << uniform(0, 2)
     << (motion == 0   ? ", motion: stationary"
         : motion == 1 ? ", motion: evade, evade: {perception_radius: "
                       : ", motion: levy");
