@@ -136,11 +136,11 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
     if (t == T - 1) start[cells] = at;
 #pragma omp barrier
     for (int i = a; i < b; ++i) {
-      const std::int32_t at = mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
-      items[at] = i;
-      sorted[at] = points[i];
-      sorted_cx[at] = col_of[i];
-      sorted_cy[at] = row_of[i];
+      const std::int32_t place = mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
+      items[place] = i;
+      sorted[place] = points[i];
+      sorted_cx[place] = col_of[i];
+      sorted_cy[place] = row_of[i];
     }
   }
 }
