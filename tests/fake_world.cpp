@@ -12,6 +12,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -112,6 +113,11 @@ int main(int argc, char** argv) {
   double speedup = 1.0, duration = 600.0, pose_hz = 50.0, stop_poses_at = -1.0;
   int garbage_every = 0;
   std::vector<Fault> drops, bad_replies, truncates;
+  // Links being closed after a truncated reply: their end is sent (FIN)
+  // and what the bridge still sends is read and dropped until it closes
+  // its end (or 5 s of world time), so that the close sends no reset
+  // that could overtake the cut reply.
+  std::vector<std::pair<int, double>> closing;
   std::vector<int> silent, absent;
   std::int64_t chaos_seed = -1;
   double chaos_until = 0.0, pose_timeout = 0.5;
@@ -325,10 +331,24 @@ int main(int argc, char** argv) {
       if (!f.done && t >= f.time && robots[f.robot].fd >= 0) {
         std::uint8_t b[51] = {epuck_reply_sensors};
         send(robots[f.robot].fd, b, sizeof b, MSG_NOSIGNAL);
-        close(robots[f.robot].fd);
+        shutdown(robots[f.robot].fd, SHUT_WR);
+        closing.emplace_back(robots[f.robot].fd, t + 5.0);
         robots[f.robot].fd = -1;
         f.done = true;
       }
+    for (size_t c = 0; c < closing.size();) {
+      char sink[512];
+      ssize_t got;
+      while ((got = recv(closing[c].first, sink, sizeof sink, MSG_DONTWAIT)) > 0) {
+      }
+      const bool ended = got == 0 || (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK);
+      if (ended || t >= closing[c].second) {
+        close(closing[c].first);
+        closing.erase(closing.begin() + static_cast<std::ptrdiff_t>(c));
+      } else {
+        ++c;
+      }
+    }
     // Sockets.
     std::vector<pollfd> fds;
     std::vector<int> owner;

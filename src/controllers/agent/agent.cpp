@@ -215,18 +215,22 @@ namespace {
 std::size_t index_offset(int targets, int corner_bound) {
   return 4 * static_cast<std::size_t>(padded_targets(targets)) + static_cast<std::size_t>(targets) * corner_bound;
 }
+// The grid's copies of the four arrays, one block longer than the
+// arrays: a cell's last target may be the first of a pair whose second
+// lane lies past the last target (read, never offered).
+int copy_stride(int targets) { return padded_targets(targets) + target_block; }
 // The grid of an observation's step values (none when they have no room for one).
 inline target_index::Grid grid_of(const Observation& o, int corner_bound) {
   const int nt = static_cast<int>(o.targets.size());
   if (nt < target_index::threshold().load(std::memory_order_relaxed)) return {};
   const std::size_t at = index_offset(nt, corner_bound);
   if (o.step_values.size() <= at) return {};
-  return target_index::view(o.step_values.data() + at, nt, padded_targets(nt));
+  return target_index::view(o.step_values.data() + at, nt, copy_stride(nt));
 }
 }  // namespace
 
 std::size_t AgentController::step_values_size(int targets) const {
-  return index_offset(targets, corner_bound_) + target_index::size(targets, 4, padded_targets(targets));
+  return index_offset(targets, corner_bound_) + target_index::size(targets, 4, copy_stride(targets));
 }
 
 // The step values: four arrays indexed like the targets' span (by target
@@ -258,7 +262,7 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   const int nt = static_cast<int>(targets.size());
   const double* v = values.data();
   target_index::build(
-      nt, 4, static_cast<int>(stride), [&](int i) { return targets[i].position; },
+      nt, 4, copy_stride(nt), [&](int i) { return targets[i].position; },
       [&](int i, int j) { return v[(2 + j) * stride + i]; }, [&](int j, int i) { return v[j * stride + i]; },
       values.subspan(index_offset(nt, corner_bound_)));
 }
