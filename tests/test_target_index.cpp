@@ -222,6 +222,9 @@ TEST(TargetIndex, WholeRunsWithManyTargetsAreTheScansBitForBit) {
        "targets.region.max=[960, 960]", "controller.agent.decision.count_mode=committed"},
       {"targets.count=100", "agents.count=400", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
        "targets.region.max=[960, 960]", "sensing.target_range=150"},
+      // (All 100 targets within 20 m of one point: ties and one crowded cell.)
+      {"targets.count=100", "agents.count=400", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
+       "targets.region={min: [480, 480], max: [500, 500]}"},
       {"targets.count=20", "agents.count=200", "arena.width=1000", "arena.height=1000", "agents.region.max=[900, 900]",
        "targets.region.max=[960, 960]", "controller.name=grn"},
   };

@@ -137,6 +137,7 @@ class Indicators {
     void build(const std::vector<Vec2>& points, double cell, double cells_per_point, int threads = 1);
     std::vector<std::int32_t> counts;  // per thread and cell (the build's)
     std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
+    std::vector<Vec2> lows, highs;     // per thread: its points' bounding box (the build's)
     int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
     int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
     // floor(c) clamped to [0, n - 1] (the cast truncates, which is the

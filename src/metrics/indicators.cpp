@@ -68,7 +68,8 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
   row_of.resize(n);
   sorted_cx.resize(n);
   sorted_cy.resize(n);
-  std::vector<Vec2> lows(T), highs(T);
+  lows.resize(T);
+  highs.resize(T);
   // A counting sort, cells in row-major order, points ascending in each:
   // each thread counts its run of the points per cell, the cells' starts
   // are summed over the threads in order, and each thread places its run
