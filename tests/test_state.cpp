@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "entrap/random.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 
@@ -34,6 +35,38 @@ TEST(Placement, RandomAgentsKeepSpacingAndClearance) {
     }
     for (const auto& t : s.targets) EXPECT_GE(l.scene->clearance(t.position), l.scene->target_motion.clearance);
   }
+}
+
+// Random placement is the draws that keep the spacing and the clearance,
+// in order: replayed here with every pair tested, whatever cells the
+// placement's grid uses (cells of the spacing, and cells enlarged when the
+// spacing is small for the region; a region away from the origin).
+TEST(Placement, RandomAgentsAreTheDrawsThatKeepTheSpacing) {
+  const std::vector<std::vector<std::string>> cases = {
+      {"agents.count=900", "agents.min_spacing=5", "agents.region={min: [2, 2], max: [248, 248]}"},  // cells of the spacing, crowded
+      {"agents.count=300", "agents.min_spacing=0.05", "agents.region={min: [37, 41], max: [212, 120]}"},  // enlarged cells
+      {"agents.count=400", "agents.min_spacing=7", "agents.region={min: [60, 5], max: [245, 245]}"},
+      {"agents.count=50", "agents.min_spacing=0", "agents.region={min: [2, 2], max: [248, 248]}"},
+  };
+  for (const auto& sets : cases)
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const LoadedScenario l = load_scenario("scene1-obstacles", sets);
+      const Scene& scene = *l.scene;
+      const State s = initial_state(scene, seed);
+      const AgentPlacement& pl = scene.agent_placement;
+      Rng rng(stream_seed(seed, stream_agent_placement));
+      std::vector<Vec2> expected;
+      while (static_cast<int>(expected.size()) < scene.agent_count()) {
+        const Vec2 p{rng.uniform(pl.region.lo.x, pl.region.hi.x), rng.uniform(pl.region.lo.y, pl.region.hi.y)};
+        if (!scene.has_clearance(p, pl.clearance)) continue;
+        if (pl.min_spacing > 0.0 &&
+            std::any_of(expected.begin(), expected.end(), [&](Vec2 q) { return norm2(q - p) < pl.min_spacing * pl.min_spacing; }))
+          continue;
+        expected.push_back(p);
+      }
+      ASSERT_EQ(s.agent_count(), scene.agent_count());
+      for (int i = 0; i < s.agent_count(); ++i) ASSERT_EQ(s.position(i), expected[i]) << "agent " << i << ", seed " << seed;
+    }
 }
 
 TEST(Placement, ExplicitPositionsAreKept) {

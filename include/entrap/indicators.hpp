@@ -130,13 +130,13 @@ class Indicators {
     std::vector<std::int32_t> items;  // point indices, ascending within a cell
     std::vector<Vec2> sorted;         // the points in the order of items
     std::vector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
-    std::vector<std::int32_t> col_of, row_of;  // by point index: its cell's column and row
-    // Cells of at least `cell` metres over the points' bounding box, no
-    // more than about max(cells_per_point * points, 1024) of them (larger
-    // cells then).
-    void build(const std::vector<Vec2>& points, double cell, double cells_per_point, int threads = 1);
+    // Cells of at least `cell` metres over the bounding box of the n points
+    // (x[i], y[i]), no more than about max(cells_per_point * n, 1024) of
+    // them (larger cells then).
+    void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1);
     std::vector<std::int32_t> counts;  // per thread and cell (the build's)
     std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
+    std::vector<int> span_lo, span_hi; // per thread: the cells its points are in (the build's)
     std::vector<Vec2> lows, highs;     // per thread: its points' bounding box (the build's)
     int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
     int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
@@ -148,8 +148,11 @@ class Indicators {
  private:
   int threads_ = 1;
   std::vector<char> works_;          // by agent id, this step
-  std::vector<Vec2> pos_;            // the counted agents' positions, in slot order
-  std::vector<std::int32_t> tgt_;    // their committed targets
+  // The counted agents' positions and committed targets, in slot order,
+  // when some have failed (else the state's own arrays are read).
+  std::vector<double> xs_, ys_;
+  std::vector<std::int32_t> tgt_;
+  std::vector<Vec2> sweep_;          // the sweep's copy of the positions (rarely needed)
   std::vector<int> committed_tally_;
   Buckets near_cells_, pair_cells_;
   double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells

@@ -59,36 +59,41 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 
 }  // namespace
 
-void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell, double cells_per_point, int threads) {
-  const int n = static_cast<int>(points.size());
+void Indicators::Buckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads) {
   const int T = threads > 1 && n >= 4096 ? threads : 1;
   items.resize(n);
   sorted.resize(n);
-  col_of.resize(n);
-  row_of.resize(n);
   sorted_cx.resize(n);
   sorted_cy.resize(n);
   lows.resize(T);
   highs.resize(T);
+  span_lo.resize(T);
+  span_hi.resize(T);
   // A counting sort, cells in row-major order, points ascending in each:
   // each thread counts its run of the points per cell, the cells' starts
   // are summed over the threads in order, and each thread places its run
-  // after those of the threads before it (the serial sort's order).
+  // after those of the threads before it (the serial sort's order). A
+  // thread's points (slots of the state, in the simulation's cell order)
+  // lie in a band of rows: it clears and counts only the cells from its
+  // first to its last, and the sums read only the threads whose band
+  // holds the cell.
 #pragma omp parallel num_threads(T) if (T > 1)
   {
     const int t = omp_get_thread_num();
     const int a = static_cast<int>(static_cast<std::int64_t>(n) * t / T), b = static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / T);
-    Vec2 l = a < b ? points[a] : Vec2{}, h = l;
+    double lx = a < b ? x[a] : 0.0, ly = a < b ? y[a] : 0.0, hx = lx, hy = ly;
     for (int i = a; i < b; ++i) {
-      l = {std::min(l.x, points[i].x), std::min(l.y, points[i].y)};
-      h = {std::max(h.x, points[i].x), std::max(h.y, points[i].y)};
+      lx = std::min(lx, x[i]);
+      ly = std::min(ly, y[i]);
+      hx = std::max(hx, x[i]);
+      hy = std::max(hy, y[i]);
     }
-    lows[t] = l;
-    highs[t] = h;
+    lows[t] = {lx, ly};
+    highs[t] = {hx, hy};
 #pragma omp barrier
 #pragma omp single
     {
-      Vec2 hi = lo = n ? points[0] : Vec2{};
+      Vec2 hi = lo = n ? Vec2{x[0], y[0]} : Vec2{};
       for (int u = 0; u < T; ++u) {
         if (static_cast<std::int64_t>(n) * u / T == static_cast<std::int64_t>(n) * (u + 1) / T) continue;
         lo = {std::min(lo.x, lows[u].x), std::min(lo.y, lows[u].y)};
@@ -105,43 +110,57 @@ void Indicators::Buckets::build(const std::vector<Vec2>& points, double min_cell
       counts.resize(static_cast<size_t>(nx) * ny * T);
       runs.assign(T + 1, 0);
     }
-    const size_t cells = static_cast<size_t>(nx) * ny;
-    std::int32_t* mine = counts.data() + cells * t;
-    std::fill(mine, mine + cells, 0);
-    for (int i = a; i < b; ++i) {
-      col_of[i] = cx(points[i].x);
-      row_of[i] = cy(points[i].y);
-      ++mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]];
+    const int cells = nx * ny;
+    std::int32_t* mine = counts.data() + static_cast<size_t>(cells) * t;
+    // This thread's band of cells, cleared, then its points counted.
+    int c_lo = 0, c_hi = cells - 1;
+    if (T > 1) {
+      c_lo = cells;
+      c_hi = -1;
+      for (int i = a; i < b; ++i) {
+        const int c = cy(y[i]) * nx + cx(x[i]);
+        c_lo = std::min(c_lo, c);
+        c_hi = std::max(c_hi, c);
+      }
     }
+    span_lo[t] = c_lo;
+    span_hi[t] = c_hi;
+    if (c_lo <= c_hi) std::fill(mine + c_lo, mine + c_hi + 1, 0);
+    for (int i = a; i < b; ++i) ++mine[cy(y[i]) * nx + cx(x[i])];
     // Each thread's first place per cell (cell by cell, thread by thread),
     // the cells split between the threads: their points counted, the
     // counts summed in thread order, then the places.
-    const size_t c0 = cells * t / T, c1 = cells * (t + 1) / T;
+    const int c0 = static_cast<int>(static_cast<std::int64_t>(cells) * t / T), c1 = static_cast<int>(static_cast<std::int64_t>(cells) * (t + 1) / T);
 #pragma omp barrier
     std::int32_t total = 0;
-    for (size_t c = c0; c < c1; ++c)
-      for (int u = 0; u < T; ++u) total += counts[cells * u + c];
+    for (int u = 0; u < T; ++u) {
+      const std::int32_t* theirs = counts.data() + static_cast<size_t>(cells) * u;
+      for (int c = std::max(c0, span_lo[u]); c < std::min(c1, span_hi[u] + 1); ++c) total += theirs[c];
+    }
     runs[t + 1] = total;
 #pragma omp barrier
 #pragma omp single
     for (int u = 0; u < T; ++u) runs[u + 1] += runs[u];
     std::int32_t at = runs[t];
-    for (size_t c = c0; c < c1; ++c) {
+    for (int c = c0; c < c1; ++c) {
       start[c] = at;
       for (int u = 0; u < T; ++u) {
-        const std::int32_t k = counts[cells * u + c];
-        counts[cells * u + c] = at;
-        at += k;
+        if (c < span_lo[u] || c > span_hi[u]) continue;
+        std::int32_t& k = counts[static_cast<size_t>(cells) * u + c];
+        const std::int32_t m = k;
+        k = at;
+        at += m;
       }
     }
     if (t == T - 1) start[cells] = at;
 #pragma omp barrier
     for (int i = a; i < b; ++i) {
-      const std::int32_t place = mine[static_cast<size_t>(row_of[i]) * nx + col_of[i]]++;
+      const int ci = cx(x[i]), ri = cy(y[i]);
+      const std::int32_t place = mine[ri * nx + ci]++;
       items[place] = i;
-      sorted[place] = points[i];
-      sorted_cx[place] = col_of[i];
-      sorted_cy[place] = row_of[i];
+      sorted[place] = {x[i], y[i]};
+      sorted_cx[place] = ci;
+      sorted_cy[place] = ri;
     }
   }
 }
@@ -245,25 +264,27 @@ void Indicators::add(const State& s) {
   // The counted agents in slot order (the state's own order: read in
   // sequence; the queries below do not depend on the order).
   committed_tally_.assign(targets_ + 1, 0);
+  const double *px = s.x.data(), *py = s.y.data();
+  const std::int32_t* pt = s.target.data();
+  int counted = agents_;
   if (all_work) {
-    pos_.resize(agents_);
-    tgt_.resize(agents_);
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && agents_ >= 4096)
-    for (int k = 0; k < agents_; ++k) {
-      pos_[k] = {s.x[k], s.y[k]};
-      tgt_[k] = s.target[k];
-    }
-    for (int k = 0; k < agents_; ++k) ++committed_tally_[tgt_[k] >= 0 && tgt_[k] < targets_ ? tgt_[k] + 1 : 0];
+    for (int k = 0; k < agents_; ++k) ++committed_tally_[pt[k] >= 0 && pt[k] < targets_ ? pt[k] + 1 : 0];
   } else {
-    pos_.clear();
+    xs_.clear();
+    ys_.clear();
     tgt_.clear();
     for (int k = 0; k < agents_; ++k) {
       if (!works_[s.id[k]]) continue;
-      pos_.push_back({s.x[k], s.y[k]});
+      xs_.push_back(s.x[k]);
+      ys_.push_back(s.y[k]);
       const int t = s.target[k];
       tgt_.push_back(t);
       ++committed_tally_[t >= 0 && t < targets_ ? t + 1 : 0];
     }
+    px = xs_.data();
+    py = ys_.data();
+    pt = tgt_.data();
+    counted = static_cast<int>(xs_.size());
   }
   // Per target: the agents near it and their sectors, from the cells
   // within reach of it (each target its own entries).
@@ -271,10 +292,10 @@ void Indicators::add(const State& s) {
   // distance; the targets' queries use them too when that visits fewer
   // cells than there are agents, else cells of their own reach.
   const double touch = 2.0 * params_.body_radius;
-  if (pos_.size() >= 2) pair_cells_.build(pos_, std::max(touch, 1.25 * pair_guess_), 4.0, threads_);
+  if (counted >= 2) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 4.0, threads_);
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
-  const bool reuse = pos_.size() >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(pos_.size());
-  if (!reuse) near_cells_.build(pos_, reach, 4.0, threads_);
+  const bool reuse = counted >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
+  if (!reuse) near_cells_.build(px, py, counted, reach, 4.0, threads_);
   const Buckets& nb = reuse ? pair_cells_ : near_cells_;
   // (Once all sectors are occupied, the agents left only count.)
   auto count_target = [&](int k) {
@@ -289,7 +310,7 @@ void Indicators::add(const State& s) {
           const double d2 = norm2(d);
           const bool is_near = d2 < cr2;
           near += is_near;
-          both += is_near && tgt_[nb.items[q]] == k;
+          both += is_near && pt[nb.items[q]] == k;
           if (filled < S && d2 < sr2 && d2 > 0.0) {
             char& o = occupied[sector_of(d, S, sector)];
             filled += !o;
@@ -391,9 +412,13 @@ void Indicators::add(const State& s) {
   // Safety: the closest pair and collisions, from cells a little larger
   // than the last step's closest distance (the sweep when that misses).
   std::pair<double, int> pairs{std::numeric_limits<double>::infinity(), 0};
-  if (pos_.size() >= 2) {
+  if (counted >= 2) {
     pairs = closest_in_cells(pair_cells_, touch, threads_);
-    if (!std::isfinite(pairs.first)) pairs = closest_pairs(pos_, touch);  // (sorts pos_: its last use)
+    if (!std::isfinite(pairs.first)) {
+      sweep_.resize(counted);
+      for (int k = 0; k < counted; ++k) sweep_[k] = {px[k], py[k]};
+      pairs = closest_pairs(sweep_, touch);
+    }
     pair_guess_ = std::isfinite(pairs.first) ? pairs.first : 0.0;
   }
   r.min_distance = pairs.first;

@@ -4,7 +4,6 @@
 #include <bit>
 #include <cmath>
 #include <numbers>
-#include <unordered_map>
 
 #include "entrap/controller.hpp"
 #include "internal/format.hpp"
@@ -16,35 +15,51 @@ namespace {
 // Coverage at which random sequential placement of disks jams (about 0.547).
 constexpr double jamming_coverage = 0.547;
 
-// A hash grid of already placed agents, for the spacing test.
+// A grid of already placed agents over a box, for the spacing test: cells
+// of at least the spacing (so a closer agent lies in one of the nine
+// cells around a point), no more than about max(4 n, 1024) of them
+// (larger cells then); each cell a list through the points. Points
+// outside the box go to its edge cells (the clamp keeps neighbours in
+// neighbouring cells). The answers do not depend on the cells.
 class SpacingGrid {
  public:
-  explicit SpacingGrid(double cell) : cell_(cell) {}
+  SpacingGrid(Box box, double spacing, int points) : lo_(box.lo) {
+    const double w = std::max(box.hi.x - box.lo.x, 0.0), h = std::max(box.hi.y - box.lo.y, 0.0);
+    const double max_cells = std::max(4.0 * points, 1024.0);
+    double cell = std::max(spacing, 1e-3);
+    while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 1.5;
+    inv_ = 1.0 / cell;
+    nx_ = static_cast<int>(w * inv_) + 1;
+    ny_ = static_cast<int>(h * inv_) + 1;
+    head_.assign(static_cast<size_t>(nx_) * ny_, -1);
+    next_.reserve(points);
+    points_.reserve(points);
+  }
   bool far_from_all(Vec2 p, double spacing) const {
-    const auto [cx, cy] = cell_of(p);
-    for (std::int64_t dx = -1; dx <= 1; ++dx)
-      for (std::int64_t dy = -1; dy <= 1; ++dy) {
-        const auto it = cells_.find(key(cx + dx, cy + dy));
-        if (it == cells_.end()) continue;
-        for (const Vec2 q : it->second)
-          if (norm2(q - p) < spacing * spacing) return false;
-      }
+    const int cx = column(p.x), cy = row(p.y);
+    const double s2 = spacing * spacing;
+    for (int y = std::max(0, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y)
+      for (int x = std::max(0, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x)
+        for (int q = head_[static_cast<size_t>(y) * nx_ + x]; q >= 0; q = next_[q])
+          if (norm2(points_[q] - p) < s2) return false;
     return true;
   }
   void add(Vec2 p) {
-    const auto [cx, cy] = cell_of(p);
-    cells_[key(cx, cy)].push_back(p);
+    std::int32_t& h = head_[static_cast<size_t>(row(p.y)) * nx_ + column(p.x)];
+    next_.push_back(h);
+    h = static_cast<std::int32_t>(points_.size());
+    points_.push_back(p);
   }
 
  private:
-  std::pair<std::int64_t, std::int64_t> cell_of(Vec2 p) const {
-    return {static_cast<std::int64_t>(std::floor(p.x / cell_)), static_cast<std::int64_t>(std::floor(p.y / cell_))};
-  }
-  static std::uint64_t key(std::int64_t x, std::int64_t y) {
-    return (static_cast<std::uint64_t>(x) << 32) ^ static_cast<std::uint64_t>(y & 0xffffffff);
-  }
-  double cell_;
-  std::unordered_map<std::uint64_t, std::vector<Vec2>> cells_;
+  static int clamp(double c, int n) { return !(c > 0.0) ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
+  int column(double x) const { return clamp((x - lo_.x) * inv_, nx_); }
+  int row(double y) const { return clamp((y - lo_.y) * inv_, ny_); }
+  Vec2 lo_;
+  double inv_ = 1.0;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::int32_t> head_, next_;  // per cell: its last point (-1: none); per point: the one before it in its cell
+  std::vector<Vec2> points_;
 };
 
 void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
@@ -55,7 +70,7 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
   if (!pl.positions.empty()) {
     // Explicit positions are checked, never moved.
     const double spacing = 2.0 * scene.agent.radius;
-    SpacingGrid grid(std::max(spacing, 1e-3));
+    SpacingGrid grid(Box{{0.0, 0.0}, {scene.arena.width, scene.arena.height}}, spacing, n);
     for (int i = 0; i < n; ++i) {
       const Vec2 p = pl.positions[i];
       const std::string key = "agents.positions[" + std::to_string(i) + "]";
@@ -82,7 +97,7 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
                                                format_number(pl.min_spacing) + " m it holds about " + format_number(holds) +
                                                " (allowed: fewer agents, a larger region or a smaller min_spacing)");
     Rng rng(stream_seed(seed, stream_agent_placement));
-    SpacingGrid grid(std::max(pl.min_spacing, 1e-3));
+    SpacingGrid grid(r, pl.min_spacing, n);
     const std::int64_t max_tries = 1000 + 200 * static_cast<std::int64_t>(n);
     std::int64_t tries = 0;
     while (static_cast<int>(pos.size()) < n) {
