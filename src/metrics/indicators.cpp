@@ -292,7 +292,7 @@ void Indicators::add(const State& s) {
   // distance; the targets' queries use them too when that visits fewer
   // cells than there are agents, else cells of their own reach.
   const double touch = 2.0 * params_.body_radius;
-  if (counted >= 2) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 4.0, threads_);
+  if (counted >= 2) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_);
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
   const bool reuse = counted >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
   if (!reuse) near_cells_.build(px, py, counted, reach, 4.0, threads_);
