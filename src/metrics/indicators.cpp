@@ -350,7 +350,16 @@ void Indicators::add(const State& s) {
   // too are read nearly in sequence.)
   prev_next_.resize(agents_);
   corr_slot_.resize(agents_);
+  // (The records are read through the ids, anywhere in two arrays that
+  // the step has pushed out of the caches: each agent asks for the slot
+  // entry of the agent 32 slots on and for the record of the one 8 on,
+  // whose slot entry has arrived by then. Only the speed depends on it.)
   auto agent = [&](int k, std::int64_t& sw) {
+    if (k + 32 < agents_) __builtin_prefetch(&last_slot_[s.id[k + 32]]);
+    if (k + 8 < agents_) {
+      const int ahead = last_slot_[s.id[k + 8]];
+      if (ahead >= 0) __builtin_prefetch(&prev_[ahead]);
+    }
     const int i = s.id[k];
     const int j = last_slot_[i];
     const Previous q = j >= 0 ? prev_[j] : Previous{};
@@ -385,6 +394,7 @@ void Indicators::add(const State& s) {
   // The correlations by id, and their sum in id order.
   double corr_sum = 0.0;
   for (int i = 0; i < agents_; ++i) {
+    if (i + 16 < agents_) __builtin_prefetch(&corr_slot_[last_slot_[i + 16]]);
     const double c = corr_slot_[last_slot_[i]];
     corr_[i] = c;
     if (later && (all_work || works_[i])) corr_sum += c;
