@@ -1,0 +1,75 @@
+// entrap_indicator_time: in a whole run of one bench scene (from placement,
+// never restored), the time of the step and the time of Indicators::add
+// beside it, each summed over the run; then the same run without the
+// indicators. A run with them and one without alternate REPS times, so a
+// shared machine's changes of speed reach both alike.
+//
+// Usage: entrap_indicator_time SCENE STEPS THREADS [REPS [KEY=VALUE ...]]
+//   e.g. entrap_indicator_time swarm_100k 50 1 3
+//        entrap_indicator_time swarm_10k 100 1 3 targets.count=1000
+// Prints per repetition, in ns per agent-step: the step with the
+// indicators, the indicators, their share of the step, and the step
+// without them. Step 0's add (the first, which sizes the buffers) is not
+// counted.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "entrap/indicators.hpp"
+#include "entrap/simulation.hpp"
+#include "scenes.hpp"
+
+int main(int argc, char** argv) {
+  using namespace entrap;
+  using Clock = std::chrono::steady_clock;
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: entrap_indicator_time SCENE STEPS THREADS [REPS [KEY=VALUE ...]]\n");
+    return 2;
+  }
+  try {
+    const std::string name = argv[1];
+    const int steps = std::atoi(argv[2]), threads = std::atoi(argv[3]), reps = argc > 4 ? std::atoi(argv[4]) : 3;
+    if (steps < 1 || threads < 1 || reps < 1) {
+      std::fprintf(stderr, "entrap_indicator_time: STEPS, THREADS and REPS must be positive integers\n");
+      return 2;
+    }
+    const std::vector<std::string> sets(argv + std::min(argc, 5), argv + argc);
+    const LoadedScenario l = bench::make_bench_scene(name, sets);
+    const int n = l.scene->agent_count(), nt = l.scene->target_count();
+    const double agent_steps = static_cast<double>(n) * steps;
+    auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+    std::printf("%s, %d agents, %d targets, %d steps, %d thread(s); ns per agent-step\n", name.c_str(), n, nt, steps, threads);
+    std::printf("rep  step(with)  indicators  share  step(without)\n");
+    for (int r = 0; r < reps; ++r) {
+      double with_step = 0.0, with_add = 0.0, without = 0.0;
+      for (const bool on : {true, false}) {
+        Simulation sim(l.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
+        std::optional<Indicators> ind;
+        if (on) {
+          ind.emplace(l.indicators, n, nt);
+          ind->set_threads(threads);
+          ind->add(sim.state());
+        }
+        for (int k = 0; k < steps; ++k) {
+          const auto a = Clock::now();
+          sim.step();
+          const auto b = Clock::now();
+          if (ind) ind->add(sim.state());
+          const auto c = Clock::now();
+          (on ? with_step : without) += seconds(a, b);
+          with_add += seconds(b, c);
+        }
+      }
+      std::printf("%3d  %10.1f  %10.1f  %4.1f %%  %13.1f\n", r + 1, with_step / agent_steps * 1e9, with_add / agent_steps * 1e9,
+                  100.0 * with_add / with_step, without / agent_steps * 1e9);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "entrap_indicator_time: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
