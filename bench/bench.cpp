@@ -173,20 +173,14 @@ struct WholeRun {
 void bm_whole(benchmark::State& st, WholeRun w, int threads, bool indicators) {
   run_on(threads == 1 ? single_core : -1);
   const LoadedScenario l = make_bench_scene(w.scene, w.sets);
-  const int n = l.scene->agent_count(), nt = l.scene->target_count();
+  const int n = l.scene->agent_count();
   for (auto _ : st) {
-    Simulation sim(l.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
-    std::optional<Indicators> ind;
-    if (indicators) {
-      ind.emplace(l.indicators, n, nt);
-      ind->set_threads(threads);
-      ind->add(sim.state());
-    }
+    auto [sim, ind] = start_whole_run(l, threads, indicators);
     for (int k = 0; k < w.steps; ++k) {
-      sim.step();
-      if (ind) ind->add(sim.state());
+      sim->step();
+      if (ind) ind->add(sim->state());
     }
-    benchmark::DoNotOptimize(sim.state().x.data());
+    benchmark::DoNotOptimize(sim->state().x.data());
   }
   st.counters["agents"] = n;
   st.SetItemsProcessed(st.iterations() * w.steps * n);

@@ -47,18 +47,12 @@ int main(int argc, char** argv) {
     for (int r = 0; r < reps; ++r) {
       double with_step = 0.0, with_add = 0.0, without = 0.0;
       for (const bool on : {true, false}) {
-        Simulation sim(l.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
-        std::optional<Indicators> ind;
-        if (on) {
-          ind.emplace(l.indicators, n, nt);
-          ind->set_threads(threads);
-          ind->add(sim.state());
-        }
+        bench::WholeRunStart run = bench::start_whole_run(l, threads, on);
         for (int k = 0; k < steps; ++k) {
           const auto a = Clock::now();
-          sim.step();
+          run.sim->step();
           const auto b = Clock::now();
-          if (ind) ind->add(sim.state());
+          if (run.indicators) run.indicators->add(run.sim->state());
           const auto c = Clock::now();
           (on ? with_step : without) += seconds(a, b);
           with_add += seconds(b, c);

@@ -74,4 +74,15 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
   throw std::runtime_error(std::string("unknown bench scene '").append(name).append("' (allowed: ").append(allowed).append(")"));
 }
 
+WholeRunStart start_whole_run(const LoadedScenario& scenario, int threads, bool indicators) {
+  WholeRunStart w;
+  w.sim = std::make_unique<Simulation>(scenario.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
+  if (indicators) {
+    w.indicators.emplace(scenario.indicators, scenario.scene->agent_count(), scenario.scene->target_count());
+    w.indicators->set_threads(threads);
+    w.indicators->add(w.sim->state());
+  }
+  return w;
+}
+
 }  // namespace entrap::bench
