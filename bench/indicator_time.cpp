@@ -11,9 +11,11 @@
 // indicators, the indicators, their share of the step, and the step
 // without them. Step 0's add (the first, which sizes the buffers) is not
 // counted.
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <optional>
 #include <string>
@@ -32,7 +34,14 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string name = argv[1];
-    const int steps = std::atoi(argv[2]), threads = std::atoi(argv[3]), reps = argc > 4 ? std::atoi(argv[4]) : 3;
+    // A positive integer, all of the argument (0 otherwise).
+    auto count = [](const char* a) {
+      int v = 0;
+      const char* end = a + std::strlen(a);
+      const auto [at, ec] = std::from_chars(a, end, v);
+      return ec == std::errc() && at == end && v > 0 ? v : 0;
+    };
+    const int steps = count(argv[2]), threads = count(argv[3]), reps = argc > 4 ? count(argv[4]) : 3;
     if (steps < 1 || threads < 1 || reps < 1) {
       std::fprintf(stderr, "entrap_indicator_time: STEPS, THREADS and REPS must be positive integers\n");
       return 2;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 using namespace entrap;
 
 namespace {
@@ -179,4 +181,21 @@ TEST(SegmentTouches, ExactClosedTests) {
   EXPECT_TRUE(segment_touches(square(), {2, 2}, {3, 3}));    // wholly inside
   EXPECT_TRUE(segment_touches(square(), {-1, -1}, {0, 0}));  // a vertex
   EXPECT_FALSE(segment_touches(ell(), {7, 6}, {9, 9}));      // in the notch
+}
+
+// The cells of point grids (the indicators' cells, placement's spacing
+// grid): the side is the asked one until the count would pass the cap,
+// then half again larger each time; coordinates outside go to edge cells.
+TEST(GridCells, SideAndClamp) {
+  EXPECT_EQ(cell_side(100.0, 50.0, 10.0, 1024.0), 10.0);  // 11 x 6 cells
+  const double side = cell_side(1000.0, 1000.0, 1.0, 100.0);
+  EXPECT_LE((1000.0 / side + 1) * (1000.0 / side + 1), 100.0);
+  EXPECT_GT((1000.0 / (side / 1.5) + 1) * (1000.0 / (side / 1.5) + 1), 100.0);
+  EXPECT_EQ(cell_side(0.0, 0.0, 0.0, 1.0), 1e-9);  // (a single point: one cell, of the smallest side)
+  EXPECT_EQ(clamp_cell(-3.0, 10), 0);
+  EXPECT_EQ(clamp_cell(std::numeric_limits<double>::quiet_NaN(), 10), 0);
+  EXPECT_EQ(clamp_cell(0.0, 10), 0);
+  EXPECT_EQ(clamp_cell(3.999, 10), 3);
+  EXPECT_EQ(clamp_cell(9.0, 10), 9);
+  EXPECT_EQ(clamp_cell(1e300, 10), 9);
 }

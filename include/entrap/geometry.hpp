@@ -33,6 +33,19 @@ struct Box {
   }
 };
 
+// Square cells over w x h metres, for grids of points: the side, at least
+// min_cell metres (and 1e-9), enlarged by half again while there would be
+// more than max_cells cells, metres.
+inline double cell_side(double w, double h, double min_cell, double max_cells) {
+  double cell = std::max(min_cell, 1e-9);
+  while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 1.5;
+  return cell;
+}
+// The cell (0 .. n - 1) of a coordinate c measured in cells from the grid's
+// low edge: floor(c) clamped (the cast truncates, which is the floor for
+// the c > 0 that remain; NaN gives 0).
+inline int clamp_cell(double c, int n) { return !(c > 0.0) ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
+
 struct Circle {
   Vec2 center;
   double radius = 0.0;  // metres, > 0

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "entrap/geometry.hpp"
 #include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/state.hpp"
@@ -140,9 +141,6 @@ class Indicators {
     std::vector<Vec2> lows, highs;     // per thread: its points' bounding box (the build's)
     int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
     int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
-    // floor(c) clamped to [0, n - 1] (the cast truncates, which is the
-    // floor for the c >= 0 that remain).
-    static int clamp_cell(double c, int n) { return !(c > 0.0) ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
   };
 
  private:

@@ -101,8 +101,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
       }
       const double w = hi.x - lo.x, hh = hi.y - lo.y;
       const double max_cells = std::max(cells_per_point * static_cast<double>(n), 1024.0);
-      cell = std::max(min_cell, 1e-9);
-      while ((w / cell + 1) * (hh / cell + 1) > max_cells) cell *= 1.5;
+      cell = cell_side(w, hh, min_cell, max_cells);
       inv = 1.0 / cell;
       nx = static_cast<int>(w * inv) + 1;
       ny = static_cast<int>(hh * inv) + 1;

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "entrap/controller.hpp"
+#include "entrap/geometry.hpp"
 #include "internal/format.hpp"
 
 namespace entrap {
@@ -26,9 +27,7 @@ class SpacingGrid {
   SpacingGrid(Box box, double spacing, int points) : lo_(box.lo) {
     const double w = std::max(box.hi.x - box.lo.x, 0.0), h = std::max(box.hi.y - box.lo.y, 0.0);
     const double max_cells = std::max(4.0 * points, 1024.0);
-    double cell = std::max(spacing, 1e-3);
-    while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 1.5;
-    inv_ = 1.0 / cell;
+    inv_ = 1.0 / cell_side(w, h, std::max(spacing, 1e-3), max_cells);
     nx_ = static_cast<int>(w * inv_) + 1;
     ny_ = static_cast<int>(h * inv_) + 1;
     head_.assign(static_cast<size_t>(nx_) * ny_, -1);
@@ -52,9 +51,8 @@ class SpacingGrid {
   }
 
  private:
-  static int clamp(double c, int n) { return !(c > 0.0) ? 0 : c >= n - 1 ? n - 1 : static_cast<int>(c); }
-  int column(double x) const { return clamp((x - lo_.x) * inv_, nx_); }
-  int row(double y) const { return clamp((y - lo_.y) * inv_, ny_); }
+  int column(double x) const { return clamp_cell((x - lo_.x) * inv_, nx_); }
+  int row(double y) const { return clamp_cell((y - lo_.y) * inv_, ny_); }
   Vec2 lo_;
   double inv_ = 1.0;
   int nx_ = 1, ny_ = 1;
