@@ -131,10 +131,13 @@ class Indicators {
     std::vector<std::int32_t> items;  // point indices, ascending within a cell
     std::vector<Vec2> sorted;         // the points in the order of items
     std::vector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
+    std::vector<std::int32_t> sorted_tag;            // their tags (when built with tags)
     // Cells of at least `cell` metres over the bounding box of the n points
     // (x[i], y[i]), no more than about max(cells_per_point * n, 1024) of
-    // them (larger cells then).
-    void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1);
+    // them (larger cells then); with `tag`, each point's tag[i] kept in
+    // the points' order too.
+    void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1,
+               const std::int32_t* tag = nullptr);
     std::vector<std::int32_t> counts;  // per thread and cell (the build's)
     std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
     std::vector<int> span_lo, span_hi; // per thread: the cells its points are in (the build's)

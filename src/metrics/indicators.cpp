@@ -59,12 +59,14 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 
 }  // namespace
 
-void Indicators::Buckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads) {
+void Indicators::Buckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads,
+                                const std::int32_t* tag) {
   const int T = threads > 1 && n >= 4096 ? threads : 1;
   items.resize(n);
   sorted.resize(n);
   sorted_cx.resize(n);
   sorted_cy.resize(n);
+  sorted_tag.resize(tag ? n : 0);
   lows.resize(T);
   highs.resize(T);
   span_lo.resize(T);
@@ -160,6 +162,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
       sorted[place] = {x[i], y[i]};
       sorted_cx[place] = ci;
       sorted_cy[place] = ri;
+      if (tag) sorted_tag[place] = tag[i];
     }
   }
 }
@@ -216,8 +219,9 @@ std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double tou
 // from an approximation of the angle (error below 1e-5 rad), kept when it
 // lies farther than 1e-4 rad from every sector boundary (the exact angle
 // is then in the same sector), else from atan2 itself. The same sector
-// bit for bit, at a fraction of atan2's cost.
-inline int sector_of(Vec2 d, int S, double sector) {
+// bit for bit, at a fraction of atan2's cost. (inv_sector: 1 / sector; the
+// approximate angle is divided by a product, the margin covers it.)
+inline int sector_of(Vec2 d, int S, double sector, double inv_sector) {
   constexpr double two_pi = 2.0 * std::numbers::pi, margin = 1e-4;
   const double ax = std::abs(d.x), ay = std::abs(d.y);
   const double z = ax >= ay ? ay / ax : ax / ay;  // (d is not 0)
@@ -227,7 +231,7 @@ inline int sector_of(Vec2 d, int S, double sector) {
   if (ay > ax) t = 0.5 * std::numbers::pi - t;
   if (d.x < 0.0) t = std::numbers::pi - t;
   if (d.y < 0.0) t = two_pi - t;
-  const double q = t / sector;  // (>= 0: the cast is the floor)
+  const double q = t * inv_sector;  // (>= 0: the cast is the floor)
   const double k = static_cast<double>(static_cast<int>(q));
   if ((q - k) * sector > margin && (k + 1.0 - q) * sector > margin && k >= 0.0 && k < S) return static_cast<int>(k);
   double a = std::atan2(d.y, d.x);
@@ -237,13 +241,16 @@ inline int sector_of(Vec2 d, int S, double sector) {
 
 }  // namespace
 
-int indicator_sector(Vec2 offset, int sectors) { return sector_of(offset, sectors, 2.0 * std::numbers::pi / sectors); }
+int indicator_sector(Vec2 offset, int sectors) {
+  const double sector = 2.0 * std::numbers::pi / sectors;
+  return sector_of(offset, sectors, sector, 1.0 / sector);
+}
 
 void Indicators::add(const State& s) {
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
-  const double sector = 2.0 * std::numbers::pi / S;
+  const double sector = 2.0 * std::numbers::pi / S, inv_sector = 1.0 / sector;
   const double cr2 = params_.count_radius * params_.count_radius;
   const double sr2 = params_.sector_radius * params_.sector_radius;
   const double reach = std::max(params_.count_radius, params_.sector_radius);
@@ -294,28 +301,57 @@ void Indicators::add(const State& s) {
   if (counted >= 2) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_);
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
   const bool reuse = counted >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
-  if (!reuse) near_cells_.build(px, py, counted, reach, 4.0, threads_);
+  // (Cells of the reach: three rows per target. Half the reach leaves
+  // out more points but was slower with five rows, twice it too.)
+  if (!reuse) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt);
   const Buckets& nb = reuse ? pair_cells_ : near_cells_;
-  // (Once all sectors are occupied, the agents left only count.)
+  // Per target, row by row of the cells within reach, the cells of a row
+  // that the disc of radius `reach` meets, as one run of the cell order
+  // (a margin for the rounding of the cells' edges: a point closer than
+  // reach is never left out; the tests below are exact). Counted without
+  // branches; the points within the sector radius are collected and their
+  // sectors found after the run (once all are occupied, the rest only
+  // count).
+  // (The near cells keep each point's committed target, read in sequence;
+  // the few tests in the pair cells read it through the point's slot.)
+  const std::int32_t* tags = reuse ? nullptr : nb.sorted_tag.data();
   auto count_target = [&](int k) {
     const Vec2 t = s.targets[k].position;
     int near = 0, both = 0, filled = 0;
     char occupied[360];
     std::fill(occupied, occupied + S, 0);
-    for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy)
-      for (int c = yy * nb.nx + nb.cx(t.x - reach); c <= yy * nb.nx + nb.cx(t.x + reach); ++c)
-        for (int q = nb.start[c]; q < nb.start[c + 1]; ++q) {
-          const Vec2 d = nb.sorted[q] - t;
-          const double d2 = norm2(d);
-          const bool is_near = d2 < cr2;
-          near += is_near;
-          both += is_near && pt[nb.items[q]] == k;
-          if (filled < S && d2 < sr2 && d2 > 0.0) {
-            char& o = occupied[sector_of(d, S, sector)];
-            filled += !o;
-            o = 1;
-          }
-        }
+    constexpr int room = 64;
+    int ahead[room];
+    int waiting = 0;
+    auto sectors = [&]() {
+      for (int j = 0; j < waiting && filled < S; ++j) {
+        char& o = occupied[sector_of(nb.sorted[ahead[j]] - t, S, sector, inv_sector)];
+        filled += !o;
+        o = 1;
+      }
+      waiting = 0;
+    };
+    const double margin = 1e-9 * (nb.cell + std::abs(nb.lo.x) + std::abs(nb.lo.y) + std::abs(t.x) + std::abs(t.y));
+    const double reach2 = reach * reach;
+    for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy) {
+      const double band_lo = nb.lo.y + yy * nb.cell, band_hi = band_lo + nb.cell;
+      const double dy = std::max(0.0, std::max(band_lo - t.y, t.y - band_hi) - margin);
+      if (dy >= reach) continue;
+      const double half = std::sqrt(reach2 - dy * dy) * (1.0 + 1e-9) + margin;
+      const int row = yy * nb.nx;
+      const int q1 = nb.start[row + nb.cx(t.x + half) + 1];
+      for (int q = nb.start[row + nb.cx(t.x - half)]; q < q1; ++q) {
+        const Vec2 d = nb.sorted[q] - t;
+        const double d2 = norm2(d);
+        const int is_near = d2 < cr2;
+        near += is_near;
+        both += is_near & static_cast<int>((tags ? tags[q] : pt[nb.items[q]]) == k);
+        ahead[waiting] = q;
+        waiting += static_cast<int>(d2 < sr2) & static_cast<int>(d2 > 0.0);
+        if (waiting == room) sectors();
+      }
+    }
+    sectors();
     const int committed = committed_tally_[k + 1];
     r.near[k] = near;
     r.committed[k] = committed;
