@@ -295,6 +295,44 @@ TEST(Indicators, CellsGiveThePlainCountsAndTheExactClosestPair) {
   }
 }
 
+TEST(Indicators, TheRowsOfATargetsDiscMissNoAgentWithinReach) {
+  // Many targets (so each reads its own cells, row by row, clipped to its
+  // disc), agents a hair inside and outside the count and sector radii in
+  // every direction, far from the origin (where the cells' edges round
+  // most), the radii unequal either way; the counts are the plain ones.
+  Rng rng(2026);
+  for (int trial = 0; trial < 12; ++trial) {
+    IndicatorParams p;
+    p.count_radius = trial % 3 == 0 ? 32.0 : trial % 3 == 1 ? 10.0 : 50.0;
+    p.sector_radius = trial % 2 == 0 ? 32.0 : 21.5;
+    p.sectors = 1 + trial % 8;
+    const double far = trial % 4 == 0 ? 0.0 : trial % 4 == 1 ? 1e5 : trial % 4 == 2 ? -3e6 : 1e7;
+    std::vector<Vec2> pos, targets;
+    std::vector<int> tgt;
+    const int nt = 150 + trial * 20;
+    for (int t = 0; t < nt; ++t) targets.push_back(Vec2{far, far} + Vec2{rng.uniform() * 2000, rng.uniform() * 2000});
+    for (int t = 0; t < nt; ++t)
+      for (int j = 0; j < 6; ++j) {
+        // (Inside and outside each radius by a hair, in any direction; inside
+        // the larger along the x axis, where a row's run ends; anywhere.)
+        const double reach = std::max(p.count_radius, p.sector_radius);
+        const double r = j == 4 ? reach * (1.0 - 1e-15)
+                                : (j % 2 == 0 ? p.count_radius : p.sector_radius) * (j < 2 ? 1.0 - 1e-15 : j < 4 ? 1.0 + 1e-15 : rng.uniform());
+        const double a = j == 4 ? (t % 2) * std::numbers::pi : rng.uniform() * 2 * std::numbers::pi;
+        pos.push_back(targets[t] + Vec2{std::cos(a), std::sin(a)} * r);
+        tgt.push_back(static_cast<int>(rng.uniform() * nt));
+      }
+    Indicators ind(p, static_cast<int>(pos.size()), nt);
+    ind.set_threads(1 + trial % 2);
+    const State s = make_state(0, pos, targets, {}, tgt);
+    ind.add(s);
+    const Plain want = plain(s, p);
+    EXPECT_EQ(ind.last().near, want.near) << trial;
+    EXPECT_EQ(ind.last().near_committed, want.both) << trial;
+    EXPECT_EQ(ind.last().occupied, want.occupied) << trial;
+  }
+}
+
 TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
   // Random directions, and directions a few ulps either side of every
   // sector boundary and of the axes, at lengths from 1e-6 to 1e4 m.
