@@ -113,16 +113,12 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
     }
     const int cells = nx * ny;
     std::int32_t* mine = counts.data() + static_cast<size_t>(cells) * t;
-    // This thread's band of cells, cleared, then its points counted.
+    // This thread's band of cells (the whole rows of its points' bounding
+    // box), cleared, then its points counted.
     int c_lo = 0, c_hi = cells - 1;
     if (T > 1) {
-      c_lo = cells;
-      c_hi = -1;
-      for (int i = a; i < b; ++i) {
-        const int c = cy(y[i]) * nx + cx(x[i]);
-        c_lo = std::min(c_lo, c);
-        c_hi = std::max(c_hi, c);
-      }
+      c_lo = a < b ? cy(lows[t].y) * nx : cells;
+      c_hi = a < b ? cy(highs[t].y) * nx + nx - 1 : -1;
     }
     span_lo[t] = c_lo;
     span_hi[t] = c_hi;
