@@ -18,6 +18,7 @@ set(ENTRAP_TESTS_LIST
   test_diff_drive
   test_trace
   test_indicators
+  test_large_pages
   test_statistics
   test_render
   test_cli

@@ -14,6 +14,7 @@
 
 #include "entrap/geometry.hpp"
 #include "entrap/json.hpp"
+#include "entrap/large_pages.hpp"
 #include "entrap/params.hpp"
 #include "entrap/state.hpp"
 
@@ -102,9 +103,11 @@ class Indicators {
     double speed = 0;  // norm(v), computed as the correlation computes it
     int target = -1;
   };
-  std::vector<Previous> prev_, prev_next_;  // by the last step's slot
-  std::vector<std::int32_t> last_slot_;     // by agent id: its slot in prev_ (-1: none yet)
-  std::vector<double> corr_, corr_slot_;  // by id, and by this step's slot
+  // (The per-agent arrays in large pages: docs/performance.md, "Whole runs".)
+  LargeVector<Previous> prev_, prev_next_;  // by the last step's slot
+  LargeVector<std::int32_t> last_slot_;     // by agent id: its slot in prev_ (-1: none yet)
+  std::vector<double> corr_;                // by id
+  LargeVector<double> corr_slot_;           // by this step's slot
   std::optional<std::int64_t> first_one_, first_all_;
   std::vector<std::optional<std::int64_t>> first_each_;
   std::optional<double> distance_to_entrap_;
@@ -127,18 +130,18 @@ class Indicators {
     Vec2 lo;
     double cell = 1.0, inv = 1.0;
     int nx = 1, ny = 1;
-    std::vector<std::int32_t> start;  // nx * ny + 1 offsets into items
-    std::vector<std::int32_t> items;  // point indices, ascending within a cell
-    std::vector<Vec2> sorted;         // the points in the order of items
-    std::vector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
-    std::vector<std::int32_t> sorted_tag;            // their tags (when built with tags)
+    LargeVector<std::int32_t> start;  // nx * ny + 1 offsets into items
+    LargeVector<std::int32_t> items;  // point indices, ascending within a cell
+    LargeVector<Vec2> sorted;         // the points in the order of items
+    LargeVector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
+    LargeVector<std::int32_t> sorted_tag;            // their tags (when built with tags)
     // Cells of at least `cell` metres over the bounding box of the n points
     // (x[i], y[i]), no more than about max(cells_per_point * n, 1024) of
     // them (larger cells then); with `tag`, each point's tag[i] kept in
     // the points' order too.
     void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1,
                const std::int32_t* tag = nullptr);
-    std::vector<std::int32_t> counts;  // per thread and cell (the build's)
+    LargeVector<std::int32_t> counts;  // per thread and cell (the build's)
     std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
     std::vector<int> span_lo, span_hi; // per thread: the cells its points are in (the build's)
     std::vector<Vec2> lows, highs;     // per thread: its points' bounding box (the build's)

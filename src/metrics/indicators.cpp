@@ -175,7 +175,7 @@ namespace {
 // monotone: the same bits as the smallest root); a pair touches when its
 // root is below `touch`, tested exactly for the few pairs near it.
 std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double touch, int threads) {
-  const std::vector<Vec2>& p = b.sorted;
+  const LargeVector<Vec2>& p = b.sorted;
   const int n = static_cast<int>(p.size());
   double best2 = std::numeric_limits<double>::infinity();
   int touching = 0;
@@ -417,7 +417,7 @@ void Indicators::add(const State& s) {
   }
   // (Each slot k read only its own agent's entry above.)
   if (s.slot.size() == static_cast<size_t>(agents_))
-    last_slot_ = s.slot;
+    last_slot_.assign(s.slot.begin(), s.slot.end());
   else
     for (int k = 0; k < agents_; ++k) last_slot_[s.id[k]] = k;
   prev_.swap(prev_next_);
