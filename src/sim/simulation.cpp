@@ -10,6 +10,7 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#include "entrap/large_pages.hpp"
 #include "internal/lanes.hpp"
 
 namespace entrap {
@@ -33,11 +34,13 @@ struct AgentGrid {
   double inv_w = 1.0, inv_h = 1.0;        // 1 / cell width, 1 / cell height
   double range = 0.0;                     // the neighbour range the cells are made for
   int nx = 1, ny = 1;
-  std::vector<std::int32_t> cell_start;         // nx*ny + 1 slot offsets
-  std::vector<std::int32_t> cell_of;            // cell of each (old) slot
-  std::vector<std::vector<std::int32_t>> fill;  // per thread: counts, then cursors, per cell
-  std::vector<std::int32_t> perm;               // new slot -> old slot
-  std::vector<std::uint64_t> key;               // (cell, id) of each new slot
+  // (The per-agent and per-cell arrays in large pages: fewer page faults
+  // when a run starts, fewer TLB misses in the step.)
+  LargeVector<std::int32_t> cell_start;         // nx*ny + 1 slot offsets
+  LargeVector<std::int32_t> cell_of;            // cell of each (old) slot
+  std::vector<LargeVector<std::int32_t>> fill;  // per thread: counts, then cursors, per cell
+  LargeVector<std::int32_t> perm;               // new slot -> old slot
+  LargeVector<std::uint64_t> key;               // (cell, id) of each new slot
   bool cells_known = false;                     // cell_of holds the current positions' cells
 
   void configure(const Arena& arena, double reach, int agents) {
@@ -423,8 +426,8 @@ namespace {
 // What the step keeps between steps so that it allocates nothing: per-slot
 // scratch, per-thread buffers and counters, the grid and the balance.
 struct StepWorkspace {
-  std::vector<Vec2> desired;              // by slot
-  std::vector<std::int32_t> next_target;  // by slot
+  LargeVector<Vec2> desired;              // by slot
+  std::vector<std::int32_t> next_target;  // by slot (swapped with the state's)
   std::vector<double> next_memory;        // by slot
   std::vector<double> seen_heading;       // by slot: the measured heading (differential model with sensing)
   std::vector<std::int32_t> next_age;     // by id: packet ages (sensing model)
