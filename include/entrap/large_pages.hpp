@@ -2,7 +2,8 @@
 // offers them on request (Linux transparent huge pages, "madvise" mode), so
 // that a new array of millions of bytes faults in 512 times fewer pages. On
 // a virtual machine a 4 KB page fault costs about 15 us: the indicators'
-// first step at 100,000 agents touched some 11 MB, about 50 ms
+// first step at 100,000 agents touched about 11 MB of new arrays (by a
+// count of their sizes) and took about 50 ms
 // (docs/performance.md, "Whole runs").
 #pragma once
 

@@ -226,7 +226,7 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
   for (std::size_t c = 0; c < cells; ++c) {
     double* b = order + static_cast<std::size_t>(start[c]);
     double* e = order + static_cast<std::size_t>(start[c + 1]);
-    if (e - b > 1) std::sort(b, e, [&](double u, double v) {
+    std::sort(b, e, [&](double u, double v) {
       const double ku = key(static_cast<int>(u), 0), kv = key(static_cast<int>(v), 0);
       return ku < kv || (ku == kv && u < v);
     });

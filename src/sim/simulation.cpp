@@ -35,7 +35,7 @@ struct AgentGrid {
   double range = 0.0;                     // the neighbour range the cells are made for
   int nx = 1, ny = 1;
   // (The per-agent and per-cell arrays in large pages: fewer page faults
-  // when a run starts, fewer TLB misses in the step.)
+  // when a run starts.)
   LargeVector<std::int32_t> cell_start;         // nx*ny + 1 slot offsets
   LargeVector<std::int32_t> cell_of;            // cell of each (old) slot
   std::vector<LargeVector<std::int32_t>> fill;  // per thread: counts, then cursors, per cell

@@ -239,9 +239,7 @@ std::size_t AgentController::step_values_size(int targets) const {
 // counted.
 void AgentController::prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const {
   const size_t stride = static_cast<size_t>(padded_targets(targets.size()));
-  // (The grids below write all of their regions.)
-  const std::size_t arrays = std::min(values.size(), index_offset(static_cast<int>(targets.size()), corner_bound_));
-  std::fill(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(arrays), std::numeric_limits<double>::infinity());
+  std::fill(values.begin(), values.end(), std::numeric_limits<double>::infinity());
   for (size_t i = 0; i < targets.size(); ++i) {
     const TargetView& t = targets[i];
     const double n = seq_count(weights_, t);
@@ -471,18 +469,6 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   const SeqWeights& W = weights_;
   const double r_trep2 = P.r_trep * P.r_trep;
   constexpr int chunk = 16;
-  // The targets' grids of the step values (the same for every agent of a
-  // batch: read again only when an agent's values differ from the last).
-  const double* grids_of = nullptr;
-  std::size_t grids_targets = 0;
-  target_index::Grid seq_grid;
-  auto grids = [&](const Observation& o) {
-    if (o.step_values.data() != grids_of || o.targets.size() != grids_targets) {
-      grids_of = o.step_values.data();
-      grids_targets = o.targets.size();
-      seq_grid = grid_of(o, corner_bound_);
-    }
-  };
   Vec2 approach[chunk];
   double reach[chunk], far2[chunk];
   int chosen[chunk];
@@ -500,8 +486,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const int nt = static_cast<int>(obs[i].targets.size());
       const int stride = padded_targets(nt);
       const int own = own_index(obs[i]);
-      grids(obs[i]);
-      const target_index::Grid& grid = seq_grid;
+      const target_index::Grid grid = grid_of(obs[i], corner_bound_);
       SeqChoice choice;
       if (grid && W.distance >= 0.0)
         choice = W.committed ? (W.distance != 0.0 ? seek_targets<true, true>(W, obs[i], own, stride, grid)
@@ -593,8 +578,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
-      grids(o);
-      if (const target_index::Grid& grid = seq_grid) {
+      if (const target_index::Grid grid = grid_of(o, corner_bound_)) {
         // (Many targets: those of the grid's cells within r_trep, then in
         // id order, the same test and sum as the scan below.)
         // (On the stack up to 64 of them; more, which takes targets
@@ -604,10 +588,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         std::vector<int> many;
         grid.within(p, P.r_trep, r_trep2, [&](int cell) {
           for (int k = grid.first(cell); k < grid.last(cell); ++k) {
-            // (x and y from the grid's copies, in its cell order.)
-            const double dx = grid.copy[k] - p.x, dy = grid.copy[grid.stride + k] - p.y;
+            const int t = grid.index(k);
+            const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
             if (dx * dx + dy * dy < r_trep2) {
-              const int t = grid.index(k);
               if (found < 64)
                 few[found] = t;
               else
@@ -621,12 +604,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
           many.insert(many.end(), few, few + 64);
           close = many;
         }
-        // (Mostly none to three: sorted by insertion.)
-        if (close.size() > 16)
-          std::sort(close.begin(), close.end());
-        else
-          for (size_t a = 1; a < close.size(); ++a)
-            for (size_t b = a; b > 0 && close[b - 1] > close[b]; --b) std::swap(close[b - 1], close[b]);
+        std::sort(close.begin(), close.end());
         for (const int t : close) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
       } else {
         for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
