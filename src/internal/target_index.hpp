@@ -39,7 +39,7 @@ inline std::atomic<int>& threshold() {
   return t;
 }
 
-// Cells per side for `targets` targets (about two targets per cell).
+// Cells per side for `targets` targets (about 16 targets per cell).
 inline int cells_per_side(int targets) { return std::max(1, static_cast<int>(std::sqrt(targets / 16.0))); }
 
 // Doubles the region needs for `targets` targets with `copies` per-target

@@ -579,33 +579,43 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
       if (const target_index::Grid grid = grid_of(o, corner_bound_)) {
-        // (Many targets: those of the grid's cells within r_trep, then in
-        // id order, the same test and sum as the scan below.)
-        // (On the stack up to 64 of them; more, which takes targets
-        // closer together than a body, in a vector.)
-        int few[64];
-        int found = 0;
-        std::vector<int> many;
+        // (Many targets: those of the grid's cells within r_trep, tested
+        // from the grid's copies in cell order (the same positions, read
+        // in sequence) without branches, then in id order, the same test
+        // and sum as the scan below. On the stack up to 256 tested; more,
+        // which takes targets closer together than a body, in a vector.)
+        constexpr int room = 256;
+        std::int64_t close[room];
+        int found = 0, tested = 0;
+        const double *cx = grid.copy, *cy = grid.copy + grid.stride;
         grid.within(p, P.r_trep, r_trep2, [&](int cell) {
-          for (int k = grid.first(cell); k < grid.last(cell); ++k) {
-            const int t = grid.index(k);
-            const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
-            if (dx * dx + dy * dy < r_trep2) {
-              if (found < 64)
-                few[found] = t;
-              else
-                many.push_back(t);
-              ++found;
-            }
+          const int b = grid.first(cell), e = grid.last(cell);
+          tested += e - b;
+          if (tested > room) return;
+          for (int k = b; k < e; ++k) {
+            const double dx = cx[k] - p.x, dy = cy[k] - p.y;
+            // (Index and place: sorted by index.)
+            close[found] = static_cast<std::int64_t>(grid.index(k)) << 32 | k;
+            found += static_cast<int>(dx * dx + dy * dy < r_trep2);
           }
         });
-        std::span<int> close(few, std::min(found, 64));
-        if (found > 64) {
-          many.insert(many.end(), few, few + 64);
-          close = many;
+        if (tested <= room) {
+          std::sort(close, close + found);
+          for (int u = 0; u < found; ++u) {
+            const int k = static_cast<int>(close[u] & 0xffffffff);
+            add_term(v, target_repulsion(P, p, {cx[k], cy[k]}, o.id));
+          }
+        } else {
+          std::vector<int> many;
+          grid.within(p, P.r_trep, r_trep2, [&](int cell) {
+            for (int k = grid.first(cell); k < grid.last(cell); ++k) {
+              const double dx = cx[k] - p.x, dy = cy[k] - p.y;
+              if (dx * dx + dy * dy < r_trep2) many.push_back(grid.index(k));
+            }
+          });
+          std::sort(many.begin(), many.end());
+          for (const int t : many) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
         }
-        std::sort(close.begin(), close.end());
-        for (const int t : close) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
       } else {
         for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
           const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
