@@ -338,6 +338,7 @@ TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
   // sector boundary and of the axes, at lengths from 1e-6 to 1e4 m.
   Rng rng(91);
   int near_boundary = 0;
+  std::vector<Vec2> offsets;
   for (const int S : {1, 2, 3, 4, 5, 6, 7, 8, 12, 360}) {
     const double sector = 2 * std::numbers::pi / S;
     auto want = [&](Vec2 d) {
@@ -357,9 +358,23 @@ TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
       const Vec2 d{len * std::cos(angle), len * std::sin(angle)};
       if (d.x == 0 && d.y == 0) continue;
       ASSERT_EQ(indicator_sector(d, S), want(d)) << "S " << S << " angle " << angle;
+      offsets.push_back(d);
     }
-    for (const Vec2 d : {Vec2{1, 0}, Vec2{0, 1}, Vec2{-1, 0}, Vec2{0, -1}, Vec2{-1, -0.0}, Vec2{-0.0, 1}, Vec2{1, -1e-300}, Vec2{-1, 1e-300}})
+    const std::vector<Vec2> axes = {Vec2{1, 0},      Vec2{0, 1},      Vec2{-1, 0},         Vec2{0, -1},
+                                    Vec2{-1, -0.0},  Vec2{-0.0, 1},   Vec2{1, -1e-300},    Vec2{-1, 1e-300},
+                                    Vec2{-0.0, -1},  Vec2{1e-300, 1}, Vec2{-1e-300, -1e-300}, Vec2{3, 3}};
+    for (const Vec2 d : axes) {
       ASSERT_EQ(indicator_sector(d, S), want(d)) << "S " << S << " axis " << d.x << " " << d.y;
+      offsets.push_back(d);
+    }
+    // The same offsets many at a time (two lanes at a time), in runs of
+    // every length from 1 to 9, odd and even, so each offset is in either lane.
+    std::vector<int> got(offsets.size(), -1);
+    for (size_t at = 0, run = 1; at < offsets.size(); at += run, run = run % 9 + 1)
+      indicator_sectors(offsets.data() + at, static_cast<int>(std::min(run, offsets.size() - at)), S, got.data() + at);
+    for (size_t i = 0; i < offsets.size(); ++i)
+      ASSERT_EQ(got[i], want(offsets[i])) << "S " << S << " offset " << offsets[i].x << " " << offsets[i].y;
+    offsets.clear();
   }
   EXPECT_GT(near_boundary, 90000);
 }

@@ -41,6 +41,9 @@ struct IndicatorParams {
 // [k, k + 1) * 2 pi / sectors, counted from the x axis toward y; exactly
 // min(sectors - 1, int(a / (2 pi / sectors))) with a = atan2 in [0, 2 pi).
 int indicator_sector(Vec2 offset, int sectors);
+// The same sector for each of offsets[0 .. n - 1] (metres, none zero),
+// written to out[0 .. n - 1]: two at a time where there are vector lanes.
+void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out);
 
 // What one step shows.
 struct StepIndicators {

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "entrap/run_folder.hpp"
+#include "internal/lanes.hpp"
 
 namespace entrap {
 
@@ -235,11 +236,64 @@ inline int sector_of(Vec2 d, int S, double sector, double inv_sector) {
   return std::min(S - 1, static_cast<int>(a / sector));
 }
 
+#if defined(__SSE2__)
+// sector_of's approximation for two offsets at once (their x in one
+// register, their y in the other), the same operations lane by lane: the
+// sectors in k[0], k[1], and a bit per lane that the approximation decided
+// it (the others need sector_of's atan2). Branch-free: the quadrants'
+// signs do not repeat from one agent to the next.
+inline int sector_pair(__m128d dx, __m128d dy, int S, double sector, double inv_sector, int* k) {
+  constexpr double two_pi = 2.0 * std::numbers::pi, margin = 1e-4;
+  const __m128d sign = _mm_set1_pd(-0.0), zero = _mm_setzero_pd();
+  const __m128d ax = _mm_andnot_pd(sign, dx), ay = _mm_andnot_pd(sign, dy);
+  const __m128d z = _mm_div_pd(_mm_min_pd(ax, ay), _mm_max_pd(ax, ay));
+  const __m128d z2 = _mm_mul_pd(z, z);
+  auto c = [](double v) { return _mm_set1_pd(v); };
+  __m128d t = _mm_add_pd(c(-0.0851330), _mm_mul_pd(z2, c(0.0208351)));
+  t = _mm_add_pd(c(0.1801410), _mm_mul_pd(z2, t));
+  t = _mm_add_pd(c(-0.3302995), _mm_mul_pd(z2, t));
+  t = _mm_mul_pd(z, _mm_add_pd(c(0.9998660), _mm_mul_pd(z2, t)));
+  t = lanes::select(_mm_cmpgt_pd(ay, ax), _mm_sub_pd(c(0.5 * std::numbers::pi), t), t);
+  t = lanes::select(_mm_cmplt_pd(dx, zero), _mm_sub_pd(c(std::numbers::pi), t), t);
+  t = lanes::select(_mm_cmplt_pd(dy, zero), _mm_sub_pd(c(two_pi), t), t);
+  const __m128d q = _mm_mul_pd(t, c(inv_sector));
+  const __m128i ki = _mm_cvttpd_epi32(q);
+  const __m128d kd = _mm_cvtepi32_pd(ki);
+  const __m128d s = c(sector), m = c(margin);
+  __m128d ok = _mm_and_pd(_mm_cmpgt_pd(_mm_mul_pd(_mm_sub_pd(q, kd), s), m),
+                          _mm_cmpgt_pd(_mm_mul_pd(_mm_sub_pd(_mm_add_pd(kd, c(1.0)), q), s), m));
+  ok = _mm_and_pd(ok, _mm_and_pd(_mm_cmpge_pd(kd, zero), _mm_cmplt_pd(kd, c(static_cast<double>(S)))));
+  k[0] = _mm_cvtsi128_si32(ki);
+  k[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(ki, 1));
+  return _mm_movemask_pd(ok);
+}
+#endif
+
+// sector_of for d[0 .. n - 1], two at a time where there are lanes.
+inline void sectors_of(const Vec2* d, int n, int S, double sector, double inv_sector, int* out) {
+  int j = 0;
+#if defined(__SSE2__)
+  for (; j + 1 < n; j += 2) {
+    __m128d dx, dy;
+    lanes::split(_mm_loadu_pd(&d[j].x), _mm_loadu_pd(&d[j + 1].x), dx, dy);
+    const int ok = sector_pair(dx, dy, S, sector, inv_sector, out + j);
+    if (!(ok & 1)) out[j] = sector_of(d[j], S, sector, inv_sector);
+    if (!(ok & 2)) out[j + 1] = sector_of(d[j + 1], S, sector, inv_sector);
+  }
+#endif
+  for (; j < n; ++j) out[j] = sector_of(d[j], S, sector, inv_sector);
+}
+
 }  // namespace
 
 int indicator_sector(Vec2 offset, int sectors) {
   const double sector = 2.0 * std::numbers::pi / sectors;
   return sector_of(offset, sectors, sector, 1.0 / sector);
+}
+
+void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
+  const double sector = 2.0 * std::numbers::pi / sectors;
+  sectors_of(offsets, n, sectors, sector, 1.0 / sector, out);
 }
 
 void Indicators::add(const State& s) {
@@ -320,10 +374,18 @@ void Indicators::add(const State& s) {
     int ahead[room];
     int waiting = 0;
     auto sectors = [&]() {
-      for (int j = 0; j < waiting && filled < S; ++j) {
-        char& o = occupied[sector_of(nb.sorted[ahead[j]] - t, S, sector, inv_sector)];
-        filled += !o;
-        o = 1;
+      // (Eight at a time, while some sector is empty.)
+      for (int j = 0; j < waiting && filled < S; j += 8) {
+        const int m = std::min(8, waiting - j);
+        Vec2 d[8];
+        int sec[8];
+        for (int u = 0; u < m; ++u) d[u] = nb.sorted[ahead[j + u]] - t;
+        sectors_of(d, m, S, sector, inv_sector, sec);
+        for (int u = 0; u < m; ++u) {
+          char& o = occupied[sec[u]];
+          filled += !o;
+          o = 1;
+        }
       }
       waiting = 0;
     };
