@@ -2,7 +2,9 @@
 // comm_range): issue 20's promises, each tested where it can fail.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <mutex>
 #include <sstream>
 
@@ -330,5 +332,91 @@ TEST(Failures, TheResolvedScenarioReadsBackToItself) {
     const auto l = load_scenario("paper-two-targets", {block});
     const auto again = parse_scenario(l.resolved.dump(), "run.json");
     EXPECT_EQ(again.resolved.dump(), l.resolved.dump()) << block;
+  }
+}
+
+namespace {
+
+// A controller that stands still and records the targets' counts that
+// agent 0 observes (the step's per-target reductions), with cells much
+// smaller than the count radius.
+std::mutex counts_mutex;
+std::vector<TargetView> counts_seen;
+
+class CountSpy final : public Controller {
+ public:
+  std::string_view name() const override { return "count-spy"; }
+  double sensing_range() const override { return 3.0; }
+  double count_radius() const override { return 7.5; }
+  Command command(const Observation& obs, std::span<double>) const override {
+    if (obs.id == 0) {
+      std::lock_guard<std::mutex> lock(counts_mutex);
+      counts_seen.assign(obs.targets.begin(), obs.targets.end());
+    }
+    return {{}, -1};
+  }
+};
+
+const bool count_spy_registered = [] {
+  register_controller({"count-spy", "records the targets' counts (tests)", [](ParamReader& r, const Scene&) {
+                         r.finish();
+                         return std::make_unique<CountSpy>();
+                       }});
+  return true;
+}();
+
+}  // namespace
+
+TEST(TargetCounts, TheGridsRowsMissNoAgentWithinTheCountRadius) {
+  // 80 targets at uneven places, each with 120 agents on its count circle
+  // (7.5 m, every 3 degrees, the axes included) a few ulps either side of
+  // it, amid a random crowd; cells of a few metres. Every target's nearby
+  // count (1 thread, and 2, where the targets are split between them)
+  // equals the count over all agents. (A row's range 1 % short fails it.)
+  Rng rng(97);
+  std::ostringstream y;
+  y.precision(17);
+  y << "name: counts\nsteps: 3\nseed: 1\narena: {width: 400, height: 400}\ncontroller: {name: count-spy}\n";
+  y << "targets: {motion: stationary, positions: [";
+  std::vector<Vec2> targets;
+  for (int t = 0; t < 80; ++t) {
+    const Vec2 p{20.0 + 45.0 * (t % 8) + rng.uniform(0, 5), 20.0 + 36.0 * (t / 8) + rng.uniform(0, 5)};
+    targets.push_back(p);
+    y << (t ? ", " : "") << "[" << p.x << ", " << p.y << "]";
+  }
+  y << "]}\nagents: {radius: 0.05, positions: [";
+  std::vector<Vec2> placed;
+  for (const Vec2 t : targets)
+    for (int k = 0; k < 120; ++k) {
+      // (Every 3 degrees, jittered except on the axes.)
+      const double a = k * std::numbers::pi / 60 + (k % 30 ? rng.uniform(-0.01, 0.01) : 0.0);
+      double r = 7.5;
+      for (int u = static_cast<int>(rng.uniform(-3, 4)); u != 0; u += u > 0 ? -1 : 1) r = std::nextafter(r, u > 0 ? 10.0 : 0.0);
+      placed.push_back({t.x + r * std::cos(a), t.y + r * std::sin(a)});
+    }
+  // A crowd, none overlapping another.
+  while (placed.size() < 80 * 120 + 600) {
+    const Vec2 p{rng.uniform(1, 399), rng.uniform(1, 399)};
+    if (std::all_of(placed.begin(), placed.end(), [&](Vec2 q) { return norm(q - p) > 0.2; })) placed.push_back(p);
+  }
+  for (size_t i = 0; i < placed.size(); ++i) y << (i ? ", " : "") << "[" << placed[i].x << ", " << placed[i].y << "]";
+  y << "]}\n";
+  const LoadedScenario l = parse_scenario(y.str(), "counts.yaml");
+  for (const int threads : {1, 2}) {
+    Simulation sim(l.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
+    sim.step();
+    const State& s = sim.state();
+    ASSERT_EQ(counts_seen.size(), targets.size());
+    int on_edge = 0;
+    for (const TargetView& t : counts_seen) {
+      int nearby = 0;
+      for (int i = 0; i < s.agent_count(); ++i) {
+        const Vec2 d = s.position_of(i) - t.position;
+        nearby += d.x * d.x + d.y * d.y < 7.5 * 7.5;
+        on_edge += std::abs(norm(d) - 7.5) < 1e-12;
+      }
+      EXPECT_EQ(t.nearby, nearby) << "target " << t.id << ", " << threads << " thread(s)";
+    }
+    EXPECT_GT(on_edge, 8000);
   }
 }

@@ -611,7 +611,8 @@ void count_targets(const StepContext& c) {
     w.targets[t].committed = tally[t + 1] + tally[width + t + 1] + tally[2 * width + t + 1] + tally[3 * width + t + 1];
   if (!(cr2 > 0.0)) return;
   const bool use_grid = c.use_grid;
-  for (int t = 0; t < nt; ++t) {
+  // (Many targets: split between the threads, each target its own count.)
+  auto count_one = [&](int t) {
     const Vec2 p = s.targets[t].position;
     int from = 0, to = n;
     std::int32_t count = 0;
@@ -626,6 +627,12 @@ void count_targets(const StepContext& c) {
       }
     }
     w.targets[t].nearby = count;
+  };
+  if (w.threads > 1 && nt >= 64) {
+#pragma omp parallel for schedule(static) num_threads(w.threads)
+    for (int t = 0; t < nt; ++t) count_one(t);
+  } else {
+    for (int t = 0; t < nt; ++t) count_one(t);
   }
   // Failed agents are no longer counted (their target is already -1).
   if (c.failures)
