@@ -68,7 +68,11 @@ Vec2 target_approach(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) 
   return approach_with(P, BrakingCurve(P.a_t, P.p_t), pos, target, agent_id);
 }
 
-Vec2 agent_repulsion(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) {
+namespace {
+
+// Eqs. 5 and 4, inlined into the batch's loops (a call there would save
+// and restore every vector register around it).
+[[gnu::always_inline]] inline Vec2 repel_agent(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) {
   const Vec2 d = pi - pj;
   const double r = norm(d);
   if (r >= P.r_arep) return {};
@@ -83,13 +87,19 @@ Vec2 agent_repulsion(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) {
   return dir * (P.p_arep * (P.r_arep - r));
 }
 
-Vec2 target_repulsion(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) {
+[[gnu::always_inline]] inline Vec2 repel_target(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) {
   const Vec2 d = pos - target;
   const double r = norm(d);
   if (r >= P.r_trep) return {};
   const Vec2 dir = r > 0.0 ? d / r : tie_direction(agent_id, -2);
   return dir * (P.p_trep * (P.r_trep - r));
 }
+
+}  // namespace
+
+Vec2 agent_repulsion(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) { return repel_agent(P, pi, pj, i, j); }
+
+Vec2 target_repulsion(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id) { return repel_target(P, pos, target, agent_id); }
 
 Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const BoundaryPoint& b, Vec2 v) {
   return virtual_term_with(V, BrakingCurve(V.a, V.p), form, b, v);
@@ -340,11 +350,15 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
   const double* values = obs.step_values.data();
   const Vec2 p = obs.position;
   double seq[target_block];
+  // (Without branches: whether an offer wins does not repeat from one
+  // agent to the next. No index yet: the largest int.)
+  constexpr int none = std::numeric_limits<int>::max();
+  int best = none;
+  double& best_seq = c.best_seq;
   auto offer = [&](int index, double s) {
-    if (c.best < 0 || s < c.best_seq || (s == c.best_seq && index < c.best)) {
-      c.best = index;
-      c.best_seq = s;
-    }
+    const bool wins = s < best_seq || (s == best_seq && index < best);
+    best = wins ? index : best;
+    best_seq = std::min(best_seq, s);  // (s when it wins, else the best)
   };
   if (own >= 0) {
     seq_pair<Committed, Distance>(W, values, stride, own - (own & 1), p, own, seq);
@@ -366,7 +380,9 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
       if (beyond && dist + base_out[k] > c.best_seq) break;
       seq_pair<Committed, Distance>(W, g.copy, g.stride, k, p, own_place, seq);
       offer(g.index(k), seq[0]);
-      if (k + 1 < e) offer(g.index(k + 1), seq[1]);
+      // (The second lane may be the next cell's first target, exact too:
+      // offered; not the padding past the last.)
+      if (k + 1 < g.targets) offer(g.index(k + 1), seq[1]);
     }
   };
   const int cx = g.column(p.x), cy = g.row(p.y);
@@ -377,6 +393,7 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
     if ((Distance ? W.distance * gap : 0.0) + key > c.best_seq) break;
     g.ring(cx, cy, r, visit);
   }
+  c.best = best == none ? -1 : best;
   return c;
 }
 
@@ -574,7 +591,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         add_term(v, {tx[1], ty[1]});
       }
 #endif
-      for (; j < nn; ++j) add_term(v, agent_repulsion(P, p, o.neighbours[j].position, o.id, o.neighbours[j].id));
+      for (; j < nn; ++j) add_term(v, repel_agent(P, p, o.neighbours[j].position, o.id, o.neighbours[j].id));
       // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
@@ -603,7 +620,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
           std::sort(close, close + found);
           for (int u = 0; u < found; ++u) {
             const int k = static_cast<int>(close[u] & 0xffffffff);
-            add_term(v, target_repulsion(P, p, {cx[k], cy[k]}, o.id));
+            add_term(v, repel_target(P, p, {cx[k], cy[k]}, o.id));
           }
         } else {
           std::vector<int> many;
@@ -614,12 +631,12 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
             }
           });
           std::sort(many.begin(), many.end());
-          for (const int t : many) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
+          for (const int t : many) add_term(v, repel_target(P, p, o.targets[t].position, o.id));
         }
       } else {
         for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
           const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
-          if (dx * dx + dy * dy < r_trep2) add_term(v, target_repulsion(P, p, o.targets[t].position, o.id));
+          if (dx * dx + dy * dy < r_trep2) add_term(v, repel_target(P, p, o.targets[t].position, o.id));
         }
       }
       add_term(v, approach[i]);
