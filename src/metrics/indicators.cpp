@@ -64,7 +64,9 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
                                 const std::int32_t* tag) {
   const int T = threads > 1 && n >= 4096 ? threads : 1;
   items.resize(n);
-  sorted.resize(n);
+  // (Eight points of padding past the end, far from every point.)
+  sorted.resize(static_cast<size_t>(n) + 8);
+  std::fill(sorted.end() - 8, sorted.end(), Vec2{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()});
   sorted_cx.resize(n);
   sorted_cy.resize(n);
   sorted_tag.resize(tag ? n : 0);
@@ -177,17 +179,50 @@ namespace {
 // root is below `touch`, tested exactly for the few pairs near it.
 std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double touch, int threads) {
   const LargeVector<Vec2>& p = b.sorted;
-  const int n = static_cast<int>(p.size());
+  const int n = static_cast<int>(b.items.size());
   double best2 = std::numeric_limits<double>::infinity();
   int touching = 0;
   const double near2 = touch * touch * (1.0 + 1e-12);
   auto points = [&](int lo, int hi, double& best, int& touches) {
     auto run = [&](Vec2 u, int v0, int v1) {
+#if defined(__SSE2__)
+      // Eight points at a time, those past v1 masked (the points have
+      // eight of padding past their end): most runs take one block, so
+      // the loop's exit repeats from point to point. Each lane the scalar's
+      // squared distance (the smallest is the same in any order); lanes
+      // near touching tested one by one.
+      const __m128d ux = _mm_set1_pd(u.x), uy = _mm_set1_pd(u.y), n2 = _mm_set1_pd(near2);
+      const __m128d inf = _mm_set1_pd(std::numeric_limits<double>::infinity());
+      __m128d low = inf;
+      for (int v = v0; v < v1; v += 8) {
+        const __m128d left = _mm_set1_pd(static_cast<double>(v1 - v));
+        __m128d d2[4];
+        for (int h = 0; h < 4; ++h) {
+          __m128d x, y;
+          lanes::split(_mm_loadu_pd(&p[v + 2 * h].x), _mm_loadu_pd(&p[v + 2 * h + 1].x), x, y);
+          const __m128d dx = _mm_sub_pd(x, ux), dy = _mm_sub_pd(y, uy);
+          const __m128d in = _mm_cmplt_pd(_mm_set_pd(2 * h + 1, 2 * h), left);
+          d2[h] = lanes::select(in, _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), inf);
+        }
+        const __m128d close = _mm_min_pd(_mm_min_pd(d2[0], d2[1]), _mm_min_pd(d2[2], d2[3]));
+        low = _mm_min_pd(low, close);
+        if (_mm_movemask_pd(_mm_cmplt_pd(close, n2))) {
+          double lane[8];
+          for (int h = 0; h < 4; ++h) _mm_storeu_pd(lane + 2 * h, d2[h]);
+          for (const double l : lane)
+            if (l < near2) touches += std::sqrt(l) < touch;
+        }
+      }
+      double lane[2];
+      _mm_storeu_pd(lane, low);
+      best = std::min(best, std::min(lane[0], lane[1]));
+#else
       for (int v = v0; v < v1; ++v) {
         const double d2 = norm2(p[v] - u);
         best = std::min(best, d2);
         if (d2 < near2) touches += std::sqrt(d2) < touch;
       }
+#endif
     };
     for (int u = lo; u < hi; ++u) {
       const int x = b.sorted_cx[u], y = b.sorted_cy[u], c = y * b.nx + x;
