@@ -295,6 +295,65 @@ TEST(Indicators, CellsGiveThePlainCountsAndTheExactClosestPair) {
   }
 }
 
+TEST(Indicators, TwoThreadsOnALargeSwarmGiveOneThreadsIndicators) {
+  // 40,000 agents (enough for the buckets and the correlations to be split
+  // between the threads), clustered around 7 targets and spread, some
+  // coincident, moving, in slots shuffled and then in slots by y, three
+  // states in a row: every value of 2 threads bit for bit that of 1.
+  Rng rng(79);
+  const int n = 40000;
+  std::vector<Vec2> targets, pos;
+  std::vector<int> tgt;
+  for (int t = 0; t < 7; ++t) targets.push_back({rng.uniform() * 3000, rng.uniform() * 3000});
+  for (int i = 0; i < n; ++i) {
+    Vec2 q{rng.uniform() * 3000, rng.uniform() * 3000};
+    if (i % 2 == 0) q = targets[i % 7] + Vec2{rng.uniform() * 80 - 40, rng.uniform() * 80 - 40};
+    if (i % 17 == 5) q = pos.back();
+    pos.push_back(q);
+    tgt.push_back(static_cast<int>(rng.uniform() * 8) - 1);
+  }
+  IndicatorParams p;
+  Indicators one(p, n, 7), two(p, n, 7);
+  two.set_threads(2);
+  std::vector<Vec2> vel(n);
+  for (int rep = 0; rep < 3; ++rep) {
+    for (int i = 0; i < n; ++i) {
+      vel[i] = {rng.uniform() - 0.5, rng.uniform() - 0.5};
+      pos[i] += vel[i];
+    }
+    const State by_id = make_state(rep, pos, targets, vel, tgt);
+    // (Slot k holds agent order[k].)
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    // (Shuffled, then by y as the simulation's cells order them: each
+    // thread's points in a band of rows.)
+    for (int i = n - 1; i > 0; --i) std::swap(order[i], order[static_cast<int>(rng.uniform() * (i + 1))]);
+    if (rep > 0) std::sort(order.begin(), order.end(), [&](int a, int b) { return by_id.y[a] < by_id.y[b]; });
+    State s = by_id;
+    for (int k = 0; k < n; ++k) {
+      const int i = order[k];
+      s.x[k] = by_id.x[i];
+      s.y[k] = by_id.y[i];
+      s.vx[k] = by_id.vx[i];
+      s.vy[k] = by_id.vy[i];
+      s.target[k] = by_id.target[i];
+      s.id[k] = i;
+      s.slot[i] = k;
+    }
+    one.add(s);
+    two.add(s);
+    const StepIndicators &a = one.last(), &b = two.last();
+    EXPECT_EQ(a.near, b.near);
+    EXPECT_EQ(a.committed, b.committed);
+    EXPECT_EQ(a.near_committed, b.near_committed);
+    EXPECT_EQ(a.occupied, b.occupied);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.min_distance), std::bit_cast<std::uint64_t>(b.min_distance)) << rep;
+    EXPECT_EQ(a.collisions, b.collisions);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.mean_velocity_correlation), std::bit_cast<std::uint64_t>(b.mean_velocity_correlation));
+  }
+  EXPECT_EQ(one.summary().dump(), two.summary().dump());
+}
+
 TEST(Indicators, TheRowsOfATargetsDiscMissNoAgentWithinReach) {
   // Many targets (so each reads its own cells, row by row, clipped to its
   // disc), agents a hair inside and outside the count and sector radii in
