@@ -63,13 +63,17 @@ class SpyController final : public Controller {
   }
 };
 
-const bool spy_registered = [] {
-  register_controller({"spy", "records observations (tests)", [](ParamReader& r, const Scene&) {
+// Registers test controller C (no parameters) under `name`.
+template <class C>
+bool register_test_controller(const char* name, const char* summary) {
+  register_controller({name, summary, [](ParamReader& r, const Scene&) {
                          r.finish();
-                         return std::make_unique<SpyController>();
+                         return std::make_unique<C>();
                        }});
   return true;
-}();
+}
+
+const bool spy_registered = register_test_controller<SpyController>("spy", "records observations (tests)");
 
 }  // namespace
 
@@ -357,13 +361,7 @@ class CountSpy final : public Controller {
   }
 };
 
-const bool count_spy_registered = [] {
-  register_controller({"count-spy", "records the targets' counts (tests)", [](ParamReader& r, const Scene&) {
-                         r.finish();
-                         return std::make_unique<CountSpy>();
-                       }});
-  return true;
-}();
+const bool count_spy_registered = register_test_controller<CountSpy>("count-spy", "records the targets' counts (tests)");
 
 }  // namespace
 
