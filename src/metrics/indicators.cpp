@@ -64,9 +64,9 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
                                 const std::int32_t* tag) {
   const int T = threads > 1 && n >= 4096 ? threads : 1;
   items.resize(n);
-  // (Eight points of padding past the end, far from every point.)
+  // (Eight points of padding past the end: the closest pair's blocks read
+  // up to seven past a run, and mask them.)
   sorted.resize(static_cast<size_t>(n) + 8);
-  std::fill(sorted.end() - 8, sorted.end(), Vec2{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()});
   sorted_cx.resize(n);
   sorted_cy.resize(n);
   sorted_tag.resize(tag ? n : 0);

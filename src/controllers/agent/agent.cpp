@@ -599,39 +599,38 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         // (Many targets: those of the grid's cells within r_trep, tested
         // from the grid's copies in cell order (the same positions, read
         // in sequence) without branches, then in id order, the same test
-        // and sum as the scan below. On the stack up to 256 tested; more,
-        // which takes targets closer together than a body, in a vector.)
+        // and sum as the scan below. Each kept as its index and place, on
+        // the stack up to 256 tested; more, which takes targets closer
+        // together than a body, gathered again into a vector.)
         constexpr int room = 256;
-        std::int64_t close[room];
-        int found = 0, tested = 0;
+        std::int64_t few[room];
+        std::vector<std::int64_t> many;
         const double *cx = grid.copy, *cy = grid.copy + grid.stride;
-        grid.within(p, P.r_trep, r_trep2, [&](int cell) {
-          const int b = grid.first(cell), e = grid.last(cell);
-          tested += e - b;
-          if (tested > room) return;
-          for (int k = b; k < e; ++k) {
-            const double dx = cx[k] - p.x, dy = cy[k] - p.y;
-            // (Index and place: sorted by index.)
-            close[found] = static_cast<std::int64_t>(grid.index(k)) << 32 | k;
-            found += static_cast<int>(dx * dx + dy * dy < r_trep2);
-          }
-        });
-        if (tested <= room) {
-          std::sort(close, close + found);
-          for (int u = 0; u < found; ++u) {
-            const int k = static_cast<int>(close[u] & 0xffffffff);
-            add_term(v, repel_target(P, p, {cx[k], cy[k]}, o.id));
-          }
-        } else {
-          std::vector<int> many;
+        auto gather = [&](std::int64_t* close, int limit) {
+          int found = 0, tested = 0;
           grid.within(p, P.r_trep, r_trep2, [&](int cell) {
-            for (int k = grid.first(cell); k < grid.last(cell); ++k) {
+            const int b = grid.first(cell), e = grid.last(cell);
+            tested += e - b;
+            if (tested > limit) return;
+            for (int k = b; k < e; ++k) {
               const double dx = cx[k] - p.x, dy = cy[k] - p.y;
-              if (dx * dx + dy * dy < r_trep2) many.push_back(grid.index(k));
+              close[found] = static_cast<std::int64_t>(grid.index(k)) << 32 | k;
+              found += static_cast<int>(dx * dx + dy * dy < r_trep2);
             }
           });
-          std::sort(many.begin(), many.end());
-          for (const int t : many) add_term(v, repel_target(P, p, o.targets[t].position, o.id));
+          return std::pair<int, int>{found, tested};
+        };
+        std::int64_t* close = few;
+        auto [found, tested] = gather(few, room);
+        if (tested > room) {
+          many.resize(tested);
+          close = many.data();
+          found = gather(close, tested).first;
+        }
+        std::sort(close, close + found);
+        for (int u = 0; u < found; ++u) {
+          const int k = static_cast<int>(close[u] & 0xffffffff);
+          add_term(v, repel_target(P, p, {cx[k], cy[k]}, o.id));
         }
       } else {
         for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
