@@ -88,28 +88,61 @@ std::pair<std::vector<double>, std::vector<double>> step_values_both_ways(const 
 
 }  // namespace
 
-TEST(TargetIndex, EveryCellWithACloseTargetIsVisited) {
+TEST(TargetIndex, CellBoundsHoldForEveryTarget) {
   const Threshold on(always);
   Rng rng(41);
-  for (int trial = 0; trial < 400; ++trial) {
+  for (int trial = 0; trial < 200; ++trial) {
     const int nt = std::array{1, 2, 7, 50, 333}[trial % 5];
     const auto t = cloud(trial % 6, nt, rng);
     const auto region = grid_of(t);
     const target_index::Grid g = target_index::view(region.data(), nt, 0);
     ASSERT_TRUE(g);
+    for (int q = 0; q < 10; ++q) {
+      const Vec2 p = probe(t, rng);
+      // Each target's squared distance is at least its cell's bound.
+      for (int c = 0; c < g.G * g.G; ++c)
+        for (int k = g.first(c); k < g.last(c); ++k) {
+          const Vec2 d = t[g.index(k)].position - p;
+          ASSERT_GE(d.x * d.x + d.y * d.y, g.gap2(c, p)) << "trial " << trial;
+        }
+    }
+  }
+}
+
+TEST(TargetIndex, TheRunsHoldEveryTargetWithinTheRadius) {
+  // Eq. 4's run grid: the runs around a point hold every target closer
+  // than the radius (the scan's test), for every cloud, on and off the
+  // lattice's points, with radii small and large against the extent.
+  const Threshold on(always);
+  Rng rng(43);
+  int close = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int nt = std::array{1, 2, 7, 50, 333}[trial % 5];
+    const auto t = cloud(trial % 6, nt, rng);
+    const double r = std::array{0.5, 5.0, 20.0, 150.0}[(trial / 6) % 4], r2 = r * r;
+    std::vector<double> region(target_index::run_size(nt));
+    target_index::run_build(nt, r, [&](int i) { return t[i].position; }, region);
+    const target_index::RunGrid g = target_index::run_view(region.data(), nt);
+    ASSERT_TRUE(g);
+    // At most four cells per target (and 16), each at least r wide.
+    ASSERT_LE(static_cast<std::size_t>(g.nx) * g.ny, target_index::run_cells(nt));
+    ASSERT_GE(g.w, r);
     for (int q = 0; q < 20; ++q) {
       const Vec2 p = probe(t, rng);
-      const double r = std::array{0.0, 0.5, 20.0, 150.0}[q % 4], r2 = r * r;
       std::vector<int> found;
-      g.within(p, r, r2, [&](int c) {
-        for (int k = g.first(c); k < g.last(c); ++k) {
-          const int i = g.index(k);
-          const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
+      int rows = 0;
+      g.runs(p, r, [&](int b, int e) {
+        ++rows;
+        ASSERT_LE(b, e);
+        for (int k = b; k < e; ++k) {
+          const int i = static_cast<int>(g.index[k]);
+          ASSERT_EQ(g.x[k], t[i].position.x);
+          ASSERT_EQ(g.y[k], t[i].position.y);
+          const double dx = g.x[k] - p.x, dy = g.y[k] - p.y;
           if (dx * dx + dy * dy < r2) found.push_back(i);
-          // Each target's squared distance is at least its cell's bound.
-          ASSERT_GE(dx * dx + dy * dy, g.gap2(c, p));
         }
       });
+      ASSERT_LE(rows, 4);
       std::sort(found.begin(), found.end());
       std::vector<int> all;
       for (int i = 0; i < nt; ++i) {
@@ -117,8 +150,15 @@ TEST(TargetIndex, EveryCellWithACloseTargetIsVisited) {
         if (dx * dx + dy * dy < r2) all.push_back(i);
       }
       ASSERT_EQ(found, all) << "trial " << trial << " probe " << q;
+      close += static_cast<int>(all.size());
     }
   }
+  EXPECT_GT(close, 10000);
+  // No grid for a radius that is not positive.
+  const auto t = cloud(0, 60, rng);
+  std::vector<double> region(target_index::run_size(60));
+  target_index::run_build(60, 0.0, [&](int i) { return t[i].position; }, region);
+  EXPECT_FALSE(target_index::run_view(region.data(), 60));
 }
 
 TEST(TargetIndex, RingsBoundEveryFartherTarget) {

@@ -113,19 +113,6 @@ struct Grid {
       if (x >= 0 && x < G)
         for (int y = y_lo; y <= y_hi; ++y) f(y * G + x);
   }
-
-  // Calls f(cell) for every cell that may hold a target closer than r to p
-  // (its squared distance below r2 = r * r, as the scans compute it).
-  template <class F>
-  void within(Vec2 p, double r, double r2, F&& f) const {
-    const double m = r * (1.0 + 1e-9) + 1e-9 * (w + std::abs(p.x) + std::abs(p.y));
-    const int c0 = column(p.x - m), c1 = column(p.x + m), r0 = row(p.y - m), r1 = row(p.y + m);
-    for (int y = r0; y <= r1; ++y)
-      for (int x = c0; x <= c1; ++x) {
-        const int c = y * G + x;
-        if (last(c) > first(c) && gap2(c, p) < r2) f(c);
-      }
-  }
 };
 
 // Reads the region `at` (as written by build).
@@ -237,6 +224,123 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     std::fill(a, a + stride, inf);
     for (int k = 0; k < targets; ++k) a[k] = value(j, static_cast<int>(order[k]));
   }
+}
+
+// A second grid of the targets, for the targets within a fixed radius
+// (AGENT's Eq. 4): cells at least the radius wide (at most about four per
+// target), so that the square around a query's disc meets a few rows, and
+// the cells of one row that it meets hold their targets as one run of the
+// cell order, tested without a branch per cell. Exact as the grid above.
+//
+// Layout: [0] columns (0: none), [1] rows, [2] x0, [3] y0 (metres), [4] w
+// (metres per cell), [5] 1 / w; cells + 1 starts into the cell order
+// (row-major; room for run_cells); per target, in cell order (within a
+// cell by ascending index): x, y, then the index, each padded by four.
+inline std::size_t run_cells(int targets) { return 4 * static_cast<std::size_t>(targets) + 16; }
+
+// Doubles the run grid needs for `targets` targets (1 under the threshold).
+inline std::size_t run_size(int targets) {
+  if (targets < threshold().load(std::memory_order_relaxed)) return 1;
+  return 6 + run_cells(targets) + 1 + 3 * (static_cast<std::size_t>(targets) + 4);
+}
+
+struct RunGrid {
+  int nx = 0, ny = 0;  // 0: none
+  double x0 = 0, y0 = 0, w = 1, inv = 1;
+  const double* start = nullptr;  // nx * ny + 1
+  const double *x = nullptr, *y = nullptr, *index = nullptr;
+
+  explicit operator bool() const { return nx > 0; }
+  int column(double px) const { return std::clamp(static_cast<int>(std::floor((px - x0) * inv)), 0, nx - 1); }
+  int row(double py) const { return std::clamp(static_cast<int>(std::floor((py - y0) * inv)), 0, ny - 1); }
+
+  // Calls f(b, e) for runs [b, e) of the cell order that together hold
+  // every target closer than r to p (its squared distance below r * r, as
+  // the scans compute it), and a few more: one run per row of the cells
+  // that the square of side 2r around p (and a margin for the rounding of
+  // the cells' edges) meets.
+  template <class F>
+  void runs(Vec2 p, double r, F&& f) const {
+    const double m = r * (1.0 + 1e-9) + 1e-9 * (w + std::abs(x0) + std::abs(y0) + std::abs(p.x) + std::abs(p.y));
+    const int c0 = column(p.x - m), c1 = column(p.x + m), r0 = row(p.y - m), r1 = row(p.y + m);
+    for (int yy = r0; yy <= r1; ++yy) {
+      const std::size_t c = static_cast<std::size_t>(yy) * nx;
+      f(static_cast<int>(start[c + c0]), static_cast<int>(start[c + c1 + 1]));
+    }
+  }
+};
+
+// Reads the run grid at `at` (as written by run_build).
+inline RunGrid run_view(const double* at, int targets) {
+  RunGrid g;
+  g.nx = static_cast<int>(at[0]);
+  if (g.nx <= 0) return g;
+  g.ny = static_cast<int>(at[1]);
+  g.x0 = at[2];
+  g.y0 = at[3];
+  g.w = at[4];
+  g.inv = at[5];
+  g.start = at + 6;
+  g.x = g.start + run_cells(targets) + 1;
+  g.y = g.x + targets + 4;
+  g.index = g.y + targets + 4;
+  return g;
+}
+
+// Builds the run grid `out` (run_size(targets) doubles) for targets at
+// positions pos(i) and queries of radius `radius` (metres). None (columns
+// 0) under the threshold, for a radius that is not positive and finite,
+// or when a position is not finite.
+template <class Pos>
+void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
+  out[0] = 0.0;
+  if (targets < threshold().load(std::memory_order_relaxed) || out.size() < run_size(targets)) return;
+  if (!(radius > 0.0) || !std::isfinite(radius)) return;
+  double lo_x = pos(0).x, lo_y = pos(0).y, hi_x = lo_x, hi_y = lo_y;
+  for (int i = 0; i < targets; ++i) {
+    const Vec2 p = pos(i);
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return;
+    lo_x = std::min(lo_x, p.x);
+    hi_x = std::max(hi_x, p.x);
+    lo_y = std::min(lo_y, p.y);
+    hi_y = std::max(hi_y, p.y);
+  }
+  // Cells at least the radius wide, and no more than run_cells.
+  const double ex = hi_x - lo_x, ey = hi_y - lo_y;
+  const double cap = static_cast<double>(run_cells(targets));
+  double w = std::max(radius, std::sqrt(ex * ey / cap));
+  auto count = [&](double extent) { return std::floor(extent / w) + 1.0; };
+  while (count(ex) * count(ey) > cap) w *= 1.25;
+  const int nx = static_cast<int>(count(ex)), ny = static_cast<int>(count(ey));
+  out[1] = ny;
+  out[2] = lo_x;
+  out[3] = lo_y;
+  out[4] = w;
+  out[5] = 1.0 / w;
+  out[0] = nx;
+  const RunGrid g = run_view(out.data(), targets);
+  double* start = out.data() + 6;
+  double* x = start + run_cells(targets) + 1;
+  double* y = x + targets + 4;
+  double* index = y + targets + 4;
+  std::fill(x, index + targets + 4, 0.0);
+  const std::size_t cells = static_cast<std::size_t>(nx) * ny;
+  // A counting sort into cells (ascending index within each).
+  std::fill(start, start + cells + 1, 0.0);
+  auto cell_of = [&](Vec2 p) { return static_cast<std::size_t>(g.row(p.y)) * nx + g.column(p.x); };
+  for (int i = 0; i < targets; ++i) start[cell_of(pos(i)) + 1] += 1.0;
+  for (std::size_t c = 1; c <= cells; ++c) start[c] += start[c - 1];
+  for (int i = 0; i < targets; ++i) {
+    const Vec2 p = pos(i);
+    const std::size_t c = cell_of(p);
+    const int k = static_cast<int>(start[c]);
+    start[c] += 1.0;
+    x[k] = p.x;
+    y[k] = p.y;
+    index[k] = i;
+  }
+  for (std::size_t c = cells; c > 0; --c) start[c] = start[c - 1];
+  start[0] = 0.0;
 }
 
 }  // namespace entrap::target_index

@@ -237,10 +237,21 @@ inline target_index::Grid grid_of(const Observation& o, int corner_bound) {
   if (o.step_values.size() <= at) return {};
   return target_index::view(o.step_values.data() + at, nt, copy_stride(nt));
 }
+// The run grid (Eq. 4's targets within r_trep) after the targets' grid.
+std::size_t run_offset(int targets, int corner_bound) {
+  return index_offset(targets, corner_bound) + target_index::size(targets, 4, copy_stride(targets));
+}
+inline target_index::RunGrid run_grid_of(const Observation& o, int corner_bound) {
+  const int nt = static_cast<int>(o.targets.size());
+  if (nt < target_index::threshold().load(std::memory_order_relaxed)) return {};
+  const std::size_t at = run_offset(nt, corner_bound);
+  if (o.step_values.size() < at + target_index::run_size(nt)) return {};
+  return target_index::run_view(o.step_values.data() + at, nt);
+}
 }  // namespace
 
 std::size_t AgentController::step_values_size(int targets) const {
-  return index_offset(targets, corner_bound_) + target_index::size(targets, 4, copy_stride(targets));
+  return run_offset(targets, corner_bound_) + target_index::run_size(targets);
 }
 
 // The step values: four arrays indexed like the targets' span (by target
@@ -274,7 +285,9 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   target_index::build(
       nt, 4, copy_stride(nt), [&](int i) { return targets[i].position; },
       [&](int i, int j) { return v[(2 + j) * stride + i]; }, [&](int j, int i) { return v[j * stride + i]; },
-      values.subspan(index_offset(nt, corner_bound_)));
+      values.subspan(index_offset(nt, corner_bound_), target_index::size(nt, 4, copy_stride(nt))));
+  // The run grid, for Eq. 4.
+  target_index::run_build(nt, params_.r_trep, [&](int i) { return targets[i].position; }, values.subspan(run_offset(nt, corner_bound_)));
 }
 
 namespace {
@@ -304,6 +317,64 @@ inline void seq_pair(const SeqWeights& W, const double* values, int stride, int 
     const bool self_in = Committed ? self_target == first + j : r2 < W.count_radius2;
     seq[j] = (Distance ? W.distance * std::sqrt(r2) : 0.0) + (self_in ? base_in[j] : base_out[j]);
   }
+#endif
+}
+
+// Seq_n of the target at place k of the grid's cell order, as seq_pair's
+// lane computes it (the same operations, the same bits).
+template <bool Committed, bool Distance>
+inline double seq_at(const SeqWeights& W, const target_index::Grid& g, int k, Vec2 p, int own_place) {
+  const std::size_t stride = static_cast<std::size_t>(g.stride);
+  const double dx = g.copy[k] - p.x, dy = g.copy[stride + k] - p.y;
+  const double r2 = dx * dx + dy * dy;
+  const bool self_in = Committed ? k == own_place : r2 < W.count_radius2;
+  return (Distance ? W.distance * std::sqrt(r2) : 0.0) + g.copy[(self_in ? 3 : 2) * stride + k];
+}
+
+// Which of the targets at places k and k + 1 may have a Seq not above
+// `best` (bits 0 and 1), without a root: a target whose base exceeds best
+// cannot (a distance term is never negative, and rounding is monotonic);
+// of the others, one farther than (best - base) / a cannot, tested on the
+// squares with margins (1e-12 of |best| on the difference, 1e-9 on
+// inv_a = 1 / a) far above the few roundings of Seq, so that none that
+// may win is left out. The margins only let a few more be computed.
+template <bool Committed, bool Distance>
+inline int may_win(const SeqWeights& W, const target_index::Grid& g, int k, Vec2 p, int own_place, double best, double inv_a) {
+  const std::size_t stride = static_cast<std::size_t>(g.stride);
+  const double *tx = g.copy + k, *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
+  const double slack = 1e-12 * std::abs(best) + 1e-300;
+#if defined(__SSE2__)
+  const __m128d dx = _mm_sub_pd(_mm_loadu_pd(tx), _mm_set1_pd(p.x));
+  const __m128d dy = _mm_sub_pd(_mm_loadu_pd(ty), _mm_set1_pd(p.y));
+  const __m128d d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
+  __m128d in;
+  if constexpr (Committed)
+    in = _mm_castsi128_pd(_mm_set_epi64x(own_place == k + 1 ? -1 : 0, own_place == k ? -1 : 0));
+  else
+    in = _mm_cmplt_pd(d2, _mm_set1_pd(W.count_radius2));
+  const __m128d base = lanes::select(in, _mm_loadu_pd(base_in), _mm_loadu_pd(base_out));
+  const __m128d B = _mm_set1_pd(best);
+  __m128d ok = _mm_cmple_pd(base, B);
+  if constexpr (Distance) {
+    const __m128d q = _mm_mul_pd(_mm_add_pd(_mm_sub_pd(B, base), _mm_set1_pd(slack)), _mm_set1_pd(inv_a));
+    ok = _mm_and_pd(ok, _mm_cmple_pd(d2, _mm_mul_pd(q, q)));
+  }
+  return _mm_movemask_pd(ok);
+#else
+  int may = 0;
+  for (int j = 0; j < 2; ++j) {
+    const double dx = tx[j] - p.x, dy = ty[j] - p.y;
+    const double r2 = dx * dx + dy * dy;
+    const bool self_in = Committed ? own_place == k + j : r2 < W.count_radius2;
+    const double base = self_in ? base_in[j] : base_out[j];
+    bool ok = base <= best;
+    if (Distance) {
+      const double q = (best - base + slack) * inv_a;
+      ok = ok && r2 <= q * q;
+    }
+    may |= static_cast<int>(ok) << j;
+  }
+  return may;
 #endif
 }
 
@@ -366,6 +437,8 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
     offer(own, c.current_seq);
   }
   const int own_place = own >= 0 ? static_cast<int>(g.place[own]) : -1;
+  // (1 / a, a little larger: see may_win.)
+  const double inv_a = Distance ? 1.0 / W.distance * (1.0 + 1e-9) : 0.0;
   auto visit = [&](int cell) {
     const int b = g.first(cell), e = g.last(cell);
     if (b == e) return;
@@ -374,15 +447,17 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
     const double dist = Distance ? W.distance * std::sqrt(gap2) : 0.0;
     if (dist + (beyond ? g.cell_key(cell) : g.cell_keys(cell)) > c.best_seq) return;
     // (The cell's targets by their base without the agent: beyond the
-    // count radius, the first whose bound does not win ends the cell.)
+    // count radius, the first whose bound does not win ends the cell.
+    // Two at a time, Seq only for those that may win.)
     const double* base_out = g.copy + 2 * static_cast<std::size_t>(g.stride);
     for (int k = b; k < e; k += target_block) {
       if (beyond && dist + base_out[k] > c.best_seq) break;
-      seq_pair<Committed, Distance>(W, g.copy, g.stride, k, p, own_place, seq);
-      offer(g.index(k), seq[0]);
+      const int may = may_win<Committed, Distance>(W, g, k, p, own_place, c.best_seq, inv_a);
+      if (may == 0) continue;
+      if (may & 1) offer(g.index(k), seq_at<Committed, Distance>(W, g, k, p, own_place));
       // (The second lane may be the next cell's first target, exact too:
       // offered; not the padding past the last.)
-      if (k + 1 < g.targets) offer(g.index(k + 1), seq[1]);
+      if ((may & 2) && k + 1 < g.targets) offer(g.index(k + 1), seq_at<Committed, Distance>(W, g, k + 1, p, own_place));
     }
   };
   const int cx = g.column(p.x), cy = g.row(p.y);
@@ -595,44 +670,54 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       // Eq. 4 for every target closer than r_trep, in id order.
       const int stride = padded_targets(o.targets.size());
       const double* tx = o.step_values.data();
-      if (const target_index::Grid grid = grid_of(o, corner_bound_)) {
-        // (Many targets: those of the grid's cells within r_trep, tested
-        // from the grid's copies in cell order (the same positions, read
-        // in sequence) without branches, then in id order, the same test
-        // and sum as the scan below. Each kept as its index and place, on
-        // the stack up to 256 tested; more, which takes targets closer
-        // together than a body, gathered again into a vector.)
+      if (const target_index::RunGrid grid = run_grid_of(o, corner_bound_)) {
+        // (Many targets: those of the run grid's runs around p, tested
+        // without branches, then in id order, the same test and sum as
+        // the scan below. Each kept as its index and place, on the stack
+        // up to 256 tested; more, which takes targets closer together
+        // than a body, gathered again into a vector.)
         constexpr int room = 256;
-        std::int64_t few[room];
+        std::int64_t few[room + 4];  // (a masked lane may write one past the last kept)
         std::vector<std::int64_t> many;
-        const double *cx = grid.copy, *cy = grid.copy + grid.stride;
         auto gather = [&](std::int64_t* close, int limit) {
           int found = 0, tested = 0;
-          grid.within(p, P.r_trep, r_trep2, [&](int cell) {
-            const int b = grid.first(cell), e = grid.last(cell);
+          grid.runs(p, P.r_trep, [&](int b, int e) {
             tested += e - b;
             if (tested > limit) return;
-            for (int k = b; k < e; ++k) {
-              const double dx = cx[k] - p.x, dy = cy[k] - p.y;
-              close[found] = static_cast<std::int64_t>(grid.index(k)) << 32 | k;
-              found += static_cast<int>(dx * dx + dy * dy < r_trep2);
-            }
+            // (Four at a time, lanes past the run's end masked: most runs
+            // take one pass, so that the loop's exit repeats from agent
+            // to agent. The arrays are padded by four.)
+            int k = b;
+            do {
+              for (int q = k; q < k + 4; ++q) {
+                const double dx = grid.x[q] - p.x, dy = grid.y[q] - p.y;
+                close[found] = static_cast<std::int64_t>(grid.index[q]) << 32 | q;
+                found += static_cast<int>(dx * dx + dy * dy < r_trep2) & static_cast<int>(q < e);
+              }
+              k += 4;
+            } while (k < e);
           });
           return std::pair<int, int>{found, tested};
         };
         std::int64_t* close = few;
         auto [found, tested] = gather(few, room);
         if (tested > room) {
-          many.resize(tested);
+          many.resize(tested + 4);
           close = many.data();
           found = gather(close, tested).first;
         }
-        std::sort(close, close + found);
+        // (Mostly none or a few: by insertion.)
+        if (found <= 16) {
+          for (int u = 1; u < found; ++u)
+            for (int w = u; w > 0 && close[w - 1] > close[w]; --w) std::swap(close[w - 1], close[w]);
+        } else {
+          std::sort(close, close + found);
+        }
         for (int u = 0; u < found; ++u) {
           const int k = static_cast<int>(close[u] & 0xffffffff);
-          add_term(v, repel_target(P, p, {cx[k], cy[k]}, o.id));
+          add_term(v, repel_target(P, p, {grid.x[k], grid.y[k]}, o.id));
         }
-      } else {
+      } else if (r_trep2 > 0.0) {
         for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
           const double dx = tx[t] - p.x, dy = tx[stride + t] - p.y;
           if (dx * dx + dy * dy < r_trep2) add_term(v, repel_target(P, p, o.targets[t].position, o.id));
