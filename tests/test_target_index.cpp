@@ -154,11 +154,17 @@ TEST(TargetIndex, TheRunsHoldEveryTargetWithinTheRadius) {
     }
   }
   EXPECT_GT(close, 10000);
-  // No grid for a radius that is not positive.
-  const auto t = cloud(0, 60, rng);
+  // No grid for a radius that is not positive, nor for an extent past the
+  // doubles (the scan then).
+  auto t = cloud(0, 60, rng);
   std::vector<double> region(target_index::run_size(60));
   target_index::run_build(60, 0.0, [&](int i) { return t[i].position; }, region);
   EXPECT_FALSE(target_index::run_view(region.data(), 60));
+  t[0].position = {-1e308, 0.0};
+  t[1].position = {1e308, 0.0};
+  target_index::run_build(60, 20.0, [&](int i) { return t[i].position; }, region);
+  EXPECT_FALSE(target_index::run_view(region.data(), 60));
+  EXPECT_FALSE(target_index::view(grid_of(t).data(), 60, 0));
 }
 
 TEST(TargetIndex, RingsBoundEveryFartherTarget) {

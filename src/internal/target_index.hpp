@@ -1,9 +1,10 @@
 #pragma once
 // The targets in a grid of their own (internal), written into a
 // controller's step values by prepare_step, so that an agent's command
-// visits the targets near it instead of all of them: the targets within a
-// radius (AGENT's Eq. 4), or the best target under a score whose lower bound
-// grows with the distance (AGENT's Seq decision, GRN's nearest target).
+// visits the targets near it instead of all of them: the best target under
+// a score whose lower bound grows with the distance (AGENT's Seq decision,
+// GRN's nearest target), and, in a second, finer grid (RunGrid, below),
+// the targets within a radius (AGENT's Eq. 4).
 // Exact: the queries return what a scan of every target returns, ties
 // included (docs/performance.md, "Many targets").
 //
@@ -141,7 +142,8 @@ inline Grid view(const double* at, int targets, int stride) {
 // targets at positions pos(i), with two keys per target, key(i, 0) and
 // key(i, 1) (the cells keep the smallest first key and the smallest of
 // both), and the per-target values value(j, i) of copy j. No index
-// (G = 0) under the threshold, or when a position or key is not finite.
+// (G = 0) under the threshold, or when a position, a key or the extent is
+// not finite.
 template <class Pos, class Key, class Value>
 void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& value, std::span<double> out) {
   out[0] = 0.0;
@@ -160,6 +162,7 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     key_min = std::min(key_min, k);
   }
   const double extent = std::max(hi_x - lo_x, hi_y - lo_y);
+  if (!std::isfinite(extent)) return;  // (an extent past the doubles: the scan)
   const double w = extent > 0.0 ? extent / G * (1.0 + 1e-12) : 1.0;
   out[1] = lo_x;
   out[2] = lo_y;
@@ -290,7 +293,7 @@ inline RunGrid run_view(const double* at, int targets) {
 // Builds the run grid `out` (run_size(targets) doubles) for targets at
 // positions pos(i) and queries of radius `radius` (metres). None (columns
 // 0) under the threshold, for a radius that is not positive and finite,
-// or when a position is not finite.
+// or when a position or the extent is not finite.
 template <class Pos>
 void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
   out[0] = 0.0;
@@ -307,6 +310,7 @@ void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
   }
   // Cells at least the radius wide, and no more than run_cells.
   const double ex = hi_x - lo_x, ey = hi_y - lo_y;
+  if (!std::isfinite(ex) || !std::isfinite(ey)) return;  // (an extent past the doubles: the scan)
   const double cap = static_cast<double>(run_cells(targets));
   double w = std::max(radius, std::sqrt(ex * ey / cap));
   auto count = [&](double extent) { return std::floor(extent / w) + 1.0; };
