@@ -292,25 +292,39 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
 
 namespace {
 
+#if defined(__SSE2__)
+// The squared distances from p of targets `first` and `first` + 1 (x at
+// tx, y, the base without the agent and the base with it each `stride`
+// further) and the bases their Seq takes, the agent counted in a lane
+// when it is within the count radius (or, committed, the lane is `self`).
+template <bool Committed>
+inline void pair_terms(const SeqWeights& W, const double* tx, std::size_t stride, int first, Vec2 p, int self, __m128d& d2, __m128d& base) {
+  const double *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
+  const __m128d dx = _mm_sub_pd(_mm_loadu_pd(tx), _mm_set1_pd(p.x));
+  const __m128d dy = _mm_sub_pd(_mm_loadu_pd(ty), _mm_set1_pd(p.y));
+  d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
+  __m128d in;
+  if constexpr (Committed)
+    in = _mm_castsi128_pd(_mm_set_epi64x(self == first + 1 ? -1 : 0, self == first ? -1 : 0));
+  else
+    in = _mm_cmplt_pd(d2, _mm_set1_pd(W.count_radius2));
+  base = lanes::select(in, _mm_loadu_pd(base_in), _mm_loadu_pd(base_out));
+}
+#endif
+
 // Seq_n (Eq. 10) of targets `first` and `first` + 1, from the step values
 // (x, y, and the two bases, `stride` apart). Two lanes at once where the compiler has SSE2: the same correctly
 // rounded operations, half the square-root unit's time.
 template <bool Committed, bool Distance>
 inline void seq_pair(const SeqWeights& W, const double* values, int stride, int first, Vec2 p, int self_target, double* seq) {
-  const double *tx = values + first, *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
+  const double* tx = values + first;
 #if defined(__SSE2__)
-  const __m128d dx = _mm_sub_pd(_mm_loadu_pd(tx), _mm_set1_pd(p.x));
-  const __m128d dy = _mm_sub_pd(_mm_loadu_pd(ty), _mm_set1_pd(p.y));
-  const __m128d d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
+  __m128d d2, base;
+  pair_terms<Committed>(W, tx, stride, first, p, self_target, d2, base);
   const __m128d dist = Distance ? _mm_mul_pd(_mm_set1_pd(W.distance), _mm_sqrt_pd(d2)) : _mm_setzero_pd();
-  __m128d in;
-  if constexpr (Committed)
-    in = _mm_castsi128_pd(_mm_set_epi64x(self_target == first + 1 ? -1 : 0, self_target == first ? -1 : 0));
-  else
-    in = _mm_cmplt_pd(d2, _mm_set1_pd(W.count_radius2));
-  const __m128d base = lanes::select(in, _mm_loadu_pd(base_in), _mm_loadu_pd(base_out));
   _mm_storeu_pd(seq, _mm_add_pd(dist, base));
 #else
+  const double *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
   for (int j = 0; j < 2; ++j) {
     const double dx = tx[j] - p.x, dy = ty[j] - p.y;
     const double r2 = dx * dx + dy * dy;
@@ -341,18 +355,11 @@ inline double seq_at(const SeqWeights& W, const target_index::Grid& g, int k, Ve
 template <bool Committed, bool Distance>
 inline int may_win(const SeqWeights& W, const target_index::Grid& g, int k, Vec2 p, int own_place, double best, double inv_a) {
   const std::size_t stride = static_cast<std::size_t>(g.stride);
-  const double *tx = g.copy + k, *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
+  const double* tx = g.copy + k;
   const double slack = 1e-12 * std::abs(best) + 1e-300;
 #if defined(__SSE2__)
-  const __m128d dx = _mm_sub_pd(_mm_loadu_pd(tx), _mm_set1_pd(p.x));
-  const __m128d dy = _mm_sub_pd(_mm_loadu_pd(ty), _mm_set1_pd(p.y));
-  const __m128d d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
-  __m128d in;
-  if constexpr (Committed)
-    in = _mm_castsi128_pd(_mm_set_epi64x(own_place == k + 1 ? -1 : 0, own_place == k ? -1 : 0));
-  else
-    in = _mm_cmplt_pd(d2, _mm_set1_pd(W.count_radius2));
-  const __m128d base = lanes::select(in, _mm_loadu_pd(base_in), _mm_loadu_pd(base_out));
+  __m128d d2, base;
+  pair_terms<Committed>(W, tx, stride, k, p, own_place, d2, base);
   const __m128d B = _mm_set1_pd(best);
   __m128d ok = _mm_cmple_pd(base, B);
   if constexpr (Distance) {
@@ -361,6 +368,7 @@ inline int may_win(const SeqWeights& W, const target_index::Grid& g, int k, Vec2
   }
   return _mm_movemask_pd(ok);
 #else
+  const double *ty = tx + stride, *base_out = ty + stride, *base_in = base_out + stride;
   int may = 0;
   for (int j = 0; j < 2; ++j) {
     const double dx = tx[j] - p.x, dy = ty[j] - p.y;
