@@ -138,6 +138,25 @@ inline Grid view(const double* at, int targets, int stride) {
   return g;
 }
 
+// A counting sort of targets 0 .. targets - 1 into `cells` cells (cell_of(i)),
+// ascending index within each: start[0 .. cells] becomes each cell's first
+// place in the cell order (start[cells]: targets), and place(i, c, k) is
+// called for target i, in cell c, at place k.
+template <class CellOf, class Place>
+void sort_into_cells(int targets, std::size_t cells, CellOf&& cell_of, double* start, Place&& place) {
+  std::fill(start, start + cells + 1, 0.0);
+  for (int i = 0; i < targets; ++i) start[cell_of(i) + 1] += 1.0;
+  for (std::size_t c = 1; c <= cells; ++c) start[c] += start[c - 1];
+  for (int i = 0; i < targets; ++i) {
+    const std::size_t c = cell_of(i);
+    const int k = static_cast<int>(start[c]);
+    start[c] += 1.0;
+    place(i, c, k);
+  }
+  for (std::size_t c = cells; c > 0; --c) start[c] = start[c - 1];
+  start[0] = 0.0;
+}
+
 // Builds the region `out` (size(targets, copies, stride) doubles) for
 // targets at positions pos(i), with two keys per target, key(i, 0) and
 // key(i, 1) (the cells keep the smallest first key and the smallest of
@@ -187,16 +206,13 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     cell[6 * c + 4] = inf;
     cell[6 * c + 5] = inf;
   }
-  // A counting sort into cells (ascending span index within each).
-  std::fill(start, start + cells + 1, 0.0);
-  for (int i = 0; i < targets; ++i) {
+  // Into cells (ascending span index within each), each cell's box and keys.
+  auto cell_of = [&](int i) {
     const Vec2 p = pos(i);
-    start[static_cast<std::size_t>(g.row(p.y)) * G + g.column(p.x) + 1] += 1.0;
-  }
-  for (std::size_t c = 1; c <= cells; ++c) start[c] += start[c - 1];
-  for (int i = 0; i < targets; ++i) {
+    return static_cast<std::size_t>(g.row(p.y)) * G + g.column(p.x);
+  };
+  sort_into_cells(targets, cells, cell_of, start, [&](int i, std::size_t c, int k) {
     const Vec2 p = pos(i);
-    const std::size_t c = static_cast<std::size_t>(g.row(p.y)) * G + g.column(p.x);
     double* b = cell + 6 * c;
     b[0] = std::min(b[0], p.x);
     b[1] = std::max(b[1], p.x);
@@ -204,13 +220,9 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     b[3] = std::max(b[3], p.y);
     b[4] = std::min(b[4], key(i, 0));
     b[5] = std::min({b[5], key(i, 0), key(i, 1)});
-    const int k = static_cast<int>(start[c]);
-    start[c] += 1.0;
     order[k] = i;
     place[i] = k;
-  }
-  for (std::size_t c = cells; c > 0; --c) start[c] = start[c - 1];
-  start[0] = 0.0;
+  });
   // Within each cell, by first key (then index): a search can leave a cell
   // at the first target whose bound no longer wins.
   for (std::size_t c = 0; c < cells; ++c) {
@@ -327,24 +339,20 @@ void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
   double* x = start + run_cells(targets) + 1;
   double* y = x + targets + 4;
   double* index = y + targets + 4;
-  std::fill(x, index + targets + 4, 0.0);
+  // (The padding past the last target: read by masked lanes, never kept.)
+  for (double* a : {x, y, index}) std::fill(a + targets, a + targets + 4, 0.0);
   const std::size_t cells = static_cast<std::size_t>(nx) * ny;
-  // A counting sort into cells (ascending index within each).
-  std::fill(start, start + cells + 1, 0.0);
-  auto cell_of = [&](Vec2 p) { return static_cast<std::size_t>(g.row(p.y)) * nx + g.column(p.x); };
-  for (int i = 0; i < targets; ++i) start[cell_of(pos(i)) + 1] += 1.0;
-  for (std::size_t c = 1; c <= cells; ++c) start[c] += start[c - 1];
-  for (int i = 0; i < targets; ++i) {
+  // Into cells (ascending index within each).
+  auto cell_of = [&](int i) {
     const Vec2 p = pos(i);
-    const std::size_t c = cell_of(p);
-    const int k = static_cast<int>(start[c]);
-    start[c] += 1.0;
+    return static_cast<std::size_t>(g.row(p.y)) * nx + g.column(p.x);
+  };
+  sort_into_cells(targets, cells, cell_of, start, [&](int i, std::size_t, int k) {
+    const Vec2 p = pos(i);
     x[k] = p.x;
     y[k] = p.y;
     index[k] = i;
-  }
-  for (std::size_t c = cells; c > 0; --c) start[c] = start[c - 1];
-  start[0] = 0.0;
+  });
 }
 
 }  // namespace entrap::target_index

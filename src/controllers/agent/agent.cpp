@@ -714,13 +714,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
           close = many.data();
           found = gather(close, tested).first;
         }
-        // (Mostly none or a few: by insertion.)
-        if (found <= 16) {
-          for (int u = 1; u < found; ++u)
-            for (int w = u; w > 0 && close[w - 1] > close[w]; --w) std::swap(close[w - 1], close[w]);
-        } else {
-          std::sort(close, close + found);
-        }
+        std::sort(close, close + found);
         for (int u = 0; u < found; ++u) {
           const int k = static_cast<int>(close[u] & 0xffffffff);
           add_term(v, repel_target(P, p, {grid.x[k], grid.y[k]}, o.id));
