@@ -70,8 +70,9 @@ int run(const RunOptions& o) {
   indicators.set_threads(resolve_threads(o.threads));
   std::ofstream metrics_csv(folder->file("metrics.csv"), std::ios::binary);
   metrics_csv << indicators.csv_header();
-  indicators.add(sim->state());
-  metrics_csv << indicators.csv_row();
+  // (Each state added during the next step, with its pair census; its row
+  // written then.)
+  IndicatorFeed feed(*sim, indicators, o.indicators_every);
   {
     std::ofstream trace_file;
     std::unique_ptr<TraceWriter> trace;
@@ -84,13 +85,9 @@ int run(const RunOptions& o) {
     }
     Progress progress("run " + scene.name, scene.steps);
     for (std::int64_t k = 1; k <= scene.steps; ++k) {
-      sim->step();
-      if (trace) trace->write(sim->state());
       // Every `indicators_every` steps, and the last.
-      if (k % o.indicators_every == 0 || k == scene.steps) {
-        indicators.add(sim->state());
-        metrics_csv << indicators.csv_row();
-      }
+      if (feed.step()) metrics_csv << indicators.csv_row();
+      if (trace) trace->write(sim->state());
       progress.update(k);
       if (interrupted()) {
         progress.finish();
@@ -98,6 +95,7 @@ int run(const RunOptions& o) {
         return 130;
       }
     }
+    if (feed.finish()) metrics_csv << indicators.csv_row();  // the last state
     progress.finish();
     if (trace) {
       trace_file.close();

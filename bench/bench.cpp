@@ -176,9 +176,13 @@ void bm_whole(benchmark::State& st, WholeRun w, int threads, bool indicators) {
   const int n = l.scene->agent_count();
   for (auto _ : st) {
     auto [sim, ind] = start_whole_run(l, threads, indicators);
-    for (int k = 0; k < w.steps; ++k) {
-      sim->step();
-      if (ind) ind->add(sim->state());
+    if (ind) {
+      // (As entrap run feeds them: each state during the next step.)
+      IndicatorFeed feed(*sim, *ind);
+      for (int k = 0; k < w.steps; ++k) feed.step();
+      feed.finish();
+    } else {
+      for (int k = 0; k < w.steps; ++k) sim->step();
     }
     benchmark::DoNotOptimize(sim->state().x.data());
   }

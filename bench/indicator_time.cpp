@@ -57,14 +57,26 @@ int main(int argc, char** argv) {
       double with_step = 0.0, with_add = 0.0, without = 0.0;
       for (const bool on : {true, false}) {
         bench::WholeRunStart run = bench::start_whole_run(l, threads, on);
+        // (The indicators as entrap run feeds them: each state during the
+        // next step, the last after the loop; their time taken apart.)
+        if (run.indicators) run.sim->set_pair_census(run.indicators->touch_distance());
         for (int k = 0; k < steps; ++k) {
+          double add = 0.0;
           const auto a = Clock::now();
-          run.sim->step();
-          const auto b = Clock::now();
-          if (run.indicators) run.indicators->add(run.sim->state());
+          run.sim->step([&](const State& s, const PairCensus& pairs) {
+            if (!run.indicators || s.step == 0) return;  // (state 0: added at the start)
+            const auto b = Clock::now();
+            run.indicators->add(s, pairs);
+            add += seconds(b, Clock::now());
+          });
           const auto c = Clock::now();
-          (on ? with_step : without) += seconds(a, b);
-          with_add += seconds(b, c);
+          (on ? with_step : without) += seconds(a, c) - add;
+          with_add += add;
+        }
+        if (run.indicators) {
+          const auto b = Clock::now();
+          run.indicators->add(run.sim->state());
+          with_add += seconds(b, Clock::now());
         }
       }
       std::printf("%3d  %10.1f  %10.1f  %4.1f %%  %13.1f\n", r + 1, with_step / agent_steps * 1e9, with_add / agent_steps * 1e9,

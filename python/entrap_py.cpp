@@ -274,20 +274,22 @@ struct PySimulation {
     }
     indicators = std::make_unique<Indicators>(scenario.indicators, sim->state().agent_count(), scenario.scene->target_count());
     indicators->add(sim->state());
+    feed = std::make_unique<IndicatorFeed>(*sim, *indicators);
   }
+  std::unique_ptr<IndicatorFeed> feed;  // (each state added during the next step, the last at the end of a call)
 
-  // n steps, the indicators fed after each; the GIL released meanwhile.
+  // n steps, the indicators fed each state; the GIL released meanwhile.
   void step(std::int64_t n) {
     py::gil_scoped_release free;
     for (std::int64_t k = 0; k < n; ++k) {
       const std::int64_t at = sim->state().step;
       try {
-        sim->step();
+        feed->step();
       } catch (const std::exception& e) {
         throw std::runtime_error("step " + std::to_string(at) + ": " + e.what());
       }
-      indicators->add(sim->state());
     }
+    feed->finish();
   }
 };
 
@@ -411,13 +413,13 @@ PYBIND11_MODULE(_entrap, m) {
           if (trace) record(ps.sim->state());
           for (std::int64_t k = 0; k < steps; ++k) {
             try {
-              ps.sim->step();
+              ps.feed->step();
             } catch (const std::exception& e) {
               throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
             }
-            ps.indicators->add(ps.sim->state());
             if (trace) record(ps.sim->state());
           }
+          ps.feed->finish();
         }
         py::dict out;
         out["metrics"] = metrics_of(ps);

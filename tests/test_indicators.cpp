@@ -448,3 +448,129 @@ TEST(Indicators, SectorsOutsideOneTo360AreRefused) {
   p.sectors = 360;
   EXPECT_NO_THROW(Indicators(p, 3, 1));
 }
+
+namespace {
+
+// The per-step rows and the summary of a run with every state added after
+// its step (Indicators::add), and the same through an IndicatorFeed (each
+// state during the next step, with its pair census), `every` steps apart;
+// also how many states the feed took the closest pair from the census.
+struct TwoFeeds {
+  std::vector<std::string> plain, fed;
+  std::string plain_summary, fed_summary;
+  int exact = 0, states = 0;
+};
+TwoFeeds two_feeds(const std::string& scenario, const std::vector<std::string>& sets, int steps, int threads, int every = 1) {
+  const LoadedScenario l = load_scenario(scenario, sets);
+  TwoFeeds out;
+  {
+    Simulation sim(l.scene, 3, {threads, NeighbourSearch::grid});
+    Indicators ind(l.indicators, sim.state().agent_count(), l.scene->target_count());
+    ind.set_threads(threads);
+    ind.add(sim.state());
+    out.plain.push_back(ind.csv_row());
+    for (int k = 1; k <= steps; ++k) {
+      sim.step();
+      if (k % every == 0 || k == steps) {
+        ind.add(sim.state());
+        out.plain.push_back(ind.csv_row());
+      }
+    }
+    out.plain_summary = ind.summary().dump();
+  }
+  Simulation sim(l.scene, 3, {threads, NeighbourSearch::grid});
+  Indicators ind(l.indicators, sim.state().agent_count(), l.scene->target_count());
+  ind.set_threads(threads);
+  IndicatorFeed feed(sim, ind, every);
+  for (int k = 1; k <= steps; ++k)
+    if (feed.step()) out.fed.push_back(ind.csv_row());
+  if (feed.finish()) out.fed.push_back(ind.csv_row());
+  out.fed_summary = ind.summary().dump();
+  // The census itself, on a third run: exact where it says so, and then the
+  // state's own closest distance and collisions (all pairs).
+  Simulation third(l.scene, 3, {threads, NeighbourSearch::grid});
+  third.set_pair_census(ind.touch_distance());
+  for (int k = 1; k <= steps; ++k)
+    third.step([&](const State& s, const PairCensus& c) {
+      ++out.states;
+      EXPECT_EQ(c.step, s.step);
+      if (!c.exact) return;
+      ++out.exact;
+      double low = std::numeric_limits<double>::infinity();
+      int touching = 0;
+      for (int a = 0; a < s.agent_count(); ++a)
+        for (int b = a + 1; b < s.agent_count(); ++b) {
+          const double d = std::sqrt(norm2(s.position(a) - s.position(b)));
+          low = std::min(low, d);
+          touching += d < c.touch;
+        }
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(c.min_distance), std::bit_cast<std::uint64_t>(low)) << scenario << " step " << s.step;
+      EXPECT_EQ(c.touching, touching) << scenario << " step " << s.step;
+    });
+  return out;
+}
+
+}  // namespace
+
+TEST(IndicatorFeed, GivesTheRowsOfAddingEveryStateItself) {
+  // Small swarms (every pair met), gridded ones (pairs within the sensing
+  // range), the all-pairs search, GRN, crowds with collisions (a large
+  // body radius), local sensing, 2 threads, every 4th state; and runs
+  // where the census cannot serve (failures, the sensing model's packets,
+  // a sensing range below every distance): the same rows bit for bit.
+  struct Case {
+    std::string scenario;
+    std::vector<std::string> sets;
+    int steps, threads, every;
+    bool census;  // the census is exact at some state
+  };
+  const std::vector<Case> cases = {
+      {"paper-two-targets", {}, 120, 1, 1, true},
+      {"paper-two-targets", {"controller.name=grn"}, 120, 1, 1, true},
+      {"open-arena", {"agents.count=150"}, 60, 1, 1, true},
+      {"open-arena", {"agents.count=150", "agents.radius=2.5"}, 60, 2, 1, true},
+      {"open-arena", {"agents.count=150", "controller.name=grn"}, 60, 2, 4, true},
+      {"open-arena", {"agents.count=150", "sensing={target_range: 60}"}, 40, 1, 1, true},
+      {"scene1-obstacles", {"agents.count=100", "agents.min_spacing=2"}, 60, 1, 1, true},
+      {"open-arena", {"agents.count=150", "agents.failures={mode: stop, fraction: 0.25, at_step: 10}"}, 40, 1, 1, false},
+      {"open-arena", {"agents.count=150", "sensing={position_noise: 0.5, latency: 2, loss: 0.1}"}, 30, 1, 1, false},
+      {"open-arena", {"agents.count=150", "controller.agent.r_arep=0.5"}, 10, 1, 1, false},
+  };
+  for (const Case& c : cases) {
+    const TwoFeeds f = two_feeds(c.scenario, c.sets, c.steps, c.threads, c.every);
+    const std::string what = c.scenario + (c.sets.empty() ? "" : " " + c.sets.back());
+    ASSERT_EQ(f.plain.size(), f.fed.size()) << what;
+    for (size_t k = 0; k < f.plain.size(); ++k) EXPECT_EQ(f.plain[k], f.fed[k]) << what << " row " << k;
+    EXPECT_EQ(f.plain_summary, f.fed_summary) << what;
+    EXPECT_EQ(f.states, c.steps) << what;
+    if (c.census)
+      EXPECT_GT(f.exact, 0) << what;
+    else
+      EXPECT_EQ(f.exact, 0) << what;
+  }
+}
+
+TEST(IndicatorFeed, AddsEachStateOnceAcrossCalls) {
+  // A feed over a run whose first state was added already (as the Python
+  // binding does), finished after each block of steps: every state once,
+  // in order, the same rows as adding each.
+  const LoadedScenario l = load_scenario("paper-two-targets");
+  Simulation a(l.scene, 5), b(l.scene, 5);
+  Indicators ia(l.indicators, a.state().agent_count(), 2), ib(l.indicators, b.state().agent_count(), 2);
+  ia.add(a.state());
+  ib.add(b.state());
+  IndicatorFeed feed(b, ib);
+  EXPECT_FALSE(feed.finish());
+  for (int block = 0; block < 5; ++block) {
+    for (int k = 0; k < 7; ++k) {
+      a.step();
+      ia.add(a.state());
+      EXPECT_EQ(feed.step(), k > 0) << block << " " << k;
+    }
+    EXPECT_TRUE(feed.finish());
+    EXPECT_FALSE(feed.finish());
+    EXPECT_EQ(ia.csv_row(), ib.csv_row());
+    EXPECT_EQ(ia.states_added(), ib.states_added());
+  }
+  EXPECT_EQ(ia.summary().dump(), ib.summary().dump());
+}

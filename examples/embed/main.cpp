@@ -71,11 +71,12 @@ int main() {
   const entrap::LoadedScenario mine = entrap::parse_scenario(scene_text, "embed.yaml");
   entrap::Simulation sim(mine.scene, 7);
   entrap::Indicators indicators(mine.indicators, sim.state().agent_count(), mine.scene->target_count());
-  indicators.add(sim.state());
-  for (std::int64_t k = 0; k < mine.scene->steps; ++k) {
-    sim.step();
-    indicators.add(sim.state());
-  }
+  // Each state added during the step after it (with the step's pair census:
+  // the closest pair and the collisions come at no extra cost), the last
+  // one at the end; the same values as indicators.add(state) after each step.
+  entrap::IndicatorFeed feed(sim, indicators);
+  for (std::int64_t k = 0; k < mine.scene->steps; ++k) feed.step();
+  feed.finish();
   const entrap::State& s = sim.state();
   const entrap::Vec2 p0 = s.position_of(0);
   std::printf("after %lld steps agent 0 is at (%.2f, %.2f), committed to target %d\n", static_cast<long long>(s.step), p0.x, p0.y,

@@ -16,6 +16,7 @@
 #include "entrap/json.hpp"
 #include "entrap/large_pages.hpp"
 #include "entrap/params.hpp"
+#include "entrap/simulation.hpp"
 #include "entrap/state.hpp"
 
 ENTRAP_PUBLIC_BEGIN
@@ -68,6 +69,16 @@ class Indicators {
   // Costs O(agents + targets) per step (buckets of agents, no sort; the
   // buffers are kept, so after the first steps nothing is allocated).
   void add(const State& state);
+  // The same, with the state's pair census from a step's phase 1
+  // (Simulation::step(before_move)): when it is exact and for this state
+  // and touch distance, the smallest distance and the collisions come from
+  // it (the same values, not computed again); else as add(state).
+  void add(const State& state, const PairCensus& pairs);
+  // The distance under which two agents collide (twice body_radius), metres:
+  // the touch of the pair census these indicators can use.
+  double touch_distance() const { return 2.0 * params_.body_radius; }
+  // The states added so far (the last one's step is last().step).
+  std::int64_t states_added() const { return steps_seen_; }
   // Threads add() may use (default 1); the values do not depend on it.
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
 
@@ -96,6 +107,7 @@ class Indicators {
   std::string csv_row() const;
 
  private:
+  void add_state(const State& state, const PairCensus* pairs);
   IndicatorParams params_;
   int agents_, targets_;
   std::int64_t steps_seen_ = 0;
@@ -163,6 +175,32 @@ class Indicators {
   std::vector<int> committed_tally_;
   Buckets near_cells_, pair_cells_;
   double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells
+};
+
+// Feeds a run's states to its indicators: each state during the step that
+// follows it, with that step's pair census (the closest pair and the
+// collisions then cost nothing more), and the last one when asked. The
+// values are those of Indicators::add on each state.
+//   IndicatorFeed feed(sim, ind);
+//   for (k = 0; k < steps; ++k) if (feed.step()) ... ind.last() ...;
+//   if (feed.finish()) ... ind.last() ...;
+class IndicatorFeed {
+ public:
+  // States whose step is a multiple of `every` (1 or more) are added, and
+  // the one finish() is called on; sim's pair census is turned on.
+  IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64_t every = 1);
+  // One step of the simulation, adding the state before it when that is
+  // due and not added yet; true when it was added (last() shows it).
+  bool step();
+  // Adds the simulation's current state unless it is added already (the
+  // run's last state); true when it was added.
+  bool finish();
+
+ private:
+  Simulation& sim_;
+  Indicators& ind_;
+  std::int64_t every_;
+  std::int64_t added_ = -1;  // the step of the last state added (-1: none)
 };
 
 }  // namespace entrap

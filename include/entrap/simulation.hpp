@@ -4,6 +4,8 @@
 #include "entrap/export.hpp"
 
 #include <cstdint>
+#include <functional>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -37,6 +39,18 @@ void complete_packet(const Scene& scene, PoseSnapshot& packet);
 Command command_from_packet(const Scene& scene, const PoseSnapshot& packet, int self, int own_target, std::span<const double> memory,
                             std::span<double> next_memory, std::vector<NeighbourView>& buffer);
 
+// The closest agents of one state, as a step's phase 1 met them: every pair
+// closer than the sensing range is a pair of neighbours there, so the
+// smallest distance is exact when it is below that range (and the pairs
+// closer than `touch` are all counted when touch is not above it).
+struct PairCensus {
+  std::int64_t step = -1;  // the state's step (-1: none taken)
+  double touch = 0.0;      // metres: `touching` counts the pairs closer than this
+  bool exact = false;      // min_distance and touching are the state's own
+  double min_distance = std::numeric_limits<double>::infinity();  // metres
+  int touching = 0;                                                // pairs
+};
+
 class Simulation {
  public:
   // Places agents and targets for `seed` (throws PlacementError).
@@ -49,6 +63,16 @@ class Simulation {
   //  phase 1: every agent's command from the frozen snapshot (in parallel);
   //  phase 2: speed and acceleration limits, agents move, targets move.
   void step();
+  // The same step, calling before_move(state, census) between the two
+  // phases: `state` is still the last step's state (its slots re-sorted,
+  // nothing else changed) and `census` its closest pairs when set_pair_census()
+  // asked for them (not exact with failures or the sensing model: phase 1
+  // then meets other poses). Indicators use it (IndicatorFeed).
+  void step(const std::function<void(const State&, const PairCensus&)>& before_move);
+  // Has phase 1 take the pair census: the smallest distance between two
+  // agents of the step's snapshot and the pairs closer than `touch` metres,
+  // from the pairs it meets anyway (0: none taken, the default).
+  void set_pair_census(double touch) { census_touch_ = touch > 0.0 ? touch : 0.0; }
   // Advances n steps.
   void run(std::int64_t n) {
     for (std::int64_t k = 0; k < n; ++k) step();
@@ -65,6 +89,7 @@ class Simulation {
   struct Workspace;
   std::shared_ptr<const Scene> scene_;
   SimulationOptions options_;
+  double census_touch_ = 0.0;
   State state_;
   std::unique_ptr<Workspace> work_;
 };

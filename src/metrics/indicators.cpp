@@ -331,7 +331,14 @@ void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
   sectors_of(offsets, n, sectors, sector, 1.0 / sector, out);
 }
 
-void Indicators::add(const State& s) {
+void Indicators::add(const State& s) { add_state(s, nullptr); }
+
+void Indicators::add(const State& s, const PairCensus& pairs) {
+  const bool usable = pairs.exact && pairs.step == s.step && pairs.touch == touch_distance() && s.failed_at.empty();
+  add_state(s, usable ? &pairs : nullptr);
+}
+
+void Indicators::add_state(const State& s, const PairCensus* census) {
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
@@ -382,10 +389,12 @@ void Indicators::add(const State& s) {
   // The closest pair's cells, a little larger than the last step's closest
   // distance; the targets' queries use them too when that visits fewer
   // cells than there are agents, else cells of their own reach.
-  const double touch = 2.0 * params_.body_radius;
-  if (counted >= 2) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_);
+  // (With the step's census there are no pair cells: the targets' own.)
+  const double touch = touch_distance();
+  const bool pair_search = counted >= 2 && !census;
+  if (pair_search) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_);
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
-  const bool reuse = counted >= 2 && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
+  const bool reuse = pair_search && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
   // (Cells of the reach: three rows per target. Half the reach leaves
   // out more points but was slower with five rows, twice it too.)
   if (!reuse) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt);
@@ -550,7 +559,10 @@ void Indicators::add(const State& s) {
   // Safety: the closest pair and collisions, from cells a little larger
   // than the last step's closest distance (the sweep when that misses).
   std::pair<double, int> pairs{std::numeric_limits<double>::infinity(), 0};
-  if (counted >= 2) {
+  if (census) {
+    pairs = {census->min_distance, census->touching};
+    pair_guess_ = std::isfinite(pairs.first) ? pairs.first : 0.0;
+  } else if (counted >= 2) {
     pairs = closest_in_cells(pair_cells_, touch, threads_);
     if (!std::isfinite(pairs.first)) {
       sweep_.resize(counted);
@@ -564,6 +576,29 @@ void Indicators::add(const State& s) {
   overall_min_distance_ = std::min(overall_min_distance_, pairs.first);
   total_collisions_ += pairs.second;
   ++steps_seen_;
+}
+
+IndicatorFeed::IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64_t every)
+    : sim_(sim), ind_(indicators), every_(every < 1 ? 1 : every), added_(indicators.states_added() > 0 ? indicators.last().step : -1) {
+  sim_.set_pair_census(ind_.touch_distance());
+}
+
+bool IndicatorFeed::step() {
+  bool added = false;
+  sim_.step([&](const State& s, const PairCensus& pairs) {
+    if (s.step % every_ != 0 || s.step <= added_) return;
+    ind_.add(s, pairs);
+    added_ = s.step;
+    added = true;
+  });
+  return added;
+}
+
+bool IndicatorFeed::finish() {
+  if (sim_.state().step <= added_) return false;
+  ind_.add(sim_.state());
+  added_ = sim_.state().step;
+  return true;
 }
 
 std::optional<std::int64_t> Indicators::first_all_each() const {

@@ -39,15 +39,16 @@ std::vector<IndicatorColumn> compared_indicators(bool seconds, bool failures) {
 Json run_one(const LoadedScenario& l, std::uint64_t seed) {
   Simulation sim(l.scene, seed, {1, NeighbourSearch::grid});
   Indicators ind(l.indicators, sim.state().agent_count(), static_cast<int>(sim.state().targets.size()));
-  ind.add(sim.state());
+  // (Each state added during the next step, with its pair census.)
+  IndicatorFeed feed(sim, ind);
   for (std::int64_t k = 0; k < l.scene->steps; ++k) {
     try {
-      sim.step();
+      feed.step();
     } catch (const std::exception& e) {
       throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
     }
-    ind.add(sim.state());
   }
+  feed.finish();
   return metrics_json(ind, sim.state());
 }
 

@@ -308,13 +308,24 @@ void record_packet(const Scene& scene, State& s) {
   complete_packet(scene, p);
 }
 
+// One thread's share of the pair census (one cache line each).
+struct alignas(64) PairTally {
+  double low2 = std::numeric_limits<double>::infinity();  // smallest squared distance met, m^2
+  std::int64_t touching2 = 0;                             // pairs closer than touch, each met twice
+  double touch = 0.0, near2 = 0.0;                        // touch, m; a little above its square, m^2
+};
+
 // Writes agent k's neighbours (the agents closer than `range2`'s root, in
 // the canonical order) to buffer[offset...], growing the buffer as needed
 // (it never shrinks: no allocation once warm), and returns their number.
 // Three searches: the grid's three rows of cells; every slot of a small swarm (slots
 // in id order); the all-pairs reference of a gridded swarm.
+// With Census, the candidates also go to the thread's pair tally: the
+// smallest squared distance to another agent, and the agents closer than
+// the census' touch (each pair met from both ends).
+template <bool Census = false>
 size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::uint64_t>& keys, int k, bool use_grid, bool keyed,
-                         double range2, std::vector<NeighbourView>& buffer, size_t offset) {
+                         double range2, std::vector<NeighbourView>& buffer, size_t offset, PairTally* tally = nullptr) {
   const int n = s.agent_count();
   const Vec2 p = s.position(k);
   // The slot ranges to scan: three rows of the cells within a range in x, or everything.
@@ -342,12 +353,19 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
     // (Small swarms keep their slots in id order and scan them all.)
     // Branch-free: every candidate is copied, and kept when in range
     // (about a third are; a branch on it would mispredict often).
+    double low2 = std::numeric_limits<double>::infinity();
     for (int r = 0; r < rows; ++r)
       for (int q = ranges[r][0]; q < ranges[r][1]; ++q) {
         const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+        const double d2 = dx * dx + dy * dy;
         out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
-        m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
+        m += static_cast<size_t>((d2 < range2) & (q != k));
+        if constexpr (Census) {
+          low2 = std::min(low2, q != k ? d2 : std::numeric_limits<double>::infinity());
+          if (d2 < tally->near2 && q != k) tally->touching2 += std::sqrt(d2) < tally->touch;
+        }
       }
+    if constexpr (Census) tally->low2 = std::min(tally->low2, low2);
   } else {
     // The all-pairs reference of a gridded swarm: a tight scan for the
     // neighbours, then insertion by (cell, id) among them.
@@ -355,8 +373,13 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
     std::uint64_t* ks = keys.data();
     for (int q = 0; q < n; ++q) {
       const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+      const double d2 = dx * dx + dy * dy;
       ks[m] = static_cast<std::uint64_t>(q);
-      m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
+      m += static_cast<size_t>((d2 < range2) & (q != k));
+      if constexpr (Census) {
+        if (q != k) tally->low2 = std::min(tally->low2, d2);
+        if (d2 < tally->near2 && q != k) tally->touching2 += std::sqrt(d2) < tally->touch;
+      }
     }
     for (size_t j = 0; j < m; ++j) {
       const int q = static_cast<int>(ks[j]);
@@ -438,6 +461,7 @@ struct StepWorkspace {
   std::vector<std::vector<std::uint64_t>> keys;        // per thread: order keys of the all-pairs reference
   std::vector<std::int64_t> contacts, held, warnings;  // one counter per thread
   std::vector<double> penetration;                     // per thread: the largest avoided, m
+  std::vector<PairTally> pair_tally;                   // per thread: the pair census (when taken)
   // Local information and failures (commands_extended): the step's
   // communication links, and per thread the targets an agent knows, their
   // step values (cached for the lists met this step) and BFS scratch.
@@ -491,6 +515,7 @@ Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, S
   w.held.resize(w.threads);
   w.penetration.resize(w.threads);
   w.warnings.resize(w.threads);
+  w.pair_tally.resize(w.threads);
   w.known.resize(w.threads);
   w.known_cache.resize(w.threads);
   w.scratch.resize(w.threads);
@@ -541,6 +566,7 @@ struct StepContext {
   bool sensing;       // agents act on the sensing model's packets
   bool differential;  // the differential-drive model
   bool failures;      // the scene has failures (some agents may not work)
+  bool census;        // phase 1 takes the pair census
 };
 
 // The velocity limits that need only the agent's own command and velocity
@@ -737,7 +763,8 @@ void commands_extended(const StepContext& c, const VelocityChain& chain) {
       return;
     }
     std::vector<NeighbourView>& buffer = w.neighbours[tid];
-    size_t m = gather_neighbours(s, w.grid, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, 0);
+    size_t m = c.census ? gather_neighbours<true>(s, w.grid, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, 0, &w.pair_tally[tid])
+                        : gather_neighbours(s, w.grid, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, 0);
     if (vanish) m = static_cast<size_t>(std::remove_if(buffer.begin(), buffer.begin() + m, [&](const NeighbourView& v) { return !s.working(v.id); }) -
                                         buffer.begin());
     std::span<const TargetView> targets = w.targets;
@@ -819,7 +846,8 @@ void commands_in_batches(const StepContext& c, const VelocityChain& chain) {
         size_t begin[command_batch + 1];
         for (int k = k0; k < k1; ++k) {
           begin[k - k0] = used;
-          used += gather_neighbours(s, g, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, used);
+          used += c.census ? gather_neighbours<true>(s, g, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, used, &w.pair_tally[tid])
+                           : gather_neighbours(s, g, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, used);
         }
         begin[k1 - k0] = used;
         // Built in place (no default values written first).
@@ -865,7 +893,8 @@ void commands_all_at_once(const StepContext& c, const VelocityChain& chain) {
   size_t used = 0;
   for (int k = 0; k < n; ++k) {
     begin[k] = used;
-    used += gather_neighbours(s, w.grid, w.keys[0], k, c.use_grid, c.keyed, c.range2, buffer, used);
+    used += c.census ? gather_neighbours<true>(s, w.grid, w.keys[0], k, c.use_grid, c.keyed, c.range2, buffer, used, &w.pair_tally[0])
+                     : gather_neighbours(s, w.grid, w.keys[0], k, c.use_grid, c.keyed, c.range2, buffer, used);
   }
   begin[n] = used;
   std::vector<Observation> obs;
@@ -956,7 +985,9 @@ void add_counters(const StepWorkspace& w, State& s) {
 
 }  // namespace
 
-void Simulation::step() {
+void Simulation::step() { step({}); }
+
+void Simulation::step(const std::function<void(const State&, const PairCensus&)>& before_move) {
   const Scene& scene = *scene_;
   const Controller& controller = *scene.controller;
   State& s = state_;
@@ -977,7 +1008,8 @@ void Simulation::step() {
                       n > small_swarm,
                       !s.sensed.empty(),
                       scene.agent.kind == AgentKind::differential,
-                      !s.failed_at.empty()};
+                      !s.failed_at.empty(),
+                      census_touch_ > 0.0 && s.failed_at.empty() && s.sensed.empty() && n >= 2};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
   if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
@@ -985,6 +1017,8 @@ void Simulation::step() {
   controller.prepare_step(scene, w.targets, w.step_values);                                      // the controller's per-step values
   if (c.sensing) record_packet(scene, s);                                                        // this step's packet of measured poses
   clear_counters(w);
+  if (c.census)
+    for (PairTally& t : w.pair_tally) t = {std::numeric_limits<double>::infinity(), 0, census_touch_, census_touch_ * census_touch_ * (1.0 + 1e-12)};
   // Phase 1: commands from the frozen snapshot (each slot writes only its
   // own entries; neighbours in the canonical (cell, id) order, so the grid
   // and the all-pairs scan give the same bits), with the velocity chain.
@@ -996,6 +1030,27 @@ void Simulation::step() {
     commands_all_at_once(c, chain);
   else
     commands_in_batches(c, chain);
+  if (before_move) {
+    // The census: exact when the closest pair met is within the range (then
+    // every closer pair was a pair of neighbours) and so is every touching
+    // one, or when phase 1 met every pair.
+    PairCensus census;
+    census.step = s.step;
+    census.touch = census_touch_;
+    if (c.census) {
+      double low2 = std::numeric_limits<double>::infinity();
+      std::int64_t twice = 0;
+      for (const PairTally& t : w.pair_tally) {
+        low2 = std::min(low2, t.low2);
+        twice += t.touching2;
+      }
+      const double near2 = w.pair_tally[0].near2;
+      census.exact = !c.use_grid || (low2 < c.range2 && near2 <= c.range2);  // (without the grid every pair is met)
+      census.min_distance = std::sqrt(low2);
+      census.touching = static_cast<int>(twice / 2);
+    }
+    before_move(s, census);
+  }
   move_agents(c, chain);  // phase 2: the swept moves
   add_counters(w, s);
   s.target.swap(w.next_target);
