@@ -63,10 +63,10 @@ int main(int argc, char** argv) {
         for (int k = 0; k < steps; ++k) {
           double add = 0.0;
           const auto a = Clock::now();
-          run.sim->step([&](const State& s, const PairCensus& pairs) {
+          run.sim->step([&](const State& s, const StepCensus& census) {
             if (!run.indicators || s.step == 0) return;  // (state 0: added at the start)
             const auto b = Clock::now();
-            run.indicators->add(s, pairs);
+            run.indicators->add(s, census);
             add += seconds(b, Clock::now());
           });
           const auto c = Clock::now();

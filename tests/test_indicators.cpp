@@ -491,7 +491,7 @@ TwoFeeds two_feeds(const std::string& scenario, const std::vector<std::string>& 
   Simulation third(l.scene, 3, {threads, NeighbourSearch::grid});
   third.set_pair_census(ind.touch_distance());
   for (int k = 1; k <= steps; ++k)
-    third.step([&](const State& s, const PairCensus& c) {
+    third.step([&](const State& s, const StepCensus& c) {
       ++out.states;
       EXPECT_EQ(c.step, s.step);
       if (!c.exact) return;
@@ -532,6 +532,10 @@ TEST(IndicatorFeed, GivesTheRowsOfAddingEveryStateItself) {
       {"open-arena", {"agents.count=150", "controller.name=grn"}, 60, 2, 4, true},
       {"open-arena", {"agents.count=150", "sensing={target_range: 60}"}, 40, 1, 1, true},
       {"scene1-obstacles", {"agents.count=100", "agents.min_spacing=2"}, 60, 1, 1, true},
+      {"open-arena", {"agents.count=150", "targets.count=40", "metrics.count_radius=9", "metrics.sector_radius=47", "metrics.sectors=7"},
+       50, 2, 1, true},
+      {"open-arena", {"agents.count=150", "metrics.count_radius=300", "metrics.sectors=360"}, 30, 1, 1, true},
+      {"epuck-arena", {"agents.count=80", "agents.min_spacing=0.05"}, 40, 1, 1, false},
       {"open-arena", {"agents.count=150", "agents.failures={mode: stop, fraction: 0.25, at_step: 10}"}, 40, 1, 1, false},
       {"open-arena", {"agents.count=150", "sensing={position_noise: 0.5, latency: 2, loss: 0.1}"}, 30, 1, 1, false},
       {"open-arena", {"agents.count=150", "controller.agent.r_arep=0.5"}, 10, 1, 1, false},

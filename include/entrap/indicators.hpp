@@ -69,11 +69,12 @@ class Indicators {
   // Costs O(agents + targets) per step (buckets of agents, no sort; the
   // buffers are kept, so after the first steps nothing is allocated).
   void add(const State& state);
-  // The same, with the state's pair census from a step's phase 1
-  // (Simulation::step(before_move)): when it is exact and for this state
-  // and touch distance, the smallest distance and the collisions come from
-  // it (the same values, not computed again); else as add(state).
-  void add(const State& state, const PairCensus& pairs);
+  // The same, with what a step's phase 1 knows of the state
+  // (Simulation::step(before_move)): when the census is exact and for this
+  // state and touch distance, the smallest distance and the collisions come
+  // from it, and the targets' queries read the step's cells when it has
+  // them (the same values, not computed again); else as add(state).
+  void add(const State& state, const StepCensus& pairs);
   // The distance under which two agents collide (twice body_radius), metres:
   // the touch of the pair census these indicators can use.
   double touch_distance() const { return 2.0 * params_.body_radius; }
@@ -107,7 +108,7 @@ class Indicators {
   std::string csv_row() const;
 
  private:
-  void add_state(const State& state, const PairCensus* pairs);
+  void add_state(const State& state, const StepCensus* pairs, const StepCensus* cells);
   IndicatorParams params_;
   int agents_, targets_;
   std::int64_t steps_seen_ = 0;

@@ -39,16 +39,36 @@ void complete_packet(const Scene& scene, PoseSnapshot& packet);
 Command command_from_packet(const Scene& scene, const PoseSnapshot& packet, int self, int own_target, std::span<const double> memory,
                             std::span<double> next_memory, std::vector<NeighbourView>& buffer);
 
-// The closest agents of one state, as a step's phase 1 met them: every pair
-// closer than the sensing range is a pair of neighbours there, so the
-// smallest distance is exact when it is below that range (and the pairs
-// closer than `touch` are all counted when touch is not above it).
-struct PairCensus {
+// What a step's phase 1 knows of the state it starts from, for the
+// indicators of that state (Simulation::step(before_move); valid during the
+// call only).
+struct StepCensus {
   std::int64_t step = -1;  // the state's step (-1: none taken)
-  double touch = 0.0;      // metres: `touching` counts the pairs closer than this
-  bool exact = false;      // min_distance and touching are the state's own
+  // The closest agents, as phase 1 met them: every pair closer than the
+  // sensing range is a pair of neighbours there, so the smallest distance
+  // is exact when it is below that range (and the pairs closer than `touch`
+  // are all counted when touch is not above it).
+  double touch = 0.0;  // metres: `touching` counts the pairs closer than this
+  bool exact = false;  // min_distance and touching are the state's own
   double min_distance = std::numeric_limits<double>::infinity();  // metres
   int touching = 0;                                                // pairs
+  // The step's cells, when it has them: the state's slots sorted by cell
+  // (row-major) of the state's own positions, cell (x, y) holding slots
+  // [cell_start[y * nx + x], cell_start[y * nx + x + 1]); cells of 1 / inv_w
+  // by 1 / inv_h metres from (0, 0), positions outside the grid in its edge
+  // cells.
+  const std::int32_t* cell_start = nullptr;  // nx * ny + 1 offsets (null: no cells)
+  int nx = 1, ny = 1;
+  double inv_w = 1.0, inv_h = 1.0;  // 1 / m
+  int cx(double x) const { return clamp_index(x * inv_w, nx); }
+  int cy(double y) const { return clamp_index(y * inv_h, ny); }
+  // (The step's own clamp of int(v) to [0, n - 1], compared as doubles
+  // first so that far points do not overflow the int.)
+  static int clamp_index(double v, int n) {
+    if (!(v >= 1.0)) return 0;
+    if (v >= n - 1) return n - 1;
+    return static_cast<int>(v);
+  }
 };
 
 class Simulation {
@@ -68,7 +88,7 @@ class Simulation {
   // nothing else changed) and `census` its closest pairs when set_pair_census()
   // asked for them (not exact with failures or the sensing model: phase 1
   // then meets other poses). Indicators use it (IndicatorFeed).
-  void step(const std::function<void(const State&, const PairCensus&)>& before_move);
+  void step(const std::function<void(const State&, const StepCensus&)>& before_move);
   // Has phase 1 take the pair census: the smallest distance between two
   // agents of the step's snapshot and the pairs closer than `touch` metres,
   // from the pairs it meets anyway (0: none taken, the default).

@@ -331,14 +331,17 @@ void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
   sectors_of(offsets, n, sectors, sector, 1.0 / sector, out);
 }
 
-void Indicators::add(const State& s) { add_state(s, nullptr); }
+void Indicators::add(const State& s) { add_state(s, nullptr, nullptr); }
 
-void Indicators::add(const State& s, const PairCensus& pairs) {
-  const bool usable = pairs.exact && pairs.step == s.step && pairs.touch == touch_distance() && s.failed_at.empty();
-  add_state(s, usable ? &pairs : nullptr);
+void Indicators::add(const State& s, const StepCensus& census) {
+  // (Only without failures: the census and the cells hold every agent.)
+  const bool mine = census.step == s.step && s.failed_at.empty();
+  const bool pairs = mine && census.exact && census.touch == touch_distance();
+  const bool cells = mine && census.cell_start != nullptr;
+  add_state(s, pairs ? &census : nullptr, cells ? &census : nullptr);
 }
 
-void Indicators::add_state(const State& s, const PairCensus* census) {
+void Indicators::add_state(const State& s, const StepCensus* census, const StepCensus* grid) {
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
@@ -396,8 +399,9 @@ void Indicators::add_state(const State& s, const PairCensus* census) {
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
   const bool reuse = pair_search && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
   // (Cells of the reach: three rows per target. Half the reach leaves
-  // out more points but was slower with five rows, twice it too.)
-  if (!reuse) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt);
+  // out more points but was slower with five rows, twice it too. The
+  // step's cells when it has them.)
+  if (!reuse && !grid) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt);
   const Buckets& nb = reuse ? pair_cells_ : near_cells_;
   // Per target, row by row of the cells within reach, the cells of a row
   // that the disc of radius `reach` meets, as one run of the cell order
@@ -415,16 +419,14 @@ void Indicators::add_state(const State& s, const PairCensus* census) {
     char occupied[360];
     std::fill(occupied, occupied + S, 0);
     constexpr int room = 64;
-    int ahead[room];
+    Vec2 ahead[room];  // offsets from the target
     int waiting = 0;
     auto sectors = [&]() {
       // (Eight at a time, while some sector is empty.)
       for (int j = 0; j < waiting && filled < S; j += 8) {
         const int m = std::min(8, waiting - j);
-        Vec2 d[8];
         int sec[8];
-        for (int u = 0; u < m; ++u) d[u] = nb.sorted[ahead[j + u]] - t;
-        sectors_of(d, m, S, sector, inv_sector, sec);
+        sectors_of(ahead + j, m, S, sector, inv_sector, sec);
         for (int u = 0; u < m; ++u) {
           char& o = occupied[sec[u]];
           filled += !o;
@@ -433,24 +435,39 @@ void Indicators::add_state(const State& s, const PairCensus* census) {
       }
       waiting = 0;
     };
-    const double margin = 1e-9 * (nb.cell + std::abs(nb.lo.x) + std::abs(nb.lo.y) + std::abs(t.x) + std::abs(t.y));
-    const double reach2 = reach * reach;
-    for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy) {
-      const double band_lo = nb.lo.y + yy * nb.cell, band_hi = band_lo + nb.cell;
-      const double dy = std::max(0.0, std::max(band_lo - t.y, t.y - band_hi) - margin);
-      if (dy >= reach) continue;
-      const double half = std::sqrt(reach2 - dy * dy) * (1.0 + 1e-9) + margin;
-      const int row = yy * nb.nx;
-      const int q1 = nb.start[row + nb.cx(t.x + half) + 1];
-      for (int q = nb.start[row + nb.cx(t.x - half)]; q < q1; ++q) {
-        const Vec2 d = nb.sorted[q] - t;
-        const double d2 = norm2(d);
-        const int is_near = d2 < cr2;
-        near += is_near;
-        both += is_near & static_cast<int>((tags ? tags[q] : pt[nb.items[q]]) == k);
-        ahead[waiting] = q;
-        waiting += static_cast<int>(d2 < sr2) & static_cast<int>(d2 > 0.0);
-        if (waiting == room) sectors();
+    // One agent at `at`, committed to `tag`.
+    auto point = [&](Vec2 at, std::int32_t tag) {
+      const Vec2 d = at - t;
+      const double d2 = norm2(d);
+      const int is_near = d2 < cr2;
+      near += is_near;
+      both += is_near & static_cast<int>(tag == k);
+      ahead[waiting] = d;
+      waiting += static_cast<int>(d2 < sr2) & static_cast<int>(d2 > 0.0);
+      if (waiting == room) sectors();
+    };
+    if (grid) {
+      // The step's cells, the slots in cell order: every agent within reach
+      // is in the rows and columns of the square around the target (the
+      // step's cell index is monotone, and a rounded offset below reach
+      // means one below it), the state read in sequence.
+      const int x0 = grid->cx(t.x - reach), x1 = grid->cx(t.x + reach);
+      for (int yy = grid->cy(t.y - reach); yy <= grid->cy(t.y + reach); ++yy) {
+        const int row = yy * grid->nx;
+        const int q1 = grid->cell_start[row + x1 + 1];
+        for (int q = grid->cell_start[row + x0]; q < q1; ++q) point({px[q], py[q]}, pt[q]);
+      }
+    } else {
+      const double margin = 1e-9 * (nb.cell + std::abs(nb.lo.x) + std::abs(nb.lo.y) + std::abs(t.x) + std::abs(t.y));
+      const double reach2 = reach * reach;
+      for (int yy = nb.cy(t.y - reach); yy <= nb.cy(t.y + reach); ++yy) {
+        const double band_lo = nb.lo.y + yy * nb.cell, band_hi = band_lo + nb.cell;
+        const double dy = std::max(0.0, std::max(band_lo - t.y, t.y - band_hi) - margin);
+        if (dy >= reach) continue;
+        const double half = std::sqrt(reach2 - dy * dy) * (1.0 + 1e-9) + margin;
+        const int row = yy * nb.nx;
+        const int q1 = nb.start[row + nb.cx(t.x + half) + 1];
+        for (int q = nb.start[row + nb.cx(t.x - half)]; q < q1; ++q) point(nb.sorted[q], tags ? tags[q] : pt[nb.items[q]]);
       }
     }
     sectors();
@@ -585,7 +602,7 @@ IndicatorFeed::IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64
 
 bool IndicatorFeed::step() {
   bool added = false;
-  sim_.step([&](const State& s, const PairCensus& pairs) {
+  sim_.step([&](const State& s, const StepCensus& pairs) {
     if (s.step % every_ != 0 || s.step <= added_) return;
     ind_.add(s, pairs);
     added_ = s.step;

@@ -320,7 +320,35 @@ struct alignas(64) PairTally {
 // (it never shrinks: no allocation once warm), and returns their number.
 // Three searches: the grid's three rows of cells; every slot of a small swarm (slots
 // in id order); the all-pairs reference of a gridded swarm.
-// With Census, the candidates also go to the thread's pair tally: the
+// Adds the pairs of an agent at p and its neighbours nb[0 .. m - 1] to a
+// thread's pair census: squared distances as the search computes them; a
+// pair below the thread's closest so far or touching is rare, so the branch
+// costs little more than its compare, and no chain of minima runs through
+// the loop.
+inline void census_of(const NeighbourView* nb, size_t m, Vec2 p, PairTally& tally) {
+  double low2 = tally.low2, limit = std::max(low2, tally.near2);
+  for (size_t j = 0; j < m; ++j) {
+    const double dx = nb[j].position.x - p.x, dy = nb[j].position.y - p.y;
+    const double d2 = dx * dx + dy * dy;
+    if (d2 < limit) [[unlikely]] {
+      low2 = std::min(low2, d2);
+      if (d2 < tally.near2) tally.touching2 += std::sqrt(d2) < tally.touch;
+      limit = std::max(low2, tally.near2);
+    }
+  }
+  tally.low2 = low2;
+}
+// Only the touching pairs of an agent at p and its neighbours (for an agent
+// whose closest neighbour is closer than the touch).
+inline void touching_of(const NeighbourView* nb, size_t m, Vec2 p, PairTally& tally) {
+  for (size_t j = 0; j < m; ++j) {
+    const double dx = nb[j].position.x - p.x, dy = nb[j].position.y - p.y;
+    const double d2 = dx * dx + dy * dy;
+    if (d2 < tally.near2) tally.touching2 += std::sqrt(d2) < tally.touch;
+  }
+}
+
+// With Census, the neighbours also go to the thread's pair tally: the
 // smallest squared distance to another agent, and the agents closer than
 // the census' touch (each pair met from both ends).
 template <bool Census = false>
@@ -353,19 +381,32 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
     // (Small swarms keep their slots in id order and scan them all.)
     // Branch-free: every candidate is copied, and kept when in range
     // (about a third are; a branch on it would mispredict often).
+    // (The agent itself is left out by scanning around its slot. The
+    // census' smallest squared distance is over every candidate: each is
+    // a pair of agents.)
     double low2 = std::numeric_limits<double>::infinity();
-    for (int r = 0; r < rows; ++r)
-      for (int q = ranges[r][0]; q < ranges[r][1]; ++q) {
+    auto scan = [&](int a, int b) {
+      for (int q = a; q < b; ++q) {
         const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
         const double d2 = dx * dx + dy * dy;
         out[m] = {{s.x[q], s.y[q]}, {s.vx[q], s.vy[q]}, s.id[q], s.target[q]};
-        m += static_cast<size_t>((d2 < range2) & (q != k));
-        if constexpr (Census) {
-          low2 = std::min(low2, q != k ? d2 : std::numeric_limits<double>::infinity());
-          if (d2 < tally->near2 && q != k) tally->touching2 += std::sqrt(d2) < tally->touch;
-        }
+        m += static_cast<size_t>(d2 < range2);
+        if constexpr (Census) low2 = std::min(low2, d2);
       }
-    if constexpr (Census) tally->low2 = std::min(tally->low2, low2);
+    };
+    for (int r = 0; r < rows; ++r) {
+      const int a = ranges[r][0], b = ranges[r][1];
+      if (k >= a && k < b) {
+        scan(a, k);
+        scan(k + 1, b);
+      } else {
+        scan(a, b);
+      }
+    }
+    if constexpr (Census) {
+      tally->low2 = std::min(tally->low2, low2);
+      if (low2 < tally->near2) touching_of(out, m, p, *tally);
+    }
   } else {
     // The all-pairs reference of a gridded swarm: a tight scan for the
     // neighbours, then insertion by (cell, id) among them.
@@ -373,13 +414,8 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
     std::uint64_t* ks = keys.data();
     for (int q = 0; q < n; ++q) {
       const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
-      const double d2 = dx * dx + dy * dy;
       ks[m] = static_cast<std::uint64_t>(q);
-      m += static_cast<size_t>((d2 < range2) & (q != k));
-      if constexpr (Census) {
-        if (q != k) tally->low2 = std::min(tally->low2, d2);
-        if (d2 < tally->near2 && q != k) tally->touching2 += std::sqrt(d2) < tally->touch;
-      }
+      m += static_cast<size_t>((dx * dx + dy * dy < range2) & (q != k));
     }
     for (size_t j = 0; j < m; ++j) {
       const int q = static_cast<int>(ks[j]);
@@ -393,6 +429,7 @@ size_t gather_neighbours(const State& s, const AgentGrid& g, std::vector<std::ui
       out[b] = cur;
       ks[b] = key;
     }
+    if constexpr (Census) census_of(out, m, p, *tally);
   }
   return m;
 }
@@ -987,7 +1024,7 @@ void add_counters(const StepWorkspace& w, State& s) {
 
 void Simulation::step() { step({}); }
 
-void Simulation::step(const std::function<void(const State&, const PairCensus&)>& before_move) {
+void Simulation::step(const std::function<void(const State&, const StepCensus&)>& before_move) {
   const Scene& scene = *scene_;
   const Controller& controller = *scene.controller;
   State& s = state_;
@@ -1033,10 +1070,18 @@ void Simulation::step(const std::function<void(const State&, const PairCensus&)>
   if (before_move) {
     // The census: exact when the closest pair met is within the range (then
     // every closer pair was a pair of neighbours) and so is every touching
-    // one, or when phase 1 met every pair.
-    PairCensus census;
+    // one.
+    StepCensus census;
     census.step = s.step;
     census.touch = census_touch_;
+    if (c.use_grid) {
+      // (The slots were sorted by these cells of these positions this step.)
+      census.cell_start = w.grid.cell_start.data();
+      census.nx = w.grid.nx;
+      census.ny = w.grid.ny;
+      census.inv_w = w.grid.inv_w;
+      census.inv_h = w.grid.inv_h;
+    }
     if (c.census) {
       double low2 = std::numeric_limits<double>::infinity();
       std::int64_t twice = 0;
@@ -1045,7 +1090,7 @@ void Simulation::step(const std::function<void(const State&, const PairCensus&)>
         twice += t.touching2;
       }
       const double near2 = w.pair_tally[0].near2;
-      census.exact = !c.use_grid || (low2 < c.range2 && near2 <= c.range2);  // (without the grid every pair is met)
+      census.exact = low2 < c.range2 && near2 <= c.range2;
       census.min_distance = std::sqrt(low2);
       census.touching = static_cast<int>(twice / 2);
     }
