@@ -578,3 +578,75 @@ TEST(IndicatorFeed, AddsEachStateOnceAcrossCalls) {
   }
   EXPECT_EQ(ia.summary().dump(), ib.summary().dump());
 }
+
+TEST(Indicators, TheStepsCellsMissNoAgentWithinReach) {
+  // As above, through a step's cells (StepCensus: the slots sorted by cell
+  // from the origin, the points beyond the grid in its edge cells): grids
+  // that cover the points, half of them, or none (far from the origin);
+  // cells of 11 x 22 m and 40 x 9 m; the counts are the plain ones, and
+  // those of adding the state without the cells.
+  Rng rng(2027);
+  for (int trial = 0; trial < 12; ++trial) {
+    IndicatorParams p;
+    p.count_radius = trial % 3 == 0 ? 32.0 : trial % 3 == 1 ? 10.0 : 50.0;
+    p.sector_radius = trial % 2 == 0 ? 32.0 : 21.5;
+    p.sectors = 1 + trial % 8;
+    const double far = trial % 4 == 0 ? 0.0 : trial % 4 == 1 ? 1e5 : trial % 4 == 2 ? -3e6 : 500.0;
+    std::vector<Vec2> pos, targets;
+    std::vector<int> tgt;
+    const int nt = 150 + trial * 20;
+    const double reach = std::max(p.count_radius, p.sector_radius);
+    const double w = trial % 2 == 0 ? 11.0 : 40.0, h = trial % 2 == 0 ? 22.0 : 9.0;
+    for (int t = 0; t < nt; ++t) {
+      Vec2 q = Vec2{far, far} + Vec2{rng.uniform() * 2000, rng.uniform() * 2000};
+      // (Half of them placed so that an agent at the reach along an axis is
+      // a hair past a cell's edge, on the far side or the near side.)
+      const double r = reach * (1.0 - 1e-15), side = t % 4 == 1 ? 1.0 : -1.0;
+      if (t % 2 == 1) q = {std::round(q.x / w) * w - side * (r - 1e-7), std::round(q.y / h) * h - side * (r - 1e-7)};
+      targets.push_back(q);
+    }
+    for (int t = 0; t < nt; ++t)
+      for (int j = 0; j < 8; ++j) {
+        // (Inside and outside each radius by a hair in any direction; at
+        // the reach along both axes, both ways.)
+        const double r = j >= 4 ? reach * (1.0 - 1e-15)
+                                : (j % 2 == 0 ? p.count_radius : p.sector_radius) * (j < 2 ? 1.0 - 1e-15 : 1.0 + 1e-15);
+        const double a = j >= 4 ? (j - 4) * 0.5 * std::numbers::pi : rng.uniform() * 2 * std::numbers::pi;
+        pos.push_back(targets[t] + Vec2{std::cos(a), std::sin(a)} * r);
+        tgt.push_back(static_cast<int>(rng.uniform() * nt));
+      }
+    const int n = static_cast<int>(pos.size());
+    // The grid, and the slots in its cell order.
+    StepCensus c;
+    c.step = 0;
+    const double cover = trial % 3 == 0 ? 2000.0 : 1000.0;  // (from the origin)
+    c.inv_w = 1.0 / w;
+    c.inv_h = 1.0 / h;
+    c.nx = static_cast<int>(std::ceil(cover / w));
+    c.ny = static_cast<int>(std::ceil(cover / h));
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    auto cell = [&](int i) { return c.cy(pos[i].y) * c.nx + c.cx(pos[i].x); };
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cell(a) < cell(b); });
+    std::vector<Vec2> sorted_pos(n);
+    std::vector<int> sorted_tgt(n);
+    std::vector<std::int32_t> start(static_cast<size_t>(c.nx) * c.ny + 1, 0);
+    for (int k = 0; k < n; ++k) {
+      sorted_pos[k] = pos[order[k]];
+      sorted_tgt[k] = tgt[order[k]];
+      ++start[cell(order[k]) + 1];
+    }
+    for (size_t e = 1; e < start.size(); ++e) start[e] += start[e - 1];
+    c.cell_start = start.data();
+    const State s = make_state(0, sorted_pos, targets, {}, sorted_tgt);
+    Indicators with(p, n, nt), without(p, n, nt);
+    with.set_threads(1 + trial % 2);
+    with.add(s, c);
+    without.add(s);
+    const Plain want = plain(s, p);
+    EXPECT_EQ(with.last().near, want.near) << trial;
+    EXPECT_EQ(with.last().near_committed, want.both) << trial;
+    EXPECT_EQ(with.last().occupied, want.occupied) << trial;
+    EXPECT_EQ(with.csv_row(), without.csv_row()) << trial;
+  }
+}

@@ -419,14 +419,19 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     char occupied[360];
     std::fill(occupied, occupied + S, 0);
     constexpr int room = 64;
-    Vec2 ahead[room];  // offsets from the target
+    // Offsets from the target (not zeroed first: only the first `waiting`
+    // are read).
+    union Offsets {
+      Vec2 d[room];
+      Offsets() {}
+    } ahead;
     int waiting = 0;
     auto sectors = [&]() {
       // (Eight at a time, while some sector is empty.)
       for (int j = 0; j < waiting && filled < S; j += 8) {
         const int m = std::min(8, waiting - j);
         int sec[8];
-        sectors_of(ahead + j, m, S, sector, inv_sector, sec);
+        sectors_of(ahead.d + j, m, S, sector, inv_sector, sec);
         for (int u = 0; u < m; ++u) {
           char& o = occupied[sec[u]];
           filled += !o;
@@ -442,7 +447,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
       const int is_near = d2 < cr2;
       near += is_near;
       both += is_near & static_cast<int>(tag == k);
-      ahead[waiting] = d;
+      ahead.d[waiting] = d;
       waiting += static_cast<int>(d2 < sr2) & static_cast<int>(d2 > 0.0);
       if (waiting == room) sectors();
     };
@@ -450,7 +455,8 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
       // The step's cells, the slots in cell order: every agent within reach
       // is in the rows and columns of the square around the target (the
       // step's cell index is monotone, and a rounded offset below reach
-      // means one below it), the state read in sequence.
+      // means one below it), the state read in sequence. (Rows clipped to
+      // the disc, as below, were slower: the step's cells are small.)
       const int x0 = grid->cx(t.x - reach), x1 = grid->cx(t.x + reach);
       for (int yy = grid->cy(t.y - reach); yy <= grid->cy(t.y + reach); ++yy) {
         const int row = yy * grid->nx;
