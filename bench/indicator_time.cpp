@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
           double add = 0.0;
           const auto a = Clock::now();
           run.sim->step([&](const State& s, const StepCensus& census) {
-            if (!run.indicators || s.step == 0) return;  // (state 0: added at the start)
+            if (!run.indicators) return;
             const auto b = Clock::now();
             run.indicators->add(s, census);
             add += seconds(b, Clock::now());

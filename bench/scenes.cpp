@@ -80,7 +80,6 @@ WholeRunStart start_whole_run(const LoadedScenario& scenario, int threads, bool 
   if (indicators) {
     w.indicators.emplace(scenario.indicators, scenario.scene->agent_count(), scenario.scene->target_count());
     w.indicators->set_threads(threads);
-    w.indicators->add(w.sim->state());
   }
   return w;
 }

@@ -25,7 +25,8 @@ const std::vector<BenchScene>& bench_scenes();
 LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::string>& overrides = {});
 
 // A whole run from placement (seed 1, the grid search), with the
-// indicators (on `threads` threads, fed step 0) when asked for.
+// indicators (on `threads` threads, nothing added yet: an IndicatorFeed
+// adds step 0 during the first step) when asked for.
 struct WholeRunStart {
   std::unique_ptr<Simulation> sim;
   std::optional<Indicators> indicators;
