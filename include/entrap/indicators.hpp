@@ -70,10 +70,11 @@ class Indicators {
   // buffers are kept, so after the first steps nothing is allocated).
   void add(const State& state);
   // The same, with what a step's phase 1 knows of the state
-  // (Simulation::step(before_move)): when the census is exact and for this
-  // state and touch distance, the smallest distance and the collisions come
-  // from it, and the targets' queries read the step's cells when it has
-  // them (the same values, not computed again); else as add(state).
+  // (Simulation::step(before_move), called with this state and its census):
+  // when the census is exact and for this state's step and touch distance,
+  // the smallest distance and the collisions come from it, and the
+  // targets' queries read the step's cells when it has them (the same
+  // values, not computed again); else as add(state).
   void add(const State& state, const StepCensus& pairs);
   // The distance under which two agents collide (twice body_radius), metres:
   // the touch of the pair census these indicators can use.
@@ -179,9 +180,11 @@ class Indicators {
 };
 
 // Feeds a run's states to its indicators: each state during the step that
-// follows it, with that step's pair census (the closest pair and the
-// collisions then cost nothing more), and the last one when asked. The
-// values are those of Indicators::add on each state.
+// follows it, with that step's census (the closest pair, the collisions
+// and the cells around the targets then come from the step), and the last
+// one when asked. The values are those of Indicators::add on each state.
+// Step the simulation through the feed: a state stepped past otherwise is
+// not added (the indicators then see a gap, as with `every`).
 //   IndicatorFeed feed(sim, ind);
 //   for (k = 0; k < steps; ++k) if (feed.step()) ... ind.last() ...;
 //   if (feed.finish()) ... ind.last() ...;
