@@ -354,6 +354,26 @@ TEST(Indicators, TwoThreadsOnALargeSwarmGiveOneThreadsIndicators) {
   EXPECT_EQ(one.summary().dump(), two.summary().dump());
 }
 
+namespace {
+// Trial `trial` of the reach tests below: the count radius above, equal
+// to or below the sector radius, 1 to 8 sectors; the targets' corner
+// (the origin, 1e5, -3e6 or `last_far`, metres) and their number.
+struct ReachTrial {
+  IndicatorParams p;
+  double far;
+  int targets;
+};
+ReachTrial reach_trial(int trial, double last_far) {
+  ReachTrial r;
+  r.p.count_radius = trial % 3 == 0 ? 32.0 : trial % 3 == 1 ? 10.0 : 50.0;
+  r.p.sector_radius = trial % 2 == 0 ? 32.0 : 21.5;
+  r.p.sectors = 1 + trial % 8;
+  r.far = trial % 4 == 0 ? 0.0 : trial % 4 == 1 ? 1e5 : trial % 4 == 2 ? -3e6 : last_far;
+  r.targets = 150 + trial * 20;
+  return r;
+}
+}  // namespace
+
 TEST(Indicators, TheRowsOfATargetsDiscMissNoAgentWithinReach) {
   // Many targets (so each reads its own cells, row by row, clipped to its
   // disc), agents a hair inside and outside the count and sector radii in
@@ -361,14 +381,9 @@ TEST(Indicators, TheRowsOfATargetsDiscMissNoAgentWithinReach) {
   // most), the radii unequal either way; the counts are the plain ones.
   Rng rng(2026);
   for (int trial = 0; trial < 12; ++trial) {
-    IndicatorParams p;
-    p.count_radius = trial % 3 == 0 ? 32.0 : trial % 3 == 1 ? 10.0 : 50.0;
-    p.sector_radius = trial % 2 == 0 ? 32.0 : 21.5;
-    p.sectors = 1 + trial % 8;
-    const double far = trial % 4 == 0 ? 0.0 : trial % 4 == 1 ? 1e5 : trial % 4 == 2 ? -3e6 : 1e7;
+    const auto [p, far, nt] = reach_trial(trial, 1e7);
     std::vector<Vec2> pos, targets;
     std::vector<int> tgt;
-    const int nt = 150 + trial * 20;
     for (int t = 0; t < nt; ++t) targets.push_back(Vec2{far, far} + Vec2{rng.uniform() * 2000, rng.uniform() * 2000});
     for (int t = 0; t < nt; ++t)
       for (int j = 0; j < 6; ++j) {
@@ -587,14 +602,9 @@ TEST(Indicators, TheStepsCellsMissNoAgentWithinReach) {
   // those of adding the state without the cells.
   Rng rng(2027);
   for (int trial = 0; trial < 12; ++trial) {
-    IndicatorParams p;
-    p.count_radius = trial % 3 == 0 ? 32.0 : trial % 3 == 1 ? 10.0 : 50.0;
-    p.sector_radius = trial % 2 == 0 ? 32.0 : 21.5;
-    p.sectors = 1 + trial % 8;
-    const double far = trial % 4 == 0 ? 0.0 : trial % 4 == 1 ? 1e5 : trial % 4 == 2 ? -3e6 : 500.0;
+    const auto [p, far, nt] = reach_trial(trial, 500.0);
     std::vector<Vec2> pos, targets;
     std::vector<int> tgt;
-    const int nt = 150 + trial * 20;
     const double reach = std::max(p.count_radius, p.sector_radius);
     const double w = trial % 2 == 0 ? 11.0 : 40.0, h = trial % 2 == 0 ? 22.0 : 9.0;
     for (int t = 0; t < nt; ++t) {
