@@ -315,11 +315,6 @@ struct alignas(64) PairTally {
   double touch = 0.0, near2 = 0.0;                        // touch, m; a little above its square, m^2
 };
 
-// Writes agent k's neighbours (the agents closer than `range2`'s root, in
-// the canonical order) to buffer[offset...], growing the buffer as needed
-// (it never shrinks: no allocation once warm), and returns their number.
-// Three searches: the grid's three rows of cells; every slot of a small swarm (slots
-// in id order); the all-pairs reference of a gridded swarm.
 // Adds the pairs of an agent at p and its neighbours nb[0 .. m - 1] to a
 // thread's pair census: squared distances as the search computes them; a
 // pair below the thread's closest so far or touching is rare, so the branch
@@ -348,6 +343,11 @@ inline void touching_of(const NeighbourView* nb, size_t m, Vec2 p, PairTally& ta
   }
 }
 
+// Writes agent k's neighbours (the agents closer than `range2`'s root, in
+// the canonical order) to buffer[offset...], growing the buffer as needed
+// (it never shrinks: no allocation once warm), and returns their number.
+// Three searches: the grid's three rows of cells; every slot of a small swarm (slots
+// in id order); the all-pairs reference of a gridded swarm.
 // With Census, the neighbours also go to the thread's pair tally: the
 // smallest squared distance to another agent, and the agents closer than
 // the census' touch (each pair met from both ends).
