@@ -660,3 +660,55 @@ TEST(Indicators, TheStepsCellsMissNoAgentWithinReach) {
     EXPECT_EQ(with.csv_row(), without.csv_row()) << trial;
   }
 }
+
+TEST(IndicatorFeed, CoincidentAndTouchingAgentsPlacedByHand) {
+  // A state made to break the census: agents put on top of one another,
+  // within a hair of the touch distance either way, and on the arena's
+  // edges and corners; the census equals the all-pairs values and every
+  // row equals adding the state itself.
+  const LoadedScenario l = load_scenario("open-arena", {"agents.count=150", "agents.radius=1"});
+  for (int variant = 0; variant < 3; ++variant) {
+    Simulation a(l.scene, 9), b(l.scene, 9);
+    State s = a.state();
+    const int n = s.agent_count();
+    const double touch = 2.0;
+    for (int k = 0; k + 1 < n; k += 5) {
+      const int m = s.slot[k + 1], o = s.slot[k];
+      const double gap = variant == 0 ? 0.0 : variant == 1 ? touch * (1.0 - 1e-13) : touch * (1.0 + 2e-13);  // (above the ulps at 400 m, within the exact test's 1e-12)
+      s.x[m] = s.x[o] + gap;
+      s.y[m] = s.y[o];
+    }
+    const int edge[4] = {2, 3, 4, 8};
+    s.x[s.slot[edge[0]]] = 0.0;
+    s.y[s.slot[edge[1]]] = 0.0;
+    s.x[s.slot[edge[2]]] = 400.0;
+    s.x[s.slot[edge[3]]] = 400.0;
+    s.y[s.slot[edge[3]]] = 400.0;
+    a.set_state(s);
+    b.set_state(s);
+    Indicators ia(l.indicators, n, l.scene->target_count()), ib(l.indicators, n, l.scene->target_count());
+    ib.add(b.state());
+    b.set_pair_census(ib.touch_distance());
+    int exact = 0;
+    b.step([&](const State& st, const StepCensus& c) {
+      ASSERT_EQ(c.step, st.step);
+      ia.add(st);
+      ib.add(st, c);
+      exact += c.exact;
+      double low = std::numeric_limits<double>::infinity();
+      int touching = 0;
+      for (int u = 0; u < n; ++u)
+        for (int v = u + 1; v < n; ++v) {
+          const double d = std::sqrt(norm2(st.position(u) - st.position(v)));
+          low = std::min(low, d);
+          touching += d < touch;
+        }
+      EXPECT_EQ(c.exact, true) << variant;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(c.min_distance), std::bit_cast<std::uint64_t>(low)) << variant;
+      EXPECT_EQ(c.touching, touching) << variant;
+      EXPECT_EQ(touching, variant == 2 ? 0 : (n + 3) / 5) << variant;
+    });
+    EXPECT_EQ(exact, 1);
+    EXPECT_EQ(ia.csv_row(), ib.csv_row()) << variant;
+  }
+}

@@ -89,9 +89,10 @@ class Simulation {
   // asked for them (not exact with failures or the sensing model: phase 1
   // then meets other poses). Indicators use it (IndicatorFeed).
   void step(const std::function<void(const State&, const StepCensus&)>& before_move);
-  // Has phase 1 take the pair census: the smallest distance between two
-  // agents of the step's snapshot and the pairs closer than `touch` metres,
-  // from the pairs it meets anyway (0: none taken, the default).
+  // Has phase 1 take the pair census in the steps given a before_move: the
+  // smallest distance between two agents of the step's snapshot and the
+  // pairs closer than `touch` metres, from the pairs it meets anyway (0:
+  // none taken, the default).
   void set_pair_census(double touch) { census_touch_ = touch > 0.0 ? touch : 0.0; }
   // Advances n steps.
   void run(std::int64_t n) {

@@ -65,8 +65,10 @@ struct AgentGrid {
     cells_known = false;
   }
 
-  int cx(double px) const { return std::clamp(static_cast<int>(px * inv_w), 0, nx - 1); }
-  int cy(double py) const { return std::clamp(static_cast<int>(py * inv_h), 0, ny - 1); }
+  // (The clamp the census' cell view uses too: the indicators' queries
+  // rely on it being this one.)
+  int cx(double px) const { return StepCensus::clamp_index(px * inv_w, nx); }
+  int cy(double py) const { return StepCensus::clamp_index(py * inv_h, ny); }
   int cell(double px, double py) const { return cy(py) * nx + cx(px); }
   // The canonical order of neighbours: by cell (row-major), then by id.
   static std::uint64_t key_of(int cell, std::int32_t id) {
@@ -1046,7 +1048,7 @@ void Simulation::step(const std::function<void(const State&, const StepCensus&)>
                       !s.sensed.empty(),
                       scene.agent.kind == AgentKind::differential,
                       !s.failed_at.empty(),
-                      census_touch_ > 0.0 && s.failed_at.empty() && s.sensed.empty() && n >= 2};
+                      census_touch_ > 0.0 && before_move && s.failed_at.empty() && s.sensed.empty() && n >= 2};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
   if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
