@@ -304,13 +304,14 @@ void move_target(const Scene& scene, TargetState& t) {
     return;
   }
   const double sigma = m.sigma_u;
-  const double longest = m.max_flight > 0.0 ? m.max_flight : std::hypot(scene.arena.width, scene.arena.height);
   // A blocked flight (its next step ends too close to a boundary or
   // crosses one) ends; a new heading and length are drawn (up to 32 times).
   for (int attempt = 0; attempt < 32; ++attempt) {
     if (t.remaining <= 1e-9) {
       const double angle = 2.0 * std::numbers::pi * t.rng.uniform();
       t.heading = {std::cos(angle), std::sin(angle)};
+      // (The longest flight found only when one is drawn: hypot is slow.)
+      const double longest = m.max_flight > 0.0 ? m.max_flight : std::hypot(scene.arena.width, scene.arena.height);
       t.remaining = std::clamp(m.flight_scale * std::abs(mantegna_step(t.rng, m.beta, sigma)), m.speed, longest);
     }
     const double len = std::min(m.speed, t.remaining);

@@ -260,7 +260,12 @@ std::size_t AgentController::step_values_size(int targets) const {
 // counted.
 void AgentController::prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const {
   const size_t stride = static_cast<size_t>(padded_targets(targets.size()));
-  std::fill(values.begin(), values.end(), std::numeric_limits<double>::infinity());
+  // (Infinity in the arrays' padding and the fields; the arrays' targets
+  // and the grids are written whole below, so they are not filled first.)
+  const int nt = static_cast<int>(targets.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  for (size_t j = 0; j < 4; ++j) std::fill(values.begin() + j * stride + targets.size(), values.begin() + (j + 1) * stride, inf);
+  std::fill(values.begin() + 4 * stride, values.begin() + std::min(values.size(), index_offset(nt, corner_bound_)), inf);
   for (size_t i = 0; i < targets.size(); ++i) {
     const TargetView& t = targets[i];
     const double n = seq_count(weights_, t);
@@ -280,7 +285,6 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   }
   // The grid: each cell keeps the smallest base without the agent and the
   // smallest of both.
-  const int nt = static_cast<int>(targets.size());
   const double* v = values.data();
   target_index::build(
       nt, 4, copy_stride(nt), [&](int i) { return targets[i].position; },
@@ -714,7 +718,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
           close = many.data();
           found = gather(close, tested).first;
         }
-        std::sort(close, close + found);
+        if (found > 1) std::sort(close, close + found);  // (most agents have none or one)
         for (int u = 0; u < found; ++u) {
           const int k = static_cast<int>(close[u] & 0xffffffff);
           add_term(v, repel_target(P, p, {grid.x[k], grid.y[k]}, o.id));
