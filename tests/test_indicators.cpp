@@ -13,6 +13,7 @@
 #include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
+#include "internal/sector_table.hpp"
 
 using namespace entrap;
 
@@ -448,6 +449,18 @@ TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
       indicator_sectors(offsets.data() + at, static_cast<int>(std::min(run, offsets.size() - at)), S, got.data() + at);
     for (size_t i = 0; i < offsets.size(); ++i)
       ASSERT_EQ(got[i], want(offsets[i])) << "S " << S << " offset " << offsets[i].x << " " << offsets[i].y;
+    // The indicators' table of pseudo-angle bins, in the same runs, and
+    // with a table of far fewer bins (more edges decided by atan2, the
+    // bins' own edges tested more often).
+    for (const double bins : {sector_table::bins_for(S), 7.0}) {
+      const std::vector<std::int16_t> table = sector_table::build(S, bins);
+      std::fill(got.begin(), got.end(), -1);
+      for (size_t at = 0, run = 1; at < offsets.size(); at += run, run = run % 9 + 1)
+        sector_table::sectors(offsets.data() + at, static_cast<int>(std::min(run, offsets.size() - at)), table.data(), bins, S,
+                              got.data() + at);
+      for (size_t i = 0; i < offsets.size(); ++i)
+        ASSERT_EQ(got[i], want(offsets[i])) << "S " << S << " bins " << bins << " offset " << offsets[i].x << " " << offsets[i].y;
+    }
     offsets.clear();
   }
   EXPECT_GT(near_boundary, 90000);

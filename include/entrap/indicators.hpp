@@ -177,6 +177,10 @@ class Indicators {
   std::vector<int> committed_tally_;
   Buckets near_cells_, pair_cells_;
   double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells
+  // The sector of each bin of a pseudo-angle (-1: a bin near a sector's
+  // edge, decided by atan2), bins_ per quadrant (docs/indicators.md).
+  std::vector<std::int16_t> sector_bins_;
+  double bins_ = 0.0;
 };
 
 // Feeds a run's states to its indicators: each state during the step that

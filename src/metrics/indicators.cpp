@@ -14,6 +14,7 @@
 
 #include "entrap/run_folder.hpp"
 #include "internal/lanes.hpp"
+#include "internal/sector_table.hpp"
 
 namespace entrap {
 
@@ -33,6 +34,8 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
       failed_step_(agents, -1) {
   if (params.sectors < 1 || params.sectors > 360)
     throw std::invalid_argument("Indicators: sectors must be 1 to 360, got " + std::to_string(params.sectors));
+  bins_ = sector_table::bins_for(params.sectors);
+  sector_bins_ = sector_table::build(params.sectors, bins_);
   last_.near.resize(targets);
   last_.committed.resize(targets);
   last_.near_committed.resize(targets);
@@ -345,7 +348,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
-  const double sector = 2.0 * std::numbers::pi / S, inv_sector = 1.0 / sector;
+  // (The sectors from the table: sector_table.hpp.)
   const double cr2 = params_.count_radius * params_.count_radius;
   const double sr2 = params_.sector_radius * params_.sector_radius;
   const double reach = std::max(params_.count_radius, params_.sector_radius);
@@ -431,7 +434,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
       for (int j = 0; j < waiting && filled < S; j += 8) {
         const int m = std::min(8, waiting - j);
         int sec[8];
-        sectors_of(ahead.d + j, m, S, sector, inv_sector, sec);
+        sector_table::sectors(ahead.d + j, m, sector_bins_.data(), bins_, S, sec);
         for (int u = 0; u < m; ++u) {
           char& o = occupied[sec[u]];
           filled += !o;
