@@ -28,6 +28,8 @@
 #include <cstddef>
 #include <limits>
 #include <span>
+#include <utility>
+#include <vector>
 
 #include "entrap/vec2.hpp"
 
@@ -224,20 +226,25 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     place[i] = k;
   });
   // Within each cell, by first key (then index): a search can leave a cell
-  // at the first target whose bound no longer wins.
-  for (std::size_t c = 0; c < cells; ++c) {
-    double* b = order + static_cast<std::size_t>(start[c]);
-    double* e = order + static_cast<std::size_t>(start[c + 1]);
-    std::sort(b, e, [&](double u, double v) {
-      const double ku = key(static_cast<int>(u), 0), kv = key(static_cast<int>(v), 0);
-      return ku < kv || (ku == kv && u < v);
-    });
+  // at the first target whose bound no longer wins. (Sorted as (key,
+  // index) pairs side by side, not through the keys' array.)
+  thread_local std::vector<std::pair<double, int>> keyed;
+  keyed.resize(static_cast<std::size_t>(targets));
+  for (int k = 0; k < targets; ++k) {
+    const int i = static_cast<int>(order[k]);
+    keyed[k] = {key(i, 0), i};
   }
-  for (int k = 0; k < targets; ++k) place[static_cast<int>(order[k])] = k;
-  for (int j = 0; j < copies; ++j) {
-    double* a = copy + static_cast<std::size_t>(j) * stride;
-    std::fill(a, a + stride, inf);
-    for (int k = 0; k < targets; ++k) a[k] = value(j, static_cast<int>(order[k]));
+  for (std::size_t c = 0; c < cells; ++c)
+    std::sort(keyed.begin() + static_cast<std::ptrdiff_t>(start[c]), keyed.begin() + static_cast<std::ptrdiff_t>(start[c + 1]));
+  for (int k = 0; k < targets; ++k) {
+    order[k] = keyed[k].second;
+    place[keyed[k].second] = k;
+  }
+  // The copies in cell order (infinity past the last target).
+  for (int j = 0; j < copies; ++j) std::fill(copy + static_cast<std::size_t>(j) * stride + targets, copy + static_cast<std::size_t>(j + 1) * stride, inf);
+  for (int k = 0; k < targets; ++k) {
+    const int i = keyed[k].second;
+    for (int j = 0; j < copies; ++j) copy[static_cast<std::size_t>(j) * stride + k] = value(j, i);
   }
 }
 
