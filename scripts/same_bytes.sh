@@ -2,13 +2,13 @@
 # Checks that two builds of entrap write the same bytes: runs a list of
 # scenes (the paper's, open arenas with many targets in every Seq mode,
 # GRN, local sensing, failures, obstacles, mazes, the E-puck2 arena, two
-# threads) with each and compares metrics.json, metrics.csv and trace.csv.
+# threads, geodesic navigation with 60 targets) with each and compares metrics.json, metrics.csv and trace.csv.
 #
 #   scripts/same_bytes.sh OLD_ENTRAP NEW_ENTRAP [WORK_DIR]
 #
 # OLD_ENTRAP and NEW_ENTRAP are the two builds' `entrap` programs (e.g. a
 # reference built in a git worktree). Prints each file that differs, and
-# "all same" (exit 0) when none does. Takes about a minute per build.
+# "all same" (exit 0) when none does. Takes under a minute per build.
 set -euo pipefail
 if [ $# -lt 2 ]; then
   echo "usage: $0 OLD_ENTRAP NEW_ENTRAP [WORK_DIR]" >&2
@@ -32,6 +32,7 @@ cases=(
   "tlocal|open-arena|--steps 150 --set agents.count=1000 --set targets.count=300 --set sensing.target_range=60 --set sensing.comm_range=60 $wide"
   "tfail|open-arena|--steps 150 --set agents.count=1000 --set targets.count=300 --set agents.failures.mode=stop --set agents.failures.probability=0.002 $wide"
   "tobst|scene1-obstacles|--steps 300 --set agents.count=30"
+  "tgeo|scene1-obstacles|--steps 200 --set agents.count=30 --set targets.count=60 --set controller.agent.navigation=geodesic"
   "maze|maze-serpentine|--steps 300"
   "mazet|maze-rooms|--steps 200"
   "epuck|epuck-arena|--steps 300"

@@ -442,16 +442,16 @@ TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
       ASSERT_EQ(indicator_sector(d, S), want(d)) << "S " << S << " axis " << d.x << " " << d.y;
       offsets.push_back(d);
     }
-    // The same offsets many at a time (two lanes at a time), in runs of
-    // every length from 1 to 9, odd and even, so each offset is in either lane.
+    // The same offsets many at a time (the indicators' table, two lanes at
+    // a time), in runs of every length from 1 to 9, odd and even, so each
+    // offset is in either lane.
     std::vector<int> got(offsets.size(), -1);
     for (size_t at = 0, run = 1; at < offsets.size(); at += run, run = run % 9 + 1)
       indicator_sectors(offsets.data() + at, static_cast<int>(std::min(run, offsets.size() - at)), S, got.data() + at);
     for (size_t i = 0; i < offsets.size(); ++i)
       ASSERT_EQ(got[i], want(offsets[i])) << "S " << S << " offset " << offsets[i].x << " " << offsets[i].y;
-    // The indicators' table of pseudo-angle bins, in the same runs, and
-    // with a table of far fewer bins (more edges decided by atan2, the
-    // bins' own edges tested more often).
+    // The table built here, with the indicators' bins and with far fewer
+    // (more edges decided by atan2, the bins' own edges tested more often).
     for (const double bins : {sector_table::bins_for(S), 7.0}) {
       const std::vector<std::int16_t> table = sector_table::build(S, bins);
       std::fill(got.begin(), got.end(), -1);

@@ -43,7 +43,9 @@ struct IndicatorParams {
 // min(sectors - 1, int(a / (2 pi / sectors))) with a = atan2 in [0, 2 pi).
 int indicator_sector(Vec2 offset, int sectors);
 // The same sector for each of offsets[0 .. n - 1] (metres, none zero),
-// written to out[0 .. n - 1]: two at a time where there are vector lanes.
+// written to out[0 .. n - 1], as the indicators find it: from a table of
+// pseudo-angle bins built once per sector count (1 to 360), two at a time
+// where there are vector lanes (docs/indicators.md).
 void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out);
 
 // What one step shows.
@@ -177,10 +179,6 @@ class Indicators {
   std::vector<int> committed_tally_;
   Buckets near_cells_, pair_cells_;
   double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells
-  // The sector of each bin of a pseudo-angle (-1: a bin near a sector's
-  // edge, decided by atan2), bins_ per quadrant (docs/indicators.md).
-  std::vector<std::int16_t> sector_bins_;
-  double bins_ = 0.0;
 };
 
 // Feeds a run's states to its indicators: each state during the step that

@@ -222,8 +222,7 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     b[3] = std::max(b[3], p.y);
     b[4] = std::min(b[4], key(i, 0));
     b[5] = std::min({b[5], key(i, 0), key(i, 1)});
-    order[k] = i;
-    place[i] = k;
+    order[k] = i;  // (place is written after the sort by key, below)
   });
   // Within each cell, by first key (then index): a search can leave a cell
   // at the first target whose bound no longer wins. (Sorted as (key,

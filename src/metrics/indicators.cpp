@@ -3,10 +3,12 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
@@ -34,8 +36,6 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
       failed_step_(agents, -1) {
   if (params.sectors < 1 || params.sectors > 360)
     throw std::invalid_argument("Indicators: sectors must be 1 to 360, got " + std::to_string(params.sectors));
-  bins_ = sector_table::bins_for(params.sectors);
-  sector_bins_ = sector_table::build(params.sectors, bins_);
   last_.near.resize(targets);
   last_.committed.resize(targets);
   last_.near_committed.resize(targets);
@@ -274,52 +274,13 @@ inline int sector_of(Vec2 d, int S, double sector, double inv_sector) {
   return std::min(S - 1, static_cast<int>(a / sector));
 }
 
-#if defined(__SSE2__)
-// sector_of's approximation for two offsets at once (their x in one
-// register, their y in the other), the same operations lane by lane: the
-// sectors in k[0], k[1], and a bit per lane that the approximation decided
-// it (the others need sector_of's atan2). Branch-free: the quadrants'
-// signs do not repeat from one agent to the next.
-inline int sector_pair(__m128d dx, __m128d dy, int S, double sector, double inv_sector, int* k) {
-  constexpr double two_pi = 2.0 * std::numbers::pi, margin = 1e-4;
-  const __m128d sign = _mm_set1_pd(-0.0), zero = _mm_setzero_pd();
-  const __m128d ax = _mm_andnot_pd(sign, dx), ay = _mm_andnot_pd(sign, dy);
-  const __m128d z = _mm_div_pd(_mm_min_pd(ax, ay), _mm_max_pd(ax, ay));
-  const __m128d z2 = _mm_mul_pd(z, z);
-  auto c = [](double v) { return _mm_set1_pd(v); };
-  __m128d t = _mm_add_pd(c(-0.0851330), _mm_mul_pd(z2, c(0.0208351)));
-  t = _mm_add_pd(c(0.1801410), _mm_mul_pd(z2, t));
-  t = _mm_add_pd(c(-0.3302995), _mm_mul_pd(z2, t));
-  t = _mm_mul_pd(z, _mm_add_pd(c(0.9998660), _mm_mul_pd(z2, t)));
-  t = lanes::select(_mm_cmpgt_pd(ay, ax), _mm_sub_pd(c(0.5 * std::numbers::pi), t), t);
-  t = lanes::select(_mm_cmplt_pd(dx, zero), _mm_sub_pd(c(std::numbers::pi), t), t);
-  t = lanes::select(_mm_cmplt_pd(dy, zero), _mm_sub_pd(c(two_pi), t), t);
-  const __m128d q = _mm_mul_pd(t, c(inv_sector));
-  const __m128i ki = _mm_cvttpd_epi32(q);
-  const __m128d kd = _mm_cvtepi32_pd(ki);
-  const __m128d s = c(sector), m = c(margin);
-  __m128d ok = _mm_and_pd(_mm_cmpgt_pd(_mm_mul_pd(_mm_sub_pd(q, kd), s), m),
-                          _mm_cmpgt_pd(_mm_mul_pd(_mm_sub_pd(_mm_add_pd(kd, c(1.0)), q), s), m));
-  ok = _mm_and_pd(ok, _mm_and_pd(_mm_cmpge_pd(kd, zero), _mm_cmplt_pd(kd, c(static_cast<double>(S)))));
-  k[0] = _mm_cvtsi128_si32(ki);
-  k[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(ki, 1));
-  return _mm_movemask_pd(ok);
-}
-#endif
-
-// sector_of for d[0 .. n - 1], two at a time where there are lanes.
-inline void sectors_of(const Vec2* d, int n, int S, double sector, double inv_sector, int* out) {
-  int j = 0;
-#if defined(__SSE2__)
-  for (; j + 1 < n; j += 2) {
-    __m128d dx, dy;
-    lanes::split(_mm_loadu_pd(&d[j].x), _mm_loadu_pd(&d[j + 1].x), dx, dy);
-    const int ok = sector_pair(dx, dy, S, sector, inv_sector, out + j);
-    if (!(ok & 1)) out[j] = sector_of(d[j], S, sector, inv_sector);
-    if (!(ok & 2)) out[j + 1] = sector_of(d[j + 1], S, sector, inv_sector);
-  }
-#endif
-  for (; j < n; ++j) out[j] = sector_of(d[j], S, sector, inv_sector);
+// The table of pseudo-angle bins for S sectors (1 to 360:
+// sector_table.hpp), built once per process, from any thread.
+const std::vector<std::int16_t>& table_for(int S) {
+  static std::array<std::once_flag, 361> once;
+  static std::array<std::vector<std::int16_t>, 361> tables;
+  std::call_once(once[S], [S] { tables[S] = sector_table::build(S, sector_table::bins_for(S)); });
+  return tables[S];
 }
 
 }  // namespace
@@ -330,8 +291,11 @@ int indicator_sector(Vec2 offset, int sectors) {
 }
 
 void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
-  const double sector = 2.0 * std::numbers::pi / sectors;
-  sectors_of(offsets, n, sectors, sector, 1.0 / sector, out);
+  if (sectors < 1 || sectors > 360) {
+    for (int j = 0; j < n; ++j) out[j] = indicator_sector(offsets[j], sectors);
+    return;
+  }
+  sector_table::sectors(offsets, n, table_for(sectors).data(), sector_table::bins_for(sectors), sectors, out);
 }
 
 void Indicators::add(const State& s) { add_state(s, nullptr, nullptr); }
@@ -348,7 +312,8 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
-  // (The sectors from the table: sector_table.hpp.)
+  const std::int16_t* table = table_for(S).data();  // (the sectors: sector_table.hpp)
+  const double bins = sector_table::bins_for(S);
   const double cr2 = params_.count_radius * params_.count_radius;
   const double sr2 = params_.sector_radius * params_.sector_radius;
   const double reach = std::max(params_.count_radius, params_.sector_radius);
@@ -434,7 +399,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
       for (int j = 0; j < waiting && filled < S; j += 8) {
         const int m = std::min(8, waiting - j);
         int sec[8];
-        sector_table::sectors(ahead.d + j, m, sector_bins_.data(), bins_, S, sec);
+        sector_table::sectors(ahead.d + j, m, table, bins, S, sec);
         for (int u = 0; u < m; ++u) {
           char& o = occupied[sec[u]];
           filled += !o;
