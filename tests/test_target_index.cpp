@@ -29,6 +29,13 @@ struct Threshold {
   ~Threshold() { target_index::threshold() = before; }
 };
 constexpr int always = 1, never = 1 << 30;
+// The Seq decision's disc search: always, never, or as measured best.
+struct DiscMost {
+  double before;
+  explicit DiscMost(double m) : before(target_index::disc_most().load()) { target_index::disc_most() = m; }
+  ~DiscMost() { target_index::disc_most() = before; }
+};
+constexpr std::array disc_settings{0.0, 32.0, std::numeric_limits<double>::infinity()};
 
 // Target clouds made to break a grid: uniform, clustered (many targets on
 // a few points: exact ties), on one vertical line (no extent in x), all on
@@ -154,6 +161,47 @@ TEST(TargetIndex, TheRunsHoldEveryTargetWithinTheRadius) {
     }
   }
   EXPECT_GT(close, 10000);
+  // With per-target values: each in its target's place of the cell order;
+  // and queries of radii many cells wide (the Seq decision's disc) hold
+  // every target within them too.
+  for (int trial = 0; trial < 120; ++trial) {
+    const int nt = std::array{50, 333, 1000}[trial % 3];
+    const auto t = cloud(trial % 6, nt, rng);
+    std::vector<double> region(target_index::run_size(nt, 2));
+    target_index::run_build(
+        nt, 20.0, [&](int i) { return t[i].position; }, 2, [&](int j, int i) { return 10.0 * i + j; }, region);
+    const target_index::RunGrid g = target_index::run_view(region.data(), nt, 2);
+    ASSERT_TRUE(g);
+    for (int k = 0; k < nt; ++k) {
+      ASSERT_EQ(g.copy[k], 10.0 * g.index[k]);
+      ASSERT_EQ(g.copy[g.stride + k], 10.0 * g.index[k] + 1.0);
+    }
+    for (int q = 0; q < 20; ++q) {
+      const Vec2 p = probe(t, rng);
+      const double r = std::array{3.0, 10.0, 40.0}[q % 3] * g.w, r2 = r * r;
+      std::vector<int> found, all;
+      g.runs(p, r, [&](int b, int e) {
+        for (int k = b; k < e; ++k) {
+          const double dx = g.x[k] - p.x, dy = g.y[k] - p.y;
+          if (dx * dx + dy * dy < r2) found.push_back(static_cast<int>(g.index[k]));
+        }
+      });
+      for (int i = 0; i < nt; ++i) {
+        const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
+        if (dx * dx + dy * dy < r2) all.push_back(i);
+      }
+      std::sort(found.begin(), found.end());
+      ASSERT_EQ(found, all) << "trial " << trial << " probe " << q;
+    }
+  }
+  // A value that is not finite: no grid.
+  {
+    const auto t = cloud(0, 60, rng);
+    std::vector<double> region(target_index::run_size(60, 1));
+    target_index::run_build(
+        60, 20.0, [&](int i) { return t[i].position; }, 1, [](int, int i) { return i == 7 ? std::nan("") : 1.0; }, region);
+    EXPECT_FALSE(target_index::run_view(region.data(), 60, 1));
+  }
   // No grid for a radius that is not positive, nor for an extent past the
   // doubles (the scan then).
   auto t = cloud(0, 60, rng);
@@ -199,14 +247,17 @@ TEST(TargetIndex, AgentCommandsEqualTheScan) {
   const Scene& scene = *loaded.scene;
   Rng rng(47);
   int decisions = 0, moved = 0;
-  for (int variant = 0; variant < 8; ++variant) {
+  for (int variant = 0; variant < 24; ++variant) {
+    // (Each variant with the disc search never, as measured best, always.)
+    const DiscMost disc(disc_settings[variant / 8]);
     AgentParams P;
-    P.count_mode = variant % 2 ? CountMode::committed : CountMode::radius;
-    P.hysteresis = variant == 2 ? 15.0 : 0.0;
-    P.w_priority = variant == 3 ? 7.0 : 0.0;
-    P.w_distance = variant == 4 ? 0.0 : variant == 5 ? -1.0 : 1.0;
-    P.w_count = variant == 6 ? -20.0 : 20.0;
-    P.r_trep = variant == 7 ? 150.0 : P.r_trep;
+    const int v = variant % 8;
+    P.count_mode = v % 2 ? CountMode::committed : CountMode::radius;
+    P.hysteresis = v == 2 ? 15.0 : 0.0;
+    P.w_priority = v == 3 ? 7.0 : 0.0;
+    P.w_distance = v == 4 ? 0.0 : v == 5 ? -1.0 : 1.0;
+    P.w_count = v == 6 ? -20.0 : 20.0;
+    P.r_trep = v == 7 ? 150.0 : P.r_trep;
     const AgentController ctl{P};
     for (int trial = 0; trial < 40; ++trial) {
       const int nt = std::array{49, 64, 101, 500}[trial % 4];
@@ -227,8 +278,8 @@ TEST(TargetIndex, AgentCommandsEqualTheScan) {
       }
     }
   }
-  EXPECT_GT(decisions, 10000);
-  EXPECT_GT(moved, 10000);
+  EXPECT_GT(decisions, 30000);
+  EXPECT_GT(moved, 30000);
 }
 
 TEST(TargetIndex, GrnNearestEqualsTheScan) {
@@ -282,8 +333,12 @@ TEST(TargetIndex, WholeRunsWithManyTargetsAreTheScansBitForBit) {
       scan = final_hash(l.scene, 3, 150);
     }
     const Threshold on(always);
-    EXPECT_EQ(final_hash(l.scene, 3, 150, {1, NeighbourSearch::grid}), scan) << sets.back();
     EXPECT_EQ(final_hash(l.scene, 3, 150, {2, NeighbourSearch::grid}), scan) << sets.back();
+    // (The Seq decision's disc search as measured best, never, always.)
+    for (const double most : disc_settings) {
+      const DiscMost disc(most);
+      EXPECT_EQ(final_hash(l.scene, 3, 150, {1, NeighbourSearch::grid}), scan) << sets.back() << " disc " << most;
+    }
     EXPECT_NE(final_hash(l.scene, 4, 150), scan);
   }
 }

@@ -42,6 +42,16 @@ inline std::atomic<int>& threshold() {
   return t;
 }
 
+// AGENT's Seq decision searches the run grid's disc around the agent when
+// the square around that disc holds at most this many targets on average
+// (else the grid's search): the measured break-even (docs/performance.md).
+// Tests set it to 0 and to infinity to try both searches. The choice is
+// the same either way.
+inline std::atomic<double>& disc_most() {
+  static std::atomic<double> most{32.0};
+  return most;
+}
+
 // Cells per side for `targets` targets (about 16 targets per cell).
 inline int cells_per_side(int targets) { return std::max(1, static_cast<int>(std::sqrt(targets / 16.0))); }
 
@@ -256,13 +266,15 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
 // Layout: [0] columns (0: none), [1] rows, [2] x0, [3] y0 (metres), [4] w
 // (metres per cell), [5] 1 / w; cells + 1 starts into the cell order
 // (row-major; room for run_cells); per target, in cell order (within a
-// cell by ascending index): x, y, then the index, each padded by four.
+// cell by ascending index): x, y, the index, then `copies` per-target
+// values, each array padded by four.
 inline std::size_t run_cells(int targets) { return 4 * static_cast<std::size_t>(targets) + 16; }
 
-// Doubles the run grid needs for `targets` targets (1 under the threshold).
-inline std::size_t run_size(int targets) {
+// Doubles the run grid needs for `targets` targets with `copies` per-target
+// values (1 under the threshold).
+inline std::size_t run_size(int targets, int copies = 0) {
   if (targets < threshold().load(std::memory_order_relaxed)) return 1;
-  return 6 + run_cells(targets) + 1 + 3 * (static_cast<std::size_t>(targets) + 4);
+  return 6 + run_cells(targets) + 1 + static_cast<std::size_t>(3 + copies) * (static_cast<std::size_t>(targets) + 4);
 }
 
 struct RunGrid {
@@ -270,6 +282,8 @@ struct RunGrid {
   double x0 = 0, y0 = 0, w = 1, inv = 1;
   const double* start = nullptr;  // nx * ny + 1
   const double *x = nullptr, *y = nullptr, *index = nullptr;
+  const double* copy = nullptr;  // the per-target values, `stride` apart
+  std::size_t stride = 0;         // targets + 4
 
   explicit operator bool() const { return nx > 0; }
   int column(double px) const { return std::clamp(static_cast<int>(std::floor((px - x0) * inv)), 0, nx - 1); }
@@ -292,7 +306,7 @@ struct RunGrid {
 };
 
 // Reads the run grid at `at` (as written by run_build).
-inline RunGrid run_view(const double* at, int targets) {
+inline RunGrid run_view(const double* at, int targets, int copies = 0) {
   RunGrid g;
   g.nx = static_cast<int>(at[0]);
   if (g.nx <= 0) return g;
@@ -305,22 +319,28 @@ inline RunGrid run_view(const double* at, int targets) {
   g.x = g.start + run_cells(targets) + 1;
   g.y = g.x + targets + 4;
   g.index = g.y + targets + 4;
+  g.stride = static_cast<std::size_t>(targets) + 4;
+  g.copy = copies > 0 ? g.index + g.stride : nullptr;
   return g;
 }
 
-// Builds the run grid `out` (run_size(targets) doubles) for targets at
-// positions pos(i) and queries of radius `radius` (metres). None (columns
-// 0) under the threshold, for a radius that is not positive and finite,
-// or when a position or the extent is not finite.
-template <class Pos>
-void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
+// Builds the run grid `out` (run_size(targets, copies) doubles) for
+// targets at positions pos(i), queries of radius `radius` (metres; the
+// cells are at least that wide), and the per-target values value(j, i) of
+// copy j. None (columns 0) under the threshold, for a radius that is not
+// positive and finite, or when a position, a value or the extent is not
+// finite.
+template <class Pos, class Value>
+void run_build(int targets, double radius, Pos&& pos, int copies, Value&& value, std::span<double> out) {
   out[0] = 0.0;
-  if (targets < threshold().load(std::memory_order_relaxed) || out.size() < run_size(targets)) return;
+  if (targets < threshold().load(std::memory_order_relaxed) || out.size() < run_size(targets, copies)) return;
   if (!(radius > 0.0) || !std::isfinite(radius)) return;
   double lo_x = pos(0).x, lo_y = pos(0).y, hi_x = lo_x, hi_y = lo_y;
   for (int i = 0; i < targets; ++i) {
     const Vec2 p = pos(i);
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) return;
+    for (int j = 0; j < copies; ++j)
+      if (!std::isfinite(value(j, i))) return;
     lo_x = std::min(lo_x, p.x);
     hi_x = std::max(hi_x, p.x);
     lo_y = std::min(lo_y, p.y);
@@ -340,13 +360,15 @@ void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
   out[4] = w;
   out[5] = 1.0 / w;
   out[0] = nx;
-  const RunGrid g = run_view(out.data(), targets);
+  const RunGrid g = run_view(out.data(), targets, copies);
   double* start = out.data() + 6;
   double* x = start + run_cells(targets) + 1;
   double* y = x + targets + 4;
   double* index = y + targets + 4;
+  double* copy = index + targets + 4;
   // (The padding past the last target: read by masked lanes, never kept.)
   for (double* a : {x, y, index}) std::fill(a + targets, a + targets + 4, 0.0);
+  for (int j = 0; j < copies; ++j) std::fill(copy + j * g.stride + targets, copy + (j + 1) * g.stride, 0.0);
   const std::size_t cells = static_cast<std::size_t>(nx) * ny;
   // Into cells (ascending index within each).
   auto cell_of = [&](int i) {
@@ -358,7 +380,14 @@ void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
     x[k] = p.x;
     y[k] = p.y;
     index[k] = i;
+    for (int j = 0; j < copies; ++j) copy[j * g.stride + k] = value(j, i);
   });
+}
+
+// The run grid without per-target values.
+template <class Pos>
+void run_build(int targets, double radius, Pos&& pos, std::span<double> out) {
+  run_build(targets, radius, pos, 0, [](int, int) { return 0.0; }, out);
 }
 
 }  // namespace entrap::target_index

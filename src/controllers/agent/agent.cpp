@@ -1,6 +1,7 @@
 #include "entrap/agent.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -245,13 +246,13 @@ inline target_index::RunGrid run_grid_of(const Observation& o, int corner_bound)
   const int nt = static_cast<int>(o.targets.size());
   if (nt < target_index::threshold().load(std::memory_order_relaxed)) return {};
   const std::size_t at = run_offset(nt, corner_bound);
-  if (o.step_values.size() < at + target_index::run_size(nt)) return {};
-  return target_index::run_view(o.step_values.data() + at, nt);
+  if (o.step_values.size() < at + target_index::run_size(nt, 2)) return {};
+  return target_index::run_view(o.step_values.data() + at, nt, 2);
 }
 }  // namespace
 
 std::size_t AgentController::step_values_size(int targets) const {
-  return run_offset(targets, corner_bound_) + target_index::run_size(targets);
+  return run_offset(targets, corner_bound_) + target_index::run_size(targets, 2);
 }
 
 // The step values: four arrays indexed like the targets' span (by target
@@ -290,8 +291,10 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
       nt, 4, copy_stride(nt), [&](int i) { return targets[i].position; },
       [&](int i, int j) { return v[(2 + j) * stride + i]; }, [&](int j, int i) { return v[j * stride + i]; },
       values.subspan(index_offset(nt, corner_bound_), target_index::size(nt, 4, copy_stride(nt))));
-  // The run grid, for Eq. 4.
-  target_index::run_build(nt, params_.r_trep, [&](int i) { return targets[i].position; }, values.subspan(run_offset(nt, corner_bound_)));
+  // The run grid, for Eq. 4 and the Seq decision's disc (with the two bases).
+  target_index::run_build(
+      nt, params_.r_trep, [&](int i) { return targets[i].position; }, 2, [&](int j, int i) { return v[(2 + j) * stride + i]; },
+      values.subspan(run_offset(nt, corner_bound_)));
 }
 
 namespace {
@@ -484,6 +487,111 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
   return c;
 }
 
+// The same choice from the run grid (many targets, a > 0, an own target):
+// the own target's Seq U first; then every target of the runs of the disc
+// around the agent that holds all whose Seq may not exceed U (a target
+// farther than the count radius takes its base without the agent, at least
+// the smallest such base key_min, so none farther than (U - key_min) / a,
+// with margins far above Seq's few roundings, can; with radius counting the
+// disc is at least the count radius), each Seq computed as seq_pair's lane
+// computes it, two at a time without a branch, the smallest kept (lowest
+// index on ties), so the choice is the scan's. False (nothing chosen) when
+// the square around the disc holds more than `most` targets on average (the
+// grid's search then), or without an own target.
+template <bool Committed>
+bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stride, const target_index::RunGrid& rg, double key_min,
+                  double most, SeqChoice& c) {
+  if (own < 0) return false;
+  const Vec2 p = obs.position;
+  double seq[target_block];
+  seq_pair<Committed, true>(W, obs.step_values.data(), stride, own - (own & 1), p, own, seq);
+  const double U = seq[own & 1];
+  const double slack = 1e-12 * (std::abs(U) + std::abs(key_min)) + 1e-300;
+  double R = (U - key_min + slack) / W.distance * (1.0 + 1e-9);
+  if (!Committed) R = std::max(R, std::sqrt(W.count_radius2) * (1.0 + 1e-9));
+  const double side = 2.0 * R * rg.inv + 2.0;  // (cells a side)
+  const double per_cell = static_cast<double>(obs.targets.size()) / (static_cast<double>(rg.nx) * rg.ny);
+  if (!(side * side * per_cell <= most)) return false;
+  c.current_seq = U;
+#if defined(__GNUC__)
+  // Four lanes (one register where the clone has AVX, two otherwise): per
+  // lane the best Seq and its index (exact integers as doubles).
+  using v4 = double __attribute__((vector_size(32)));
+  using m4 = long long __attribute__((vector_size(32)));
+  // (No function takes or returns a vector: the clones' ABIs differ.)
+#define ENTRAP_LOAD4(v, at) std::memcpy(&(v), (at), sizeof(v))
+  const double inf = std::numeric_limits<double>::infinity();
+  v4 bs = {inf, inf, inf, inf}, bi = bs;
+  const v4 px = {p.x, p.x, p.x, p.x}, py = {p.y, p.y, p.y, p.y};
+  const double dist_w = W.distance, c2 = W.count_radius2, me = own;
+  const v4 a = {dist_w, dist_w, dist_w, dist_w}, cr2 = {c2, c2, c2, c2}, self = {me, me, me, me};
+  const v4 lane = {0.0, 1.0, 2.0, 3.0};
+  const double *base_out = rg.copy, *base_in = rg.copy + rg.stride;
+  rg.runs(p, R, [&](int b, int e) {
+    // (Four whatever the run's length, lanes past its end masked, so that
+    // the loop's exit repeats from row to row; more when longer. The
+    // arrays are padded by four.)
+    const double last = e;
+    const v4 end = {last, last, last, last};
+    int q = b;
+    do {
+      v4 x, y, idx, b_in, b_out;
+      ENTRAP_LOAD4(x, rg.x + q);
+      ENTRAP_LOAD4(y, rg.y + q);
+      ENTRAP_LOAD4(idx, rg.index + q);
+      ENTRAP_LOAD4(b_in, base_in + q);
+      ENTRAP_LOAD4(b_out, base_out + q);
+      const v4 dx = x - px, dy = y - py;
+      const v4 d2 = dx * dx + dy * dy;
+      const m4 in = Committed ? idx == self : d2 < cr2;
+      const v4 base = in ? b_in : b_out;
+      v4 root;
+      for (int j = 0; j < 4; ++j) root[j] = std::sqrt(d2[j]);
+      const v4 sq = a * root + base;
+      const double first = q;
+      const v4 at = v4{first, first, first, first} + lane;
+      const m4 wins = (at < end) & ((sq < bs) | ((sq == bs) & (idx < bi)));
+      bs = wins ? sq : bs;
+      bi = wins ? idx : bi;
+      q += 4;
+    } while (q < e);
+  });
+  double ls[4], li[4];
+  for (int j = 0; j < 4; ++j) {
+    ls[j] = bs[j];
+    li[j] = bi[j];
+  }
+  constexpr int lanes_kept = 4;
+#undef ENTRAP_LOAD4
+#else
+  double ls[1] = {std::numeric_limits<double>::infinity()}, li[1] = {ls[0]};
+  const double *base_out = rg.copy, *base_in = rg.copy + rg.stride;
+  rg.runs(p, R, [&](int b, int e) {
+    for (int q = b; q < e; ++q) {
+      const double dx = rg.x[q] - p.x, dy = rg.y[q] - p.y;
+      const double d2 = dx * dx + dy * dy;
+      const bool in = Committed ? rg.index[q] == own : d2 < W.count_radius2;
+      const double s = W.distance * std::sqrt(d2) + (in ? base_in[q] : base_out[q]);
+      if (s < ls[0] || (s == ls[0] && rg.index[q] < li[0])) {
+        ls[0] = s;
+        li[0] = rg.index[q];
+      }
+    }
+  });
+  constexpr int lanes_kept = 1;
+#endif
+  // The lanes and the own target, smallest Seq, then lowest index.
+  double best_seq = U, best = own;
+  for (int j = 0; j < lanes_kept; ++j)
+    if (ls[j] < best_seq || (ls[j] == best_seq && li[j] < best)) {
+      best_seq = ls[j];
+      best = li[j];
+    }
+  c.best_seq = best_seq;
+  c.best = static_cast<int>(best);
+  return true;
+}
+
 // The index of the agent's own target in its targets' span (-1: none, or
 // a target it does not know now).
 inline int own_index(const Observation& obs) {
@@ -592,7 +700,12 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const int own = own_index(obs[i]);
       const target_index::Grid grid = grid_of(obs[i], corner_bound_);
       SeqChoice choice;
-      if (grid && W.distance >= 0.0)
+      const double disc_most = target_index::disc_most().load(std::memory_order_relaxed);
+      const target_index::RunGrid runs = grid && W.distance > 0.0 ? run_grid_of(obs[i], corner_bound_) : target_index::RunGrid{};
+      if (runs && (W.committed ? disc_targets<true>(W, obs[i], own, stride, runs, grid.key_min, disc_most, choice)
+                               : disc_targets<false>(W, obs[i], own, stride, runs, grid.key_min, disc_most, choice))) {
+        // (chosen from the disc)
+      } else if (grid && W.distance >= 0.0)
         choice = W.committed ? (W.distance != 0.0 ? seek_targets<true, true>(W, obs[i], own, stride, grid)
                                                   : seek_targets<true, false>(W, obs[i], own, stride, grid))
                              : (W.distance != 0.0 ? seek_targets<false, true>(W, obs[i], own, stride, grid)
