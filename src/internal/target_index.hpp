@@ -48,7 +48,7 @@ inline std::atomic<int>& threshold() {
 // Tests set it to 0 and to infinity to try both searches. The choice is
 // the same either way.
 inline std::atomic<double>& disc_most() {
-  static std::atomic<double> most{32.0};
+  static std::atomic<double> most{512.0};
   return most;
 }
 
