@@ -59,7 +59,10 @@ int main(int argc, char** argv) {
         bench::WholeRunStart run = bench::start_whole_run(l, threads, on);
         // (The indicators as entrap run feeds them: each state during the
         // next step, the last after the loop; their time taken apart.)
-        if (run.indicators) run.sim->set_pair_census(run.indicators->touch_distance());
+        if (run.indicators) {
+          run.sim->set_pair_census(run.indicators->touch_distance());
+          run.indicators->ask_target_census(*run.sim);
+        }
         for (int k = 0; k < steps; ++k) {
           double add = 0.0;
           const auto a = Clock::now();

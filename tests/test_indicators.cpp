@@ -725,3 +725,76 @@ TEST(IndicatorFeed, CoincidentAndTouchingAgentsPlacedByHand) {
     EXPECT_EQ(ia.csv_row(), ib.csv_row()) << variant;
   }
 }
+
+TEST(Indicators, TheStepsTargetCensusEqualsTheirOwnCounts) {
+  // The per-target counts the step takes for the indicators
+  // (ask_target_census) equal those the indicators count themselves, every
+  // step: 300 agents and 60 targets, radii below, at and above the
+  // controller's count radius, 1 to 360 sectors, committed counting (the
+  // controller counts nothing near), 1 and 2 threads; and the census is
+  // not taken for other radii or sectors than the indicators' own.
+  struct Case {
+    std::vector<std::string> sets;
+    int threads;
+  };
+  const std::vector<Case> cases = {
+      {{"metrics.count_radius=32", "metrics.sector_radius=32", "metrics.sectors=6"}, 1},
+      {{"metrics.count_radius=20", "metrics.sector_radius=45", "metrics.sectors=7"}, 2},
+      {{"metrics.count_radius=60", "metrics.sector_radius=10", "metrics.sectors=1"}, 1},
+      {{"metrics.count_radius=40", "metrics.sector_radius=40", "metrics.sectors=360",
+        "controller.agent.decision.count_mode=committed"},
+       2},
+  };
+  int taken = 0, near = 0, filled = 0;
+  for (const Case& c : cases) {
+    std::vector<std::string> sets = {"agents.count=300", "targets.count=60", "arena.width=600", "arena.height=600",
+                                     "agents.region={min: [10, 10], max: [590, 590]}",
+                                     "targets.region={min: [40, 40], max: [560, 560]}"};
+    sets.insert(sets.end(), c.sets.begin(), c.sets.end());
+    const LoadedScenario l = load_scenario("open-arena", sets);
+    Simulation sim(l.scene, 5, SimulationOptions{c.threads, NeighbourSearch::grid});
+    const int n = l.scene->agent_count(), nt = l.scene->target_count();
+    Indicators own(l.indicators, n, nt), read(l.indicators, n, nt);
+    own.set_threads(c.threads);
+    read.set_threads(c.threads);
+    read.ask_target_census(sim);
+    for (int step = 0; step < 60; ++step)
+      sim.step([&](const State& st, const StepCensus& census) {
+        ASSERT_NE(census.near, nullptr);
+        ++taken;
+        own.add(st);
+        read.add(st, census);
+        ASSERT_EQ(own.last().near, read.last().near) << c.sets[0] << " step " << step;
+        ASSERT_EQ(own.last().near_committed, read.last().near_committed) << c.sets[0] << " step " << step;
+        ASSERT_EQ(own.last().occupied, read.last().occupied) << c.sets[0] << " step " << step;
+        ASSERT_EQ(own.last().committed, read.last().committed);
+        for (int k = 0; k < nt; ++k) {
+          ASSERT_EQ(census.near[k], own.last().near[k]);
+          near += census.near[k];
+          filled += census.occupied[k];
+        }
+      });
+    EXPECT_EQ(own.summary().dump(), read.summary().dump()) << c.sets[0];
+    // Other radii or sectors than the census': counted by the indicators.
+    IndicatorParams other = l.indicators;
+    other.sectors = other.sectors == 1 ? 2 : 1;
+    Indicators mismatched(other, n, nt), alone(other, n, nt);
+    sim.step([&](const State& st, const StepCensus& census) {
+      mismatched.add(st, census);
+      alone.add(st);
+      ASSERT_EQ(mismatched.last().occupied, alone.last().occupied);
+    });
+  }
+  EXPECT_EQ(taken, 240);
+  EXPECT_GT(near, 20000);
+  EXPECT_GT(filled, 2000);
+  // Not taken without a request, nor with failures or for small swarms.
+  const LoadedScenario small = load_scenario("paper-two-targets");
+  Simulation a(small.scene, 1);
+  a.set_target_census(32, 32, 6);
+  a.step([&](const State&, const StepCensus& census) { EXPECT_EQ(census.near, nullptr); });
+  const LoadedScenario big = load_scenario("open-arena", {"agents.count=300", "arena.width=600", "arena.height=600",
+                                                          "agents.region={min: [10, 10], max: [590, 590]}"});
+  Simulation b(big.scene, 1);
+  b.step([&](const State&, const StepCensus& census) { EXPECT_EQ(census.near, nullptr); });
+}

@@ -75,12 +75,19 @@ class Indicators {
   // (Simulation::step(before_move), called with this state and its census):
   // when the census is exact and for this state's step and touch distance,
   // the smallest distance and the collisions come from it, and the
-  // targets' queries read the step's cells when it has them (the same
-  // values, not computed again); else as add(state).
+  // targets' queries read the step's cells when it has them, or the
+  // step's per-target counts when it took them for these indicators'
+  // radii and sectors (ask_target_census; the same values, not computed
+  // again); else as add(state).
   void add(const State& state, const StepCensus& pairs);
   // The distance under which two agents collide (twice body_radius), metres:
   // the touch of the pair census these indicators can use.
   double touch_distance() const { return 2.0 * params_.body_radius; }
+  // Asks `sim` for the per-target counts these indicators take
+  // (Simulation::set_target_census with their radii and sectors), so that
+  // add(state, census) reads them from the step's own pass over the agents
+  // near each target instead of counting again (the same values).
+  void ask_target_census(Simulation& sim) const;
   // The states added so far (the last one's step is last().step).
   std::int64_t states_added() const { return steps_seen_; }
   // Threads add() may use (default 1); the values do not depend on it.
@@ -111,7 +118,7 @@ class Indicators {
   std::string csv_row() const;
 
  private:
-  void add_state(const State& state, const StepCensus* pairs, const StepCensus* cells);
+  void add_state(const State& state, const StepCensus* pairs, const StepCensus* cells, const StepCensus* targets);
   IndicatorParams params_;
   int agents_, targets_;
   std::int64_t steps_seen_ = 0;

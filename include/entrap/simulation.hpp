@@ -60,6 +60,16 @@ struct StepCensus {
   const std::int32_t* cell_start = nullptr;  // nx * ny + 1 offsets (null: no cells)
   int nx = 1, ny = 1;
   double inv_w = 1.0, inv_h = 1.0;  // 1 / m
+  // Per target, when set_target_census() asked for them (null otherwise):
+  // the agents within `count_radius` of it, of those the ones committed to
+  // it, and the sectors (of `sectors` around it) that agents within
+  // `sector_radius` occupy, of the state's own positions (as Indicators
+  // counts them: it reads them instead of counting again).
+  const std::int32_t* near = nullptr;            // one per target
+  const std::int32_t* near_committed = nullptr;  // one per target
+  const std::int32_t* occupied = nullptr;        // one per target
+  double count_radius = 0.0, sector_radius = 0.0;  // metres
+  int sectors = 0;
   int cx(double x) const { return clamp_index(x * inv_w, nx); }
   int cy(double y) const { return clamp_index(y * inv_h, ny); }
   // (The step's own clamp of int(v) to [0, n - 1], compared as doubles
@@ -94,6 +104,13 @@ class Simulation {
   // pairs closer than `touch` metres, from the pairs it meets anyway (0:
   // none taken, the default).
   void set_pair_census(double touch) { census_touch_ = touch > 0.0 ? touch : 0.0; }
+  // Has the step's per-target counts, in the steps given a before_move,
+  // also take the indicators' per-target counts (StepCensus::near and the
+  // rest) for these radii (metres) and sectors (1 to 360), in the same
+  // pass over the agents near each target; not with failures, nor for
+  // swarms of 64 or fewer (no cells). A count radius of 0: none taken (the
+  // default).
+  void set_target_census(double count_radius, double sector_radius, int sectors);
   // Advances n steps.
   void run(std::int64_t n) {
     for (std::int64_t k = 0; k < n; ++k) step();
@@ -111,6 +128,8 @@ class Simulation {
   std::shared_ptr<const Scene> scene_;
   SimulationOptions options_;
   double census_touch_ = 0.0;
+  double census_count_radius_ = 0.0, census_sector_radius_ = 0.0;
+  int census_sectors_ = 0;
   State state_;
   std::unique_ptr<Workspace> work_;
 };

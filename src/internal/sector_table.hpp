@@ -13,8 +13,10 @@
 // bin's sector is the one atan2 gives (docs/indicators.md).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <mutex>
 #include <numbers>
 #include <vector>
 
@@ -95,5 +97,69 @@ inline void sectors(const Vec2* d, int n, const std::int16_t* table, double bins
     if (out[j] < 0) out[j] = indicator_sector(d[j], S);
   }
 }
+
+// The table for S sectors (1 to 360), built once per process, from any
+// thread.
+inline const std::vector<std::int16_t>& table_for(int S) {
+  static std::array<std::once_flag, 361> once;
+  static std::array<std::vector<std::int16_t>, 361> tables;
+  std::call_once(once[S], [S] { tables[S] = build(S, bins_for(S)); });
+  return tables[S];
+}
+
+// One target's indicator counts from the agents offered to it, in any
+// order (the same counts whatever the order): those within the count
+// radius, of them those committed to the target, and the sectors occupied
+// by those within the sector radius (not on the target). Used by the
+// indicators and by the step's census (the same operations, the same
+// counts). Counted without branches; the points within the sector radius
+// are collected and their sectors found by the table, 64 at most at a time
+// (once all are occupied, the rest only count).
+struct TargetTally {
+  const std::int16_t* table;
+  double bins;
+  int S;
+  double cr2, sr2;  // m^2
+  int near = 0, both = 0, filled = 0;
+  int waiting = 0;
+  static constexpr int room = 64;
+  char occupied[360];
+  // Offsets from the target (not zeroed first: only the first `waiting`
+  // are read).
+  union Offsets {
+    Vec2 d[room];
+    Offsets() {}
+  } ahead;
+
+  TargetTally(const std::int16_t* table_, double bins_, int sectors, double cr2_, double sr2_)
+      : table(table_), bins(bins_), S(sectors), cr2(cr2_), sr2(sr2_) {
+    std::fill(occupied, occupied + S, 0);
+  }
+  // The sectors of the waiting offsets (eight at a time, while some sector
+  // is empty).
+  void flush() {
+    for (int j = 0; j < waiting && filled < S; j += 8) {
+      const int m = std::min(8, waiting - j);
+      int sec[8];
+      sectors(ahead.d + j, m, table, bins, S, sec);
+      for (int u = 0; u < m; ++u) {
+        char& o = occupied[sec[u]];
+        filled += !o;
+        o = 1;
+      }
+    }
+    waiting = 0;
+  }
+  // An agent at offset d from the target, committed to it when `mine`.
+  [[gnu::always_inline]] void point(Vec2 d, bool mine) {
+    const double d2 = norm2(d);
+    const int is_near = d2 < cr2;
+    near += is_near;
+    both += is_near & static_cast<int>(mine);
+    ahead.d[waiting] = d;
+    waiting += static_cast<int>(d2 < sr2) & static_cast<int>(d2 > 0.0);
+    if (waiting == room) flush();
+  }
+};
 
 }  // namespace entrap::sector_table

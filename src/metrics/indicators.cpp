@@ -276,12 +276,7 @@ inline int sector_of(Vec2 d, int S, double sector, double inv_sector) {
 
 // The table of pseudo-angle bins for S sectors (1 to 360:
 // sector_table.hpp), built once per process, from any thread.
-const std::vector<std::int16_t>& table_for(int S) {
-  static std::array<std::once_flag, 361> once;
-  static std::array<std::vector<std::int16_t>, 361> tables;
-  std::call_once(once[S], [S] { tables[S] = sector_table::build(S, sector_table::bins_for(S)); });
-  return tables[S];
-}
+const std::vector<std::int16_t>& table_for(int S) { return sector_table::table_for(S); }
 
 }  // namespace
 
@@ -298,17 +293,24 @@ void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
   sector_table::sectors(offsets, n, table_for(sectors).data(), sector_table::bins_for(sectors), sectors, out);
 }
 
-void Indicators::add(const State& s) { add_state(s, nullptr, nullptr); }
+void Indicators::add(const State& s) { add_state(s, nullptr, nullptr, nullptr); }
+
+void Indicators::ask_target_census(Simulation& sim) const {
+  sim.set_target_census(params_.count_radius, params_.sector_radius, params_.sectors);
+}
 
 void Indicators::add(const State& s, const StepCensus& census) {
   // (Only without failures: the census and the cells hold every agent.)
   const bool mine = census.step == s.step && s.failed_at.empty();
   const bool pairs = mine && census.exact && census.touch == touch_distance();
   const bool cells = mine && census.cell_start != nullptr;
-  add_state(s, pairs ? &census : nullptr, cells ? &census : nullptr);
+  // (The step's per-target counts when they are the indicators' own.)
+  const bool targets = mine && census.near != nullptr && census.count_radius == params_.count_radius &&
+                       census.sector_radius == params_.sector_radius && census.sectors == params_.sectors;
+  add_state(s, pairs ? &census : nullptr, cells ? &census : nullptr, targets ? &census : nullptr);
 }
 
-void Indicators::add_state(const State& s, const StepCensus* census, const StepCensus* grid) {
+void Indicators::add_state(const State& s, const StepCensus* census, const StepCensus* grid, const StepCensus* counted_targets) {
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
@@ -381,44 +383,30 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   // (The near cells keep each point's committed target, read in sequence;
   // the few tests in the pair cells read it through the point's slot.)
   const std::int32_t* tags = reuse ? nullptr : nb.sorted_tag.data();
+  // One target's counts into the step's record and the run's sums.
+  auto record = [&](int k, int near, int both, int filled) {
+    const int committed = committed_tally_[k + 1];
+    r.near[k] = near;
+    r.committed[k] = committed;
+    r.near_committed[k] = both;
+    r.occupied[k] = filled;
+    const bool entrapped = filled == S;
+    if (entrapped && !first_each_[k]) first_each_[k] = s.step;
+    sum_near_[k] += near;
+    sum_committed_[k] += committed;
+    sum_occupancy_[k] += static_cast<double>(filled) / S;
+    steps_entrapped_[k] += entrapped;
+  };
   auto count_target = [&](int k) {
+    // (Counted by the step already.)
+    if (counted_targets) {
+      record(k, counted_targets->near[k], counted_targets->near_committed[k], counted_targets->occupied[k]);
+      return;
+    }
     const Vec2 t = s.targets[k].position;
-    int near = 0, both = 0, filled = 0;
-    char occupied[360];
-    std::fill(occupied, occupied + S, 0);
-    constexpr int room = 64;
-    // Offsets from the target (not zeroed first: only the first `waiting`
-    // are read).
-    union Offsets {
-      Vec2 d[room];
-      Offsets() {}
-    } ahead;
-    int waiting = 0;
-    auto sectors = [&]() {
-      // (Eight at a time, while some sector is empty.)
-      for (int j = 0; j < waiting && filled < S; j += 8) {
-        const int m = std::min(8, waiting - j);
-        int sec[8];
-        sector_table::sectors(ahead.d + j, m, table, bins, S, sec);
-        for (int u = 0; u < m; ++u) {
-          char& o = occupied[sec[u]];
-          filled += !o;
-          o = 1;
-        }
-      }
-      waiting = 0;
-    };
+    sector_table::TargetTally tally(table, bins, S, cr2, sr2);
     // One agent at `at`, committed to `tag`.
-    auto point = [&](Vec2 at, std::int32_t tag) {
-      const Vec2 d = at - t;
-      const double d2 = norm2(d);
-      const int is_near = d2 < cr2;
-      near += is_near;
-      both += is_near & static_cast<int>(tag == k);
-      ahead.d[waiting] = d;
-      waiting += static_cast<int>(d2 < sr2) & static_cast<int>(d2 > 0.0);
-      if (waiting == room) sectors();
-    };
+    auto point = [&](Vec2 at, std::int32_t tag) { tally.point(at - t, tag == k); };
     if (grid) {
       // The step's cells, the slots in cell order: every agent within reach
       // is in the rows and columns of the square around the target (the
@@ -444,20 +432,10 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
         for (int q = nb.start[row + nb.cx(t.x - half)]; q < q1; ++q) point(nb.sorted[q], tags ? tags[q] : pt[nb.items[q]]);
       }
     }
-    sectors();
-    const int committed = committed_tally_[k + 1];
-    r.near[k] = near;
-    r.committed[k] = committed;
-    r.near_committed[k] = both;
-    r.occupied[k] = filled;
-    const bool entrapped = filled == S;
-    if (entrapped && !first_each_[k]) first_each_[k] = s.step;
-    sum_near_[k] += near;
-    sum_committed_[k] += committed;
-    sum_occupancy_[k] += static_cast<double>(filled) / S;
-    steps_entrapped_[k] += entrapped;
+    tally.flush();
+    record(k, tally.near, tally.both, tally.filled);
   };
-  if (threads_ > 1 && targets_ > 1) {
+  if (threads_ > 1 && targets_ > 1 && !counted_targets) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
     for (int k = 0; k < targets_; ++k) count_target(k);
   } else {
@@ -572,6 +550,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
 IndicatorFeed::IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64_t every)
     : sim_(sim), ind_(indicators), every_(every < 1 ? 1 : every), added_(indicators.states_added() > 0 ? indicators.last().step : -1) {
   sim_.set_pair_census(ind_.touch_distance());
+  ind_.ask_target_census(sim_);
 }
 
 bool IndicatorFeed::step() {

@@ -12,6 +12,7 @@
 #endif
 #include "entrap/large_pages.hpp"
 #include "internal/lanes.hpp"
+#include "internal/sector_table.hpp"
 
 namespace entrap {
 
@@ -501,6 +502,7 @@ struct StepWorkspace {
   std::vector<std::int64_t> contacts, held, warnings;  // one counter per thread
   std::vector<double> penetration;                     // per thread: the largest avoided, m
   std::vector<PairTally> pair_tally;                   // per thread: the pair census (when taken)
+  std::vector<std::int32_t> census_near, census_both, census_occupied;  // per target: the target census (when taken)
   // Local information and failures (commands_extended): the step's
   // communication links, and per thread the targets an agent knows, their
   // step values (cached for the lists met this step) and BFS scratch.
@@ -606,6 +608,9 @@ struct StepContext {
   bool differential;  // the differential-drive model
   bool failures;      // the scene has failures (some agents may not work)
   bool census;        // phase 1 takes the pair census
+  // The target census (count_targets takes it when sectors > 0).
+  double census_cr, census_sr;  // m
+  int census_sectors;
 };
 
 // The velocity limits that need only the agent's own command and velocity
@@ -674,6 +679,45 @@ void count_targets(const StepContext& c) {
   for (int k = 0; k < n; ++k) ++tally[(k & 3) * width + static_cast<size_t>(s.target[k] + 1)];
   for (int t = 0; t < nt; ++t)
     w.targets[t].committed = tally[t + 1] + tally[width + t + 1] + tally[2 * width + t + 1] + tally[3 * width + t + 1];
+  if (c.census_sectors > 0) {
+    // With the target census: the controller's count and the indicators'
+    // in one pass over the cells within reach of every radius (each test
+    // exact, so the wider reach counts the same).
+    const int S = c.census_sectors;
+    const std::int16_t* table = sector_table::table_for(S).data();
+    const double bins = sector_table::bins_for(S);
+    const double icr2 = c.census_cr * c.census_cr, isr2 = c.census_sr * c.census_sr;
+    const double reach = std::max({cr, c.census_cr, c.census_sr});
+    w.census_near.resize(nt);
+    w.census_both.resize(nt);
+    w.census_occupied.resize(nt);
+    auto census_one = [&](int t) {
+      const Vec2 p = s.targets[t].position;
+      sector_table::TargetTally census(table, bins, S, icr2, isr2);
+      std::int32_t count = 0;
+      const int x0 = g.cx(p.x - reach), x1 = g.cx(p.x + reach);
+      for (int yy = g.cy(p.y - reach); yy <= g.cy(p.y + reach); ++yy) {
+        const int to = g.cell_start[yy * g.nx + x1 + 1];
+        for (int q = g.cell_start[yy * g.nx + x0]; q < to; ++q) {
+          const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+          count += dx * dx + dy * dy < cr2;
+          census.point({dx, dy}, s.target[q] == t);
+        }
+      }
+      census.flush();
+      w.targets[t].nearby = cr2 > 0.0 ? count : 0;
+      w.census_near[t] = census.near;
+      w.census_both[t] = census.both;
+      w.census_occupied[t] = census.filled;
+    };
+    if (w.threads > 1 && nt >= 64) {
+#pragma omp parallel for schedule(static) num_threads(w.threads)
+      for (int t = 0; t < nt; ++t) census_one(t);
+    } else {
+      for (int t = 0; t < nt; ++t) census_one(t);
+    }
+    return;  // (no failures: the census is not taken with them)
+  }
   if (!(cr2 > 0.0)) return;
   const bool use_grid = c.use_grid;
   // (Many targets: split between the threads, each target its own count.)
@@ -1024,6 +1068,14 @@ void add_counters(const StepWorkspace& w, State& s) {
 
 }  // namespace
 
+void Simulation::set_target_census(double count_radius, double sector_radius, int sectors) {
+  const bool on = count_radius > 0.0 && std::isfinite(count_radius) && sector_radius >= 0.0 && std::isfinite(sector_radius) &&
+                  sectors >= 1 && sectors <= 360;
+  census_count_radius_ = on ? count_radius : 0.0;
+  census_sector_radius_ = on ? sector_radius : 0.0;
+  census_sectors_ = on ? sectors : 0;
+}
+
 void Simulation::step() { step({}); }
 
 void Simulation::step(const std::function<void(const State&, const StepCensus&)>& before_move) {
@@ -1048,7 +1100,13 @@ void Simulation::step(const std::function<void(const State&, const StepCensus&)>
                       !s.sensed.empty(),
                       scene.agent.kind == AgentKind::differential,
                       !s.failed_at.empty(),
-                      census_touch_ > 0.0 && before_move && s.failed_at.empty() && s.sensed.empty() && n >= 2};
+                      census_touch_ > 0.0 && before_move && s.failed_at.empty() && s.sensed.empty() && n >= 2,
+                      census_count_radius_,
+                      census_sector_radius_,
+                      census_count_radius_ > 0.0 && before_move && s.failed_at.empty() && options_.search == NeighbourSearch::grid &&
+                              n > small_swarm
+                          ? census_sectors_
+                          : 0};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
   if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
@@ -1076,6 +1134,14 @@ void Simulation::step(const std::function<void(const State&, const StepCensus&)>
     StepCensus census;
     census.step = s.step;
     census.touch = census_touch_;
+    if (c.census_sectors > 0) {
+      census.near = w.census_near.data();
+      census.near_committed = w.census_both.data();
+      census.occupied = w.census_occupied.data();
+      census.count_radius = c.census_cr;
+      census.sector_radius = c.census_sr;
+      census.sectors = c.census_sectors;
+    }
     if (c.use_grid) {
       // (The slots were sorted by these cells of these positions this step.)
       census.cell_start = w.grid.cell_start.data();
