@@ -710,8 +710,10 @@ void count_targets(const StepContext& c) {
       w.census_both[t] = census.both;
       w.census_occupied[t] = census.filled;
     };
-    if (w.threads > 1 && nt >= 64) {
-#pragma omp parallel for schedule(static) num_threads(w.threads)
+    // (Split between the threads from two targets on, as the indicators
+    // split theirs: a few crowded targets are most of the work.)
+    if (w.threads > 1 && nt > 1) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(w.threads)
       for (int t = 0; t < nt; ++t) census_one(t);
     } else {
       for (int t = 0; t < nt; ++t) census_one(t);
