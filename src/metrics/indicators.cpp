@@ -3,12 +3,10 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <mutex>
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
@@ -274,10 +272,6 @@ inline int sector_of(Vec2 d, int S, double sector, double inv_sector) {
   return std::min(S - 1, static_cast<int>(a / sector));
 }
 
-// The table of pseudo-angle bins for S sectors (1 to 360:
-// sector_table.hpp), built once per process, from any thread.
-const std::vector<std::int16_t>& table_for(int S) { return sector_table::table_for(S); }
-
 }  // namespace
 
 int indicator_sector(Vec2 offset, int sectors) {
@@ -290,7 +284,7 @@ void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
     for (int j = 0; j < n; ++j) out[j] = indicator_sector(offsets[j], sectors);
     return;
   }
-  sector_table::sectors(offsets, n, table_for(sectors).data(), sector_table::bins_for(sectors), sectors, out);
+  sector_table::sectors(offsets, n, sector_table::table_for(sectors).data(), sector_table::bins_for(sectors), sectors, out);
 }
 
 void Indicators::add(const State& s) { add_state(s, nullptr, nullptr, nullptr); }
@@ -314,7 +308,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
-  const std::int16_t* table = table_for(S).data();  // (the sectors: sector_table.hpp)
+  const std::int16_t* table = sector_table::table_for(S).data();  // (the sectors: sector_table.hpp)
   const double bins = sector_table::bins_for(S);
   const double cr2 = params_.count_radius * params_.count_radius;
   const double sr2 = params_.sector_radius * params_.sector_radius;

@@ -494,7 +494,7 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
 // the smallest such base key_min, so none farther than (U - key_min) / a,
 // with margins far above Seq's few roundings, can; with radius counting the
 // disc is at least the count radius), each Seq computed as seq_pair's lane
-// computes it, two at a time without a branch, the smallest kept (lowest
+// computes it, four at a time without a branch, the smallest kept (lowest
 // index on ties), so the choice is the scan's. False (nothing chosen) when
 // the square around the disc holds more than `most` targets on average (the
 // grid's search then), or without an own target.
@@ -684,6 +684,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   Vec2 approach[chunk];
   double reach[chunk], far2[chunk];
   int chosen[chunk];
+  const double disc_most = target_index::disc_most().load(std::memory_order_relaxed);  // (read once a batch)
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
     const Observation* obs = batch.data() + first;
@@ -700,7 +701,6 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const int own = own_index(obs[i]);
       const target_index::Grid grid = grid_of(obs[i], corner_bound_);
       SeqChoice choice;
-      const double disc_most = target_index::disc_most().load(std::memory_order_relaxed);
       const target_index::RunGrid runs = grid && W.distance > 0.0 ? run_grid_of(obs[i], corner_bound_) : target_index::RunGrid{};
       if (runs && (W.committed ? disc_targets<true>(W, obs[i], own, stride, runs, grid.key_min, disc_most, choice)
                                : disc_targets<false>(W, obs[i], own, stride, runs, grid.key_min, disc_most, choice))) {
