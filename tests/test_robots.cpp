@@ -97,13 +97,27 @@ struct Loopback {
 
   std::string safety;
 
-  explicit Loopback(const std::string& name, const std::string& safety_yaml = "") : safety(safety_yaml) {
+  // Unless a test sets them, start-up gets 60 s of scene time (6 s of wall
+  // time) and a reply 3 s: the defaults, 5 s and 1 s, are half and a tenth
+  // of a wall second at this speedup. A sanitizer build beside another test
+  // once missed them: every reply came late, every link was dropped, and
+  // start-up failed.
+  explicit Loopback(const std::string& name, const std::string& safety_yaml = "") : safety(with_defaults(safety_yaml)) {
     std::string leaf = "entrap-robots-";
     leaf.append(name).append("-").append(std::to_string(getpid()));
     dir = fs::temp_directory_path() / leaf;
     fs::remove_all(dir);
     fs::create_directories(dir);
     write_robots_file();
+  }
+
+  static std::string with_defaults(const std::string& yaml) {
+    std::string keys = yaml.empty() ? "" : yaml.substr(1, yaml.size() - 2);
+    for (const char* d : {"startup_timeout: 60", "reply_timeout: 3"}) {
+      const std::string key(d, std::string_view(d).find(':'));
+      if (keys.find(key) == std::string::npos) keys = keys.empty() ? d : keys + ", " + d;
+    }
+    return "{" + keys + "}";
   }
 
   // Fresh free ports, and the robots file that names them.
@@ -197,9 +211,7 @@ struct Loopback {
 }  // namespace
 
 TEST(RobotsLoopback, TenFakeRobotsEntrapBothTargets) {
-  // (A generous reply timeout: this run is about entrapping, not about
-  // timeouts, and a loaded machine can stall a reply past 0.1 s of wall time.)
-  Loopback lb("entrap", "{reply_timeout: 3}");
+  Loopback lb("entrap");
   lb.run({}, {"--until-entrapped", "--duration", "400"});
   ASSERT_EQ(lb.bridge_exit, 0) << lb.bridge_err;
   EXPECT_TRUE(lb.log["entrapped"].get<bool>());
@@ -261,7 +273,8 @@ TEST(RobotsLoopback, ChaosNeverMovesARobotOnStalePosesAndTheLogMissesNothing) {
   // 0.3 to 1.2 s: links dropped, robots refusing connections for up to 2 s,
   // the pose stream or one robot's poses paused, corrupt datagrams and
   // replies, replies delayed up to 1.5 s (fake_world --chaos).
-  Loopback lb("chaos", "{pose_timeout: 0.5}");
+  // (The default 1 s reply timeout: replies delayed 1.5 s are faults here.)
+  Loopback lb("chaos", "{pose_timeout: 0.5, reply_timeout: 1}");
   lb.run({"--chaos", "7", "--chaos-until", "40", "--pose-timeout", "0.5"}, {"--duration", "45"});
   ASSERT_EQ(lb.bridge_exit, 0) << lb.bridge_err;
   std::set<std::string> kinds;
@@ -350,7 +363,7 @@ namespace {
 // Start-up with one robot faulty: exit 3 with a message naming it and its
 // last error, and nobody moved.
 void expect_startup_failure(const std::string& fault, int robot, const std::string& reason) {
-  Loopback lb(fault.substr(2), "{startup_timeout: 2}");
+  Loopback lb(fault.substr(2), "{startup_timeout: 10}");
   lb.run({fault, std::to_string(robot)}, {"--duration", "20"});
   EXPECT_EQ(lb.bridge_exit, 3);
   std::string want = "robot r" + std::to_string(robot);
@@ -362,7 +375,9 @@ void expect_startup_failure(const std::string& fault, int robot, const std::stri
 }
 }  // namespace
 
-TEST(RobotsLoopback, RobotThatNeverAnswersIsNamed) { expect_startup_failure("--silent", 5, "connected, but no reply within 1 s"); }
+// (A silent robot is dropped after the 1 s reply timeout and connected
+// again, so start-up ends on "no reply within 1 s" or on "no reply yet".)
+TEST(RobotsLoopback, RobotThatNeverAnswersIsNamed) { expect_startup_failure("--silent", 5, "connected, but no reply"); }
 
 TEST(RobotsLoopback, RobotThatIsNotThereIsNamed) { expect_startup_failure("--absent", 7, "Connection refused"); }
 
