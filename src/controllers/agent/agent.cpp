@@ -499,19 +499,41 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
 // the square around the disc holds more than `most` targets on average (the
 // grid's search then), or without an own target.
 template <bool Committed>
-bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stride, const target_index::RunGrid& rg, double key_min,
-                  double most, SeqChoice& c) {
+bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stride, const target_index::RunGrid& rg,
+                  const target_index::Grid& g, double most, SeqChoice& c) {
   if (own < 0) return false;
   const Vec2 p = obs.position;
   double seq[target_block];
   seq_pair<Committed, true>(W, obs.step_values.data(), stride, own - (own & 1), p, own, seq);
   const double U = seq[own & 1];
-  const double slack = 1e-12 * (std::abs(U) + std::abs(key_min)) + 1e-300;
-  double R = (U - key_min + slack) / W.distance * (1.0 + 1e-9);
-  if (!Committed) R = std::max(R, std::sqrt(W.count_radius2) * (1.0 + 1e-9));
-  const double side = 2.0 * R * rg.inv + 2.0;  // (cells a side)
+  const double slack = 1e-12 * (std::abs(U) + std::abs(g.key_min)) + 1e-300;
+  const double inv_a1 = 1.0 / W.distance * (1.0 + 1e-9);
+  double R = (U - g.key_min + slack) * inv_a1;
   const double per_cell = static_cast<double>(obs.targets.size()) / (static_cast<double>(rg.nx) * rg.ny);
-  if (!(side * side * per_cell <= most)) return false;
+  auto square = [&](double r) {  // (about how many targets the runs of radius r hold)
+    const double side = 2.0 * r * rg.inv + 2.0;  // (cells a side)
+    return side * side * per_cell;
+  };
+  // A large disc shrunk by the bases near the agent (the targets' grid's
+  // cells that the square around it meets, twice): a target in one of
+  // those cells takes at least the cells' smallest base, so none of them
+  // farther than (U - that base) / a can beat U, and none outside them can
+  // (the first disc). Below about 48 targets, or where the cells hold as
+  // many as the arena does, the cells cost more than they save.
+  if (square(R) > 48.0) {
+    for (int pass = 0; pass < 2; ++pass) {
+      const double m = R * (1.0 + 1e-9) + 1e-9 * (g.w + std::abs(g.x0) + std::abs(g.y0) + std::abs(p.x) + std::abs(p.y));
+      const int c0 = g.column(p.x - m), c1 = g.column(p.x + m), r0 = g.row(p.y - m), r1 = g.row(p.y + m);
+      double key = std::numeric_limits<double>::infinity();
+      for (int y = r0; y <= r1; ++y)
+        for (int x = c0; x <= c1; ++x) key = std::min(key, g.cell_key(y * g.G + x));
+      const double r = std::max(0.0, (U - key + slack) * inv_a1);
+      if (!(r < R)) break;
+      R = r;
+    }
+  }
+  if (!Committed) R = std::max(R, std::sqrt(W.count_radius2) * (1.0 + 1e-9));
+  if (!(square(R) <= most)) return false;
   c.current_seq = U;
 #if defined(__GNUC__)
   // Four lanes (one register where the clone has AVX, two otherwise): per
@@ -520,11 +542,16 @@ bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stri
   using m4 = long long __attribute__((vector_size(32)));
   // (No function takes or returns a vector: the clones' ABIs differ.)
 #define ENTRAP_LOAD4(v, at) std::memcpy(&(v), (at), sizeof(v))
-  const double inf = std::numeric_limits<double>::infinity();
-  v4 bs = {inf, inf, inf, inf}, bi = bs;
+  // (Each lane starts from the own target: the smallest of the lanes and
+  // it is the same either way, and the lanes' bests prune from the start.)
+  const double me = own;
+  v4 bs = {U, U, U, U}, bi = {me, me, me, me};
   const v4 px = {p.x, p.x, p.x, p.x}, py = {p.y, p.y, p.y, p.y};
-  const double dist_w = W.distance, c2 = W.count_radius2, me = own;
-  const v4 a = {dist_w, dist_w, dist_w, dist_w}, cr2 = {c2, c2, c2, c2}, self = {me, me, me, me};
+  const double dist_w = W.distance, c2 = W.count_radius2;
+  const v4 a = {dist_w, dist_w, dist_w, dist_w}, cr2 = {c2, c2, c2, c2}, self = bi;
+  // (may_win's test on the squares, with the disc's margins: every Seq
+  // not above a lane's best lies between key_min and U.)
+  const v4 inv_a = {inv_a1, inv_a1, inv_a1, inv_a1}, margin = {slack, slack, slack, slack};
   const v4 lane = {0.0, 1.0, 2.0, 3.0};
   const double *base_out = rg.copy, *base_in = rg.copy + rg.stride;
   rg.runs(p, R, [&](int b, int e) {
@@ -545,14 +572,22 @@ bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stri
       const v4 d2 = dx * dx + dy * dy;
       const m4 in = Committed ? idx == self : d2 < cr2;
       const v4 base = in ? b_in : b_out;
-      v4 root;
-      for (int j = 0; j < 4; ++j) root[j] = std::sqrt(d2[j]);
-      const v4 sq = a * root + base;
       const double first = q;
       const v4 at = v4{first, first, first, first} + lane;
-      const m4 wins = (at < end) & ((sq < bs) | ((sq == bs) & (idx < bi)));
-      bs = wins ? sq : bs;
-      bi = wins ? idx : bi;
+      // (Without a root, which lanes may reach their best; the roots and
+      // Seq only when one may, which after the first few is rare.)
+      const v4 reach = (bs - base + margin) * inv_a;
+      const m4 may = (at < end) & (base <= bs) & (d2 <= reach * reach);
+      long long any[4];
+      std::memcpy(any, &may, sizeof any);
+      if ((any[0] | any[1] | any[2] | any[3]) != 0) {
+        v4 root;
+        for (int j = 0; j < 4; ++j) root[j] = std::sqrt(d2[j]);
+        const v4 sq = a * root + base;
+        const m4 wins = may & ((sq < bs) | ((sq == bs) & (idx < bi)));
+        bs = wins ? sq : bs;
+        bi = wins ? idx : bi;
+      }
       q += 4;
     } while (q < e);
   });
@@ -702,8 +737,8 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       const target_index::Grid grid = grid_of(obs[i], corner_bound_);
       SeqChoice choice;
       const target_index::RunGrid runs = grid && W.distance > 0.0 ? run_grid_of(obs[i], corner_bound_) : target_index::RunGrid{};
-      if (runs && (W.committed ? disc_targets<true>(W, obs[i], own, stride, runs, grid.key_min, disc_most, choice)
-                               : disc_targets<false>(W, obs[i], own, stride, runs, grid.key_min, disc_most, choice))) {
+      if (runs && (W.committed ? disc_targets<true>(W, obs[i], own, stride, runs, grid, disc_most, choice)
+                               : disc_targets<false>(W, obs[i], own, stride, runs, grid, disc_most, choice))) {
         // (chosen from the disc)
       } else if (grid && W.distance >= 0.0)
         choice = W.committed ? (W.distance != 0.0 ? seek_targets<true, true>(W, obs[i], own, stride, grid)
