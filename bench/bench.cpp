@@ -1,10 +1,14 @@
 // entrap_bench: speed and memory of the step on named fixed scenes.
 //
 //   build/bench/entrap_bench [--reps N] [--csv FILE] [--markdown FILE] [--only REGEX] [--whole] [benchmark flags]
+//   build/bench/entrap_bench --paired [--reps N] [--markdown FILE]
 //
 // --whole: instead (or with --only, as well), whole runs from placement
 // (never restored, the indicators on and off, 1 and 2 threads) at 1,000,
 // 10,000 and 100,000 agents, and 10,000 agents with 10 to 10,000 targets.
+// --paired: only the ratios that issue 14's criteria compare, each from
+// pairs of whole runs timed back to back (the order alternating), as the
+// median over N pairs of the ratio within each pair.
 //
 // Times steps of each scene from its placed state (median over N repetitions, Google Benchmark,
 // the repetitions of all benchmarks interleaved in random order)
@@ -200,6 +204,100 @@ std::vector<WholeRun> whole_runs() {
           {"targets_10000", "swarm_10k", {"targets.count=10000"}, 100}};
 }
 
+// Two whole runs in lockstep (--paired): a step of one, then a step of
+// the other, each timed apart, so that both see the same stretch of a
+// shared machine's speed, which moves by tens of percent between runs and
+// within them. The ratio of their times per repetition is what a
+// criterion compares; the table gives the median over the repetitions.
+struct Side {
+  std::string scene;
+  std::vector<std::string> sets;
+  int threads;
+  bool indicators;
+};
+struct Pair {
+  std::string what;  // what the ratio measures
+  Side a, b;         // the ratio is b's time over a's
+  int steps;
+};
+
+std::vector<Pair> paired_runs() {
+  std::vector<Pair> p;
+  for (const auto& [scene, steps] : std::vector<std::pair<std::string, int>>{{"swarm_10k", 200}, {"swarm_100k", 50}}) {
+    for (const int t : {1, 2})
+      p.push_back({"indicators on / off, " + scene + ", " + std::to_string(t) + " thread(s)", {scene, {}, t, false}, {scene, {}, t, true}, steps});
+    p.push_back({"1 / 2 threads, " + scene + ", indicators on", {scene, {}, 2, true}, {scene, {}, 1, true}, steps});
+  }
+  for (const char* n : {"1000", "10000"})
+    p.push_back({std::string(n) + " / 10 targets, swarm_10k, 1 thread, indicators on",
+                 {"swarm_10k", {"targets.count=10"}, 1, true},
+                 {"swarm_10k", {std::string("targets.count=") + n}, 1, true},
+                 100});
+  return p;
+}
+
+// One repetition of a pair: b's seconds over a's (each from placement,
+// its steps and, with the indicators, their feed and its finish).
+double back_to_back(const Pair& pair, int rep) {
+  struct Run {
+    const Side& side;
+    LoadedScenario scenario;
+    WholeRunStart start;
+    std::optional<IndicatorFeed> feed;
+    double seconds = 0.0;
+  };
+  auto make = [](const Side& s) {
+    auto r = std::make_unique<Run>(Run{s, make_bench_scene(s.scene, s.sets), {}, std::nullopt});
+    r->start = start_whole_run(r->scenario, s.threads, s.indicators);
+    if (r->start.indicators) r->feed.emplace(*r->start.sim, *r->start.indicators);
+    return r;
+  };
+  const std::unique_ptr<Run> a = make(pair.a), b = make(pair.b);
+  using Clock = std::chrono::steady_clock;
+  auto timed = [](Run& r, bool last) {
+    run_on(r.side.threads == 1 ? single_core : -1);
+    const auto t0 = Clock::now();
+    if (r.feed)
+      r.feed->step();
+    else
+      r.start.sim->step();
+    if (last && r.feed) r.feed->finish();
+    r.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  // (Whole runs back to back, which goes first alternating from one
+  // repetition to the next: steps in lockstep would share the caches, and
+  // a run of many targets lose the part of them it keeps when alone.)
+  Run& first = rep % 2 == 0 ? *a : *b;
+  Run& second = rep % 2 == 0 ? *b : *a;
+  for (int k = 0; k < pair.steps; ++k) timed(first, k + 1 == pair.steps);
+  for (int k = 0; k < pair.steps; ++k) timed(second, k + 1 == pair.steps);
+  run_on(-1);
+  return b->seconds / a->seconds;
+}
+
+int paired_main(int reps, const std::string& md_path) {
+  choose_single_core("swarm_10k");
+  std::ostringstream md;
+  md << "| lockstep pair (b / a) | steps | median ratio | ratios, " << reps << " repetitions |\n|---|---|---|---|\n";
+  for (const Pair& pair : paired_runs()) {
+    std::vector<double> ratios;
+    for (int r = 0; r < reps; ++r) {
+      std::cerr << "\r" << pair.what << ": repetition " << r + 1 << " of " << reps << std::flush;
+      ratios.push_back(back_to_back(pair, r));
+    }
+    std::cerr << "\n";
+    std::string all;
+    for (const double x : ratios) all += (all.empty() ? "" : " / ") + fmt(x, 4);
+    std::sort(ratios.begin(), ratios.end());
+    const size_t m = ratios.size();
+    const double median = m % 2 ? ratios[m / 2] : 0.5 * (ratios[m / 2 - 1] + ratios[m / 2]);
+    md << "| " << pair.what << " | " << pair.steps << " | " << fmt(median, 4) << " | " << all << " |\n";
+  }
+  std::cout << md.str();
+  if (!md_path.empty()) std::ofstream(md_path) << md.str();
+  return 0;
+}
+
 // Collects the median of every benchmark while the console shows progress.
 class Collector : public benchmark::ConsoleReporter {
  public:
@@ -247,7 +345,7 @@ int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--memory") == 0) return memory_child(argv[2]);
   int reps = 5;
   std::string csv_path = "bench-results.csv", md_path, only = ".*";
-  bool whole = false;
+  bool whole = false, paired = false;
   std::vector<char*> args{argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -261,9 +359,12 @@ int main(int argc, char** argv) {
       only = argv[++i];
     else if (a == "--whole")
       whole = true;
+    else if (a == "--paired")
+      paired = true;
     else
       args.push_back(argv[i]);
   }
+  if (paired) return paired_main(reps, md_path);
   // The repetitions of all benchmarks in random order, so that a ratio of
   // two (the grid against the reference, 2 threads against 1) compares
   // medians taken over the same stretch of a shared machine's varying speed.

@@ -542,16 +542,11 @@ bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stri
   using m4 = long long __attribute__((vector_size(32)));
   // (No function takes or returns a vector: the clones' ABIs differ.)
 #define ENTRAP_LOAD4(v, at) std::memcpy(&(v), (at), sizeof(v))
-  // (Each lane starts from the own target: the smallest of the lanes and
-  // it is the same either way, and the lanes' bests prune from the start.)
-  const double me = own;
-  v4 bs = {U, U, U, U}, bi = {me, me, me, me};
+  const double inf = std::numeric_limits<double>::infinity();
+  v4 bs = {inf, inf, inf, inf}, bi = bs;
   const v4 px = {p.x, p.x, p.x, p.x}, py = {p.y, p.y, p.y, p.y};
-  const double dist_w = W.distance, c2 = W.count_radius2;
-  const v4 a = {dist_w, dist_w, dist_w, dist_w}, cr2 = {c2, c2, c2, c2}, self = bi;
-  // (may_win's test on the squares, with the disc's margins: every Seq
-  // not above a lane's best lies between key_min and U.)
-  const v4 inv_a = {inv_a1, inv_a1, inv_a1, inv_a1}, margin = {slack, slack, slack, slack};
+  const double dist_w = W.distance, c2 = W.count_radius2, me = own;
+  const v4 a = {dist_w, dist_w, dist_w, dist_w}, cr2 = {c2, c2, c2, c2}, self = {me, me, me, me};
   const v4 lane = {0.0, 1.0, 2.0, 3.0};
   const double *base_out = rg.copy, *base_in = rg.copy + rg.stride;
   rg.runs(p, R, [&](int b, int e) {
@@ -572,22 +567,14 @@ bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stri
       const v4 d2 = dx * dx + dy * dy;
       const m4 in = Committed ? idx == self : d2 < cr2;
       const v4 base = in ? b_in : b_out;
+      v4 root;
+      for (int j = 0; j < 4; ++j) root[j] = std::sqrt(d2[j]);
+      const v4 sq = a * root + base;
       const double first = q;
       const v4 at = v4{first, first, first, first} + lane;
-      // (Without a root, which lanes may reach their best; the roots and
-      // Seq only when one may, which after the first few is rare.)
-      const v4 reach = (bs - base + margin) * inv_a;
-      const m4 may = (at < end) & (base <= bs) & (d2 <= reach * reach);
-      long long any[4];
-      std::memcpy(any, &may, sizeof any);
-      if ((any[0] | any[1] | any[2] | any[3]) != 0) {
-        v4 root;
-        for (int j = 0; j < 4; ++j) root[j] = std::sqrt(d2[j]);
-        const v4 sq = a * root + base;
-        const m4 wins = may & ((sq < bs) | ((sq == bs) & (idx < bi)));
-        bs = wins ? sq : bs;
-        bi = wins ? idx : bi;
-      }
+      const m4 wins = (at < end) & ((sq < bs) | ((sq == bs) & (idx < bi)));
+      bs = wins ? sq : bs;
+      bi = wins ? idx : bi;
       q += 4;
     } while (q < e);
   });
