@@ -491,9 +491,10 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
 // the own target's Seq U first; then every target of the runs of the disc
 // around the agent that holds all whose Seq may not exceed U (a target
 // farther than the count radius takes its base without the agent, at least
-// the smallest such base key_min, so none farther than (U - key_min) / a,
-// with margins far above Seq's few roundings, can; with radius counting the
-// disc is at least the count radius), each Seq computed as seq_pair's lane
+// the smallest such base, g.key_min, so none farther than (U - key_min) / a,
+// with margins far above Seq's few roundings, can; a large disc is shrunk
+// with the smallest base of the grid g's cells near the agent, below; with
+// radius counting the disc is at least the count radius), each Seq computed as seq_pair's lane
 // computes it, four at a time without a branch, the smallest kept (lowest
 // index on ties), so the choice is the scan's. False (nothing chosen) when
 // the square around the disc holds more than `most` targets on average (the
