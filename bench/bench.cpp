@@ -36,6 +36,7 @@
 #include "entrap/run_folder.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/simulation.hpp"
+#include "entrap/statistics.hpp"
 #include "scenes.hpp"
 
 using namespace entrap;
@@ -204,11 +205,10 @@ std::vector<WholeRun> whole_runs() {
           {"targets_10000", "swarm_10k", {"targets.count=10000"}, 100}};
 }
 
-// Two whole runs in lockstep (--paired): a step of one, then a step of
-// the other, each timed apart, so that both see the same stretch of a
-// shared machine's speed, which moves by tens of percent between runs and
-// within them. The ratio of their times per repetition is what a
-// criterion compares; the table gives the median over the repetitions.
+// Pairs of whole runs (--paired), timed back to back so that both see
+// nearly the same stretch of a shared machine's speed, which moves by tens
+// of percent between runs: the ratio of their times within each pair is
+// what a criterion compares; the table gives the median over the pairs.
 struct Side {
   std::string scene;
   std::vector<std::string> sets;
@@ -254,23 +254,23 @@ double back_to_back(const Pair& pair, int rep) {
   };
   const std::unique_ptr<Run> a = make(pair.a), b = make(pair.b);
   using Clock = std::chrono::steady_clock;
-  auto timed = [](Run& r, bool last) {
+  auto whole = [&](Run& r) {
     run_on(r.side.threads == 1 ? single_core : -1);
-    const auto t0 = Clock::now();
-    if (r.feed)
-      r.feed->step();
-    else
-      r.start.sim->step();
-    if (last && r.feed) r.feed->finish();
-    r.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    for (int k = 0; k < pair.steps; ++k) {
+      const auto t0 = Clock::now();
+      if (r.feed)
+        r.feed->step();
+      else
+        r.start.sim->step();
+      if (k + 1 == pair.steps && r.feed) r.feed->finish();
+      r.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    }
   };
   // (Whole runs back to back, which goes first alternating from one
   // repetition to the next: steps in lockstep would share the caches, and
   // a run of many targets lose the part of them it keeps when alone.)
-  Run& first = rep % 2 == 0 ? *a : *b;
-  Run& second = rep % 2 == 0 ? *b : *a;
-  for (int k = 0; k < pair.steps; ++k) timed(first, k + 1 == pair.steps);
-  for (int k = 0; k < pair.steps; ++k) timed(second, k + 1 == pair.steps);
+  whole(rep % 2 == 0 ? *a : *b);
+  whole(rep % 2 == 0 ? *b : *a);
   run_on(-1);
   return b->seconds / a->seconds;
 }
@@ -278,7 +278,7 @@ double back_to_back(const Pair& pair, int rep) {
 int paired_main(int reps, const std::string& md_path) {
   choose_single_core("swarm_10k");
   std::ostringstream md;
-  md << "| lockstep pair (b / a) | steps | median ratio | ratios, " << reps << " repetitions |\n|---|---|---|---|\n";
+  md << "| pair (b / a) | steps | median ratio | ratios, " << reps << " pairs |\n|---|---|---|---|\n";
   for (const Pair& pair : paired_runs()) {
     std::vector<double> ratios;
     for (int r = 0; r < reps; ++r) {
@@ -288,10 +288,7 @@ int paired_main(int reps, const std::string& md_path) {
     std::cerr << "\n";
     std::string all;
     for (const double x : ratios) all += (all.empty() ? "" : " / ") + fmt(x, 4);
-    std::sort(ratios.begin(), ratios.end());
-    const size_t m = ratios.size();
-    const double median = m % 2 ? ratios[m / 2] : 0.5 * (ratios[m / 2 - 1] + ratios[m / 2]);
-    md << "| " << pair.what << " | " << pair.steps << " | " << fmt(median, 4) << " | " << all << " |\n";
+    md << "| " << pair.what << " | " << pair.steps << " | " << fmt(median(ratios), 4) << " | " << all << " |\n";
   }
   std::cout << md.str();
   if (!md_path.empty()) std::ofstream(md_path) << md.str();

@@ -99,9 +99,9 @@ struct Loopback {
 
   // Unless a test sets them, start-up gets 60 s of scene time (6 s of wall
   // time) and a reply 3 s: the defaults, 5 s and 1 s, are half and a tenth
-  // of a wall second at this speedup. A sanitizer build beside another test
-  // once missed them: every reply came late, every link was dropped, and
-  // start-up failed.
+  // of a wall second at this speedup. CI's sanitizer build once missed
+  // them: every reply came late, every link was dropped, and start-up
+  // failed.
   explicit Loopback(const std::string& name, const std::string& safety_yaml = "") : safety(with_defaults(safety_yaml)) {
     std::string leaf = "entrap-robots-";
     leaf.append(name).append("-").append(std::to_string(getpid()));

@@ -116,6 +116,39 @@ TEST(TargetIndex, CellBoundsHoldForEveryTarget) {
   }
 }
 
+TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
+  // The Seq disc's shrinking: the smallest key of the cells that the
+  // square around p meets is at most the key of every target closer than
+  // r, for every cloud, radii small and large against the cells, and
+  // probes on and off the targets.
+  const Threshold on(always);
+  Rng rng(47);
+  int close = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int nt = std::array{1, 2, 7, 50, 333}[trial % 5];
+    const auto t = cloud(trial % 6, nt, rng);
+    std::vector<double> key(nt);
+    for (double& k : key) k = rng.uniform(-50.0, 50.0);
+    std::vector<double> region(target_index::size(nt, 0, 0));
+    target_index::build(
+        nt, 0, 0, [&](int i) { return t[i].position; }, [&](int i, int) { return key[i]; }, [](int, int) { return 0.0; }, region);
+    const target_index::Grid g = target_index::view(region.data(), nt, 0);
+    ASSERT_TRUE(g);
+    for (int q = 0; q < 10; ++q) {
+      const Vec2 p = q % 3 == 0 ? t[q % nt].position : probe(t, rng);
+      const double r = std::array{0.0, 1e-6, 3.0, 40.0, 400.0}[q % 5] + (q % 2 ? g.w : 0.0);
+      const double bound = g.square_key(p, r);
+      for (int i = 0; i < nt; ++i) {
+        const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
+        if (!(dx * dx + dy * dy < r * r)) continue;
+        ++close;
+        ASSERT_LE(bound, key[i]) << "trial " << trial << " probe " << q << " target " << i;
+      }
+    }
+  }
+  EXPECT_GT(close, 1000);  // (the test meets many targets within the radius)
+}
+
 TEST(TargetIndex, TheRunsHoldEveryTargetWithinTheRadius) {
   // Eq. 4's run grid: the runs around a point hold every target closer
   // than the radius (the scan's test), for every cloud, on and off the

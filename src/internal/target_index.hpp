@@ -63,6 +63,13 @@ inline std::size_t size(int targets, int copies, int stride) {
   return 7 + 6 * g * g + g * g + 1 + 2 * static_cast<std::size_t>(targets) + static_cast<std::size_t>(copies) * stride;
 }
 
+// The half side (metres) of the square around p, for radius r, whose
+// cells hold every target closer than r to p: r with a margin for the
+// rounding of the cells' edges (w wide from x0, y0) and of p's coordinates.
+inline double square_reach(double r, double w, double x0, double y0, Vec2 p) {
+  return r * (1.0 + 1e-9) + 1e-9 * (w + std::abs(x0) + std::abs(y0) + std::abs(p.x) + std::abs(p.y));
+}
+
 // A view of a built region.
 struct Grid {
   int G = 0;  // 0: none
@@ -94,6 +101,19 @@ struct Grid {
   // The smallest first key of cell c's targets, and the smallest of both.
   double cell_key(int c) const { return cell[6 * static_cast<std::size_t>(c) + 4]; }
   double cell_keys(int c) const { return cell[6 * static_cast<std::size_t>(c) + 5]; }
+
+  // The smallest first key of the cells that the square around p for
+  // radius r (metres) meets: at most the first key of every target closer
+  // than r to p (its squared distance below r * r, as the scans compute
+  // it). Infinity when those cells are empty.
+  double square_key(Vec2 p, double r) const {
+    const double m = square_reach(r, w, x0, y0, p);
+    const int c0 = column(p.x - m), c1 = column(p.x + m), r0 = row(p.y - m), r1 = row(p.y + m);
+    double key = std::numeric_limits<double>::infinity();
+    for (int y = r0; y <= r1; ++y)
+      for (int x = c0; x <= c1; ++x) key = std::min(key, cell_key(y * G + x));
+    return key;
+  }
 
   // A lower bound (metres, less a margin for the rounding of the cells'
   // edges) of the distance from p to any target in a cell of Chebyshev
@@ -296,7 +316,7 @@ struct RunGrid {
   // the cells' edges) meets.
   template <class F>
   void runs(Vec2 p, double r, F&& f) const {
-    const double m = r * (1.0 + 1e-9) + 1e-9 * (w + std::abs(x0) + std::abs(y0) + std::abs(p.x) + std::abs(p.y));
+    const double m = square_reach(r, w, x0, y0, p);
     const int c0 = column(p.x - m), c1 = column(p.x + m), r0 = row(p.y - m), r1 = row(p.y + m);
     for (int yy = r0; yy <= r1; ++yy) {
       const std::size_t c = static_cast<std::size_t>(yy) * nx;

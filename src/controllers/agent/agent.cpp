@@ -493,12 +493,13 @@ SeqChoice seek_targets(const SeqWeights& W, const Observation& obs, int own, int
 // farther than the count radius takes its base without the agent, at least
 // the smallest such base, g.key_min, so none farther than (U - key_min) / a,
 // with margins far above Seq's few roundings, can; a large disc is shrunk
-// with the smallest base of the grid g's cells near the agent, below; with
-// radius counting the disc is at least the count radius), each Seq computed as seq_pair's lane
-// computes it, four at a time without a branch, the smallest kept (lowest
-// index on ties), so the choice is the scan's. False (nothing chosen) when
-// the square around the disc holds more than `most` targets on average (the
-// grid's search then), or without an own target.
+// with the smallest base of grid g's cells near the agent, below; with
+// radius counting the disc is at least the count radius), each Seq
+// computed as seq_pair's lane computes it, four at a time without a
+// branch, the smallest kept (lowest index on ties), so the choice is the
+// scan's. False (nothing chosen) when the square around the disc holds
+// more than `most` targets on average (the grid's search then), or without
+// an own target.
 template <bool Committed>
 bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stride, const target_index::RunGrid& rg,
                   const target_index::Grid& g, double most, SeqChoice& c) {
@@ -515,23 +516,14 @@ bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stri
     const double side = 2.0 * r * rg.inv + 2.0;  // (cells a side)
     return side * side * per_cell;
   };
-  // A large disc shrunk by the bases near the agent (the targets' grid's
-  // cells that the square around it meets, twice): a target in one of
-  // those cells takes at least the cells' smallest base, so none of them
-  // farther than (U - that base) / a can beat U, and none outside them can
-  // (the first disc). Below about 48 targets, or where the cells hold as
-  // many as the arena does, the cells cost more than they save.
-  if (square(R) > 48.0) {
-    for (int pass = 0; pass < 2; ++pass) {
-      const double m = R * (1.0 + 1e-9) + 1e-9 * (g.w + std::abs(g.x0) + std::abs(g.y0) + std::abs(p.x) + std::abs(p.y));
-      const int c0 = g.column(p.x - m), c1 = g.column(p.x + m), r0 = g.row(p.y - m), r1 = g.row(p.y + m);
-      double key = std::numeric_limits<double>::infinity();
-      for (int y = r0; y <= r1; ++y)
-        for (int x = c0; x <= c1; ++x) key = std::min(key, g.cell_key(y * g.G + x));
-      const double r = std::max(0.0, (U - key + slack) * inv_a1);
-      if (!(r < R)) break;
-      R = r;
-    }
+  // A large disc shrunk by the bases near the agent, twice: every target
+  // in it takes at least the smallest base of the grid's cells that its
+  // square meets, so none farther than (U - that base) / a can beat U.
+  // (Below about 48 targets the cells cost more than they save: measured.)
+  for (int pass = 0; pass < 2 && square(R) > 48.0; ++pass) {
+    const double r = std::max(0.0, (U - g.square_key(p, R) + slack) * inv_a1);
+    if (!(r < R)) break;
+    R = r;
   }
   if (!Committed) R = std::max(R, std::sqrt(W.count_radius2) * (1.0 + 1e-9));
   if (!(square(R) <= most)) return false;
