@@ -425,8 +425,10 @@ TEST(RobotsLoopback, ControllerFailureStopsEveryRobot) {
   auto scene = std::make_shared<entrap::Scene>(*l.scene);
   scene->controller = std::make_shared<Failing>(l.scene->controller);
   l.scene = scene;
-  const entrap::RobotsFile file = entrap::load_robots_file((lb.dir / "robots.yaml").string());
+  // (The robots file is read after the world has started: start_world
+  // writes it again, with other ports, when a port was taken meanwhile.)
   const pid_t world = lb.start_world({});
+  const entrap::RobotsFile file = entrap::load_robots_file((lb.dir / "robots.yaml").string());
   entrap::BridgeOptions o;
   o.duration = 60;
   o.speedup = 10;
