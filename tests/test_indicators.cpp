@@ -466,6 +466,67 @@ TEST(Indicators, SectorsAreAtan2sEvenAtTheirBoundaries) {
   EXPECT_GT(near_boundary, 90000);
 }
 
+TEST(Indicators, ATallysRunsCountAsItsPointsDo) {
+  // TargetTally::run (four slots at a time, the step's census) against
+  // point() and flush() on the same slots: random clouds around a target,
+  // with offsets on the sector circle's and the count circles' edges, a
+  // few ulps off the sectors' boundaries, at the target itself, and runs
+  // of every length that start and end anywhere, up to the arrays' end
+  // (where the lanes give way to one slot at a time).
+  Rng rng(2024);
+  int runs = 0, filled = 0, mine = 0;
+  for (const int S : {1, 2, 3, 5, 6, 7, 8, 12, 63, 64}) {
+    const std::int16_t* table = sector_table::table_for(S).data();
+    const double bins = sector_table::bins_for(S);
+    const double sector = 2 * std::numbers::pi / S;
+    for (int trial = 0; trial < 60; ++trial) {
+      const int n = 1 + static_cast<int>(rng.uniform(0, 90));
+      const Vec2 p{rng.uniform(-50, 50), rng.uniform(-50, 50)};
+      const double cr = rng.uniform(1, 40), sr = trial % 3 == 0 ? cr : rng.uniform(1, 40), cb = rng.uniform(0, 40);
+      std::vector<double> x(n), y(n);
+      std::vector<std::int32_t> tag(n);
+      for (int k = 0; k < n; ++k) {
+        double len = rng.uniform(0, 45), angle = rng.uniform(0, 2 * std::numbers::pi);
+        const int kind = static_cast<int>(rng.uniform(0, 6));
+        if (kind == 0) len = sr;
+        if (kind == 1) len = cr;
+        if (kind == 2) angle = sector * std::floor(rng.uniform(0, S + 1));
+        if (kind == 2)
+          for (int u = static_cast<int>(rng.uniform(-3, 4)); u != 0; u += u > 0 ? -1 : 1) angle = std::nextafter(angle, u > 0 ? 10.0 : -10.0);
+        x[k] = p.x + len * std::cos(angle);
+        y[k] = p.y + len * std::sin(angle);
+        if (kind == 3) x[k] = p.x, y[k] = p.y;  // on the target
+        if (kind == 4) y[k] = p.y;              // on the axis through it
+        tag[k] = static_cast<std::int32_t>(rng.uniform(0, 3));
+      }
+      const int q0 = static_cast<int>(rng.uniform(0, n)), q1 = q0 + static_cast<int>(rng.uniform(0, n - q0 + 1));
+      sector_table::TargetTally one(table, bins, S, cr * cr, sr * sr), lanes(table, bins, S, cr * cr, sr * sr);
+      std::int32_t count_one = 0, count_lanes = 0;
+      // (Split into two runs at a random slot, as rows are.)
+      const int mid = q0 + static_cast<int>(rng.uniform(0, q1 - q0 + 1));
+      lanes.run(x.data(), y.data(), tag.data(), q0, mid, n, p, 1, cb * cb, count_lanes);
+      lanes.run(x.data(), y.data(), tag.data(), mid, q1, n, p, 1, cb * cb, count_lanes);
+      lanes.finish_bits();
+      for (int q = q0; q < q1; ++q) {
+        const Vec2 d{x[q] - p.x, y[q] - p.y};
+        count_one += norm2(d) < cb * cb;
+        one.point(d, tag[q] == 1);
+      }
+      one.flush();
+      ASSERT_EQ(lanes.near, one.near) << "S " << S << " trial " << trial;
+      ASSERT_EQ(lanes.both, one.both) << "S " << S << " trial " << trial;
+      ASSERT_EQ(lanes.filled, one.filled) << "S " << S << " trial " << trial;
+      ASSERT_EQ(count_lanes, count_one) << "S " << S << " trial " << trial;
+      ++runs;
+      filled += one.filled;
+      mine += one.both;
+    }
+  }
+  EXPECT_EQ(runs, 600);
+  EXPECT_GT(filled, 1000);
+  EXPECT_GT(mine, 1000);
+}
+
 TEST(Indicators, SectorsOutsideOneTo360AreRefused) {
   for (const int sectors : {0, -1, 361}) {
     IndicatorParams p;

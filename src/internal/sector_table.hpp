@@ -14,8 +14,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <mutex>
 #include <numbers>
 #include <vector>
@@ -150,6 +152,92 @@ struct TargetTally {
     }
     waiting = 0;
   }
+  // --- A run of slots at once (the step's census; up to 64 sectors) ---
+  // The occupied sectors as bits (instead of `occupied`; `filled` is
+  // set by finish_bits()).
+  std::uint64_t bits = 0;
+  static constexpr int most_bits = 64;
+  // The agents in slots [q0, q1) of positions x, y and committed targets
+  // tag (arrays of `slots` entries), for the target `target` at p: counted
+  // as point() counts them, their sectors set as flush() finds them, and
+  // those closer than sqrt(cr2b) (m^2) added to `count`. Four at a time
+  // without branches (lanes past q1 masked; GCC's vector types, one
+  // register where the caller's clone has AVX, the same correctly rounded
+  // operations as bin_of), each sector from the table (bin 1, sector 0
+  // for every S up to 64, stands in for offsets outside the sector
+  // circle). Only for S <= most_bits, without point().
+  [[gnu::always_inline]] void run(const double* x, const double* y, const std::int32_t* tag, int q0, int q1, int slots, Vec2 p,
+                                  std::int32_t target, double cr2b, std::int32_t& count) {
+    const std::uint64_t full = S == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << S) - 1;
+    std::uint64_t m = bits;
+    // One point: its counts and, when within the sector circle, its sector.
+    auto one = [&](int q) {
+      const Vec2 d{x[q] - p.x, y[q] - p.y};
+      const double d2 = norm2(d);
+      count += d2 < cr2b;
+      const int is_near = d2 < cr2;
+      near += is_near;
+      both += is_near & static_cast<int>(tag[q] == target);
+      const bool within = d2 < sr2 && d2 > 0.0;
+      int sec = table[within ? bin_of(d, bins) : 1];
+      if (sec < 0) [[unlikely]]
+        sec = indicator_sector(d, S);
+      m |= static_cast<std::uint64_t>(within) << sec;
+    };
+    int q = q0;
+#if defined(__GNUC__)
+    using v4 = double __attribute__((vector_size(32)));
+    using m4 = long long __attribute__((vector_size(32)));
+    using i4 = int __attribute__((vector_size(16)));
+    const v4 px = {p.x, p.x, p.x, p.x}, py = {p.y, p.y, p.y, p.y};
+    const v4 c2 = {cr2, cr2, cr2, cr2}, s2 = {sr2, sr2, sr2, sr2}, cb = {cr2b, cr2b, cr2b, cr2b};
+    const v4 zero = {0.0, 0.0, 0.0, 0.0}, one_v = {1.0, 1.0, 1.0, 1.0}, bins_v = {bins, bins, bins, bins};
+    const i4 me = {target, target, target, target};
+    const m4 lane = {0, 1, 2, 3};
+    m4 n_count = {0, 0, 0, 0}, n_near = n_count, n_both = n_count;
+    for (; q < q1 && q + 4 <= slots; q += 4) {
+      v4 vx, vy;
+      i4 vt;
+      std::memcpy(&vx, x + q, sizeof(vx));
+      std::memcpy(&vy, y + q, sizeof(vy));
+      std::memcpy(&vt, tag + q, sizeof(vt));
+      const long long left = q1 - q;
+      const m4 live = lane < m4{left, left, left, left};
+      const v4 dx = vx - px, dy = vy - py;
+      const v4 d2 = dx * dx + dy * dy;
+      const m4 is_near = (d2 < c2) & live;
+      n_count -= (d2 < cb) & live;
+      n_near -= is_near;
+      n_both -= is_near & __builtin_convertvector(vt == me, m4);
+      if (m == full) continue;  // (all sectors occupied: only the counts)
+      const m4 within = (d2 < s2) & (d2 > zero) & live;
+      // bin_of, lane by lane.
+      const m4 magnitude = {~(1LL << 63), ~(1LL << 63), ~(1LL << 63), ~(1LL << 63)};
+      const v4 ax = (v4)((m4)dx & magnitude), ay = (v4)((m4)dy & magnitude);
+      const m4 xpos = dx >= zero, ypos = dy >= zero;
+      const v4 quadrant = ypos ? (xpos ? zero : one_v) : (xpos ? v4{3.0, 3.0, 3.0, 3.0} : v4{2.0, 2.0, 2.0, 2.0});
+      const v4 share = (xpos == ypos ? ay : ax) / (ax + ay);
+      const v4 P = (quadrant + share) * bins_v;
+      // (Lanes outside the circle, whose P may be anything, read bin 1.)
+      const v4 safe = within ? P : v4{1.0, 1.0, 1.0, 1.0};
+      const i4 b = __builtin_convertvector(safe, i4);
+      for (int j = 0; j < 4; ++j) {
+        int sec = table[b[j]];
+        if (sec < 0) [[unlikely]]
+          sec = indicator_sector({dx[j], dy[j]}, S);
+        m |= static_cast<std::uint64_t>(within[j] != 0) << sec;
+      }
+    }
+    count += static_cast<std::int32_t>(n_count[0] + n_count[1] + n_count[2] + n_count[3]);
+    near += static_cast<int>(n_near[0] + n_near[1] + n_near[2] + n_near[3]);
+    both += static_cast<int>(n_both[0] + n_both[1] + n_both[2] + n_both[3]);
+#endif
+    for (; q < q1; ++q) one(q);
+    bits = m;
+  }
+  // The occupied sectors' count after run().
+  void finish_bits() { filled = std::popcount(bits); }
+
   // An agent at offset d from the target, committed to it when `mine`.
   [[gnu::always_inline]] void point(Vec2 d, bool mine) {
     const double d2 = norm2(d);

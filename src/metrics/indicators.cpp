@@ -42,6 +42,39 @@ Indicators::Indicators(IndicatorParams params, int agents, int targets)
 
 namespace {
 
+// The first of `n` items in part `t` of `parts` equal parts.
+int share(int n, int t, int parts) { return static_cast<int>(static_cast<std::int64_t>(n) * t / parts); }
+
+}  // namespace
+
+void Indicators::tally_committed(const std::int32_t* pt, int counted) {
+  // The agents committed to each target (entry 0: to none), in four
+  // tallies of interleaved agents when the targets are few: neighbouring
+  // slots mostly share a target, and one tally's increments of the same
+  // entry would wait on each other. (One thread: split between two it was
+  // no faster, at 10,000 or 100,000 agents.)
+  const int bins = targets_ + 1;
+  const int lanes = bins <= 1024 ? 4 : 1;
+  tally_parts_.assign(static_cast<size_t>(lanes) * bins, 0);
+  const int nt = targets_;
+  auto bin = [nt](std::int32_t t) { return t >= 0 && t < nt ? t + 1 : 0; };
+  int* tally = tally_parts_.data();
+  int k = 0;
+  if (lanes == 4)
+    for (; k + 4 <= counted; k += 4) {
+      ++tally[bin(pt[k])];
+      ++tally[bins + bin(pt[k + 1])];
+      ++tally[2 * bins + bin(pt[k + 2])];
+      ++tally[3 * bins + bin(pt[k + 3])];
+    }
+  for (; k < counted; ++k) ++tally[bin(pt[k])];
+  committed_tally_.assign(bins, 0);
+  for (int j = 0; j < lanes; ++j)
+    for (int b = 0; b < bins; ++b) committed_tally_[b] += tally[static_cast<size_t>(j) * bins + b];
+}
+
+namespace {
+
 // Smallest pairwise distance and the number of pairs closer than `touch`,
 // by a sweep over x (exact).
 std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
@@ -328,13 +361,10 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   r.working = working;
   // The counted agents in slot order (the state's own order: read in
   // sequence; the queries below do not depend on the order).
-  committed_tally_.assign(targets_ + 1, 0);
   const double *px = s.x.data(), *py = s.y.data();
   const std::int32_t* pt = s.target.data();
   int counted = agents_;
-  if (all_work) {
-    for (int k = 0; k < agents_; ++k) ++committed_tally_[pt[k] >= 0 && pt[k] < targets_ ? pt[k] + 1 : 0];
-  } else {
+  if (!all_work) {
     xs_.clear();
     ys_.clear();
     tgt_.clear();
@@ -342,15 +372,14 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
       if (!works_[s.id[k]]) continue;
       xs_.push_back(s.x[k]);
       ys_.push_back(s.y[k]);
-      const int t = s.target[k];
-      tgt_.push_back(t);
-      ++committed_tally_[t >= 0 && t < targets_ ? t + 1 : 0];
+      tgt_.push_back(s.target[k]);
     }
     px = xs_.data();
     py = ys_.data();
     pt = tgt_.data();
     counted = static_cast<int>(xs_.size());
   }
+  tally_committed(pt, counted);
   // Per target: the agents near it and their sectors, from the cells
   // within reach of it (each target its own entries).
   // The closest pair's cells, a little larger than the last step's closest
@@ -470,13 +499,13 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     if (later) travelled += norm(p - Vec2{q.x, q.y});
     if (later && (all_work || works_[i])) {
       const Vec2 u{q.vx, q.vy};
-      const double a = speed, b = q.speed;
+      const double a = speed, b = norm(u);  // (the speed the last step computed, the same bits)
       corr_slot_[k] = (a == 0.0 && b == 0.0) ? 1.0 : (a == 0.0 || b == 0.0) ? 0.0 : std::clamp(dot(v, u) / (a * b), -1.0, 1.0);
       sw += q.target >= 0 && target != q.target;
     } else {
       corr_slot_[k] = corr_[i];  // (kept)
     }
-    prev_next_[k] = {p.x, p.y, v.x, v.y, travelled, speed, target};
+    prev_next_[k] = {p.x, p.y, v.x, v.y, travelled, target};
   };
   if (threads_ > 1 && agents_ > 4096) {
 #pragma omp parallel for schedule(static) reduction(+ : switches) num_threads(threads_)
@@ -491,13 +520,27 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     for (int k = 0; k < agents_; ++k) last_slot_[s.id[k]] = k;
   prev_.swap(prev_next_);
   switches_ += switches;
-  // The correlations by id, and their sum in id order.
+  // The correlations by id (read through the slots, anywhere: split
+  // between the threads), and their sum in id order (one thread: the same
+  // bits whatever the threads).
+  auto by_id = [&](int lo, int hi) {
+    for (int i = lo; i < hi; ++i) {
+      if (i + 16 < hi) __builtin_prefetch(&corr_slot_[last_slot_[i + 16]]);
+      corr_[i] = corr_slot_[last_slot_[i]];
+    }
+  };
+  if (threads_ > 1 && agents_ > 4096) {
+#pragma omp parallel for schedule(static) num_threads(threads_)
+    for (int t = 0; t < threads_; ++t) by_id(share(agents_, t, threads_), share(agents_, t + 1, threads_));
+  } else {
+    by_id(0, agents_);
+  }
   double corr_sum = 0.0;
-  for (int i = 0; i < agents_; ++i) {
-    if (i + 16 < agents_) __builtin_prefetch(&corr_slot_[last_slot_[i + 16]]);
-    const double c = corr_slot_[last_slot_[i]];
-    corr_[i] = c;
-    if (later && (all_work || works_[i])) corr_sum += c;
+  if (later && all_work) {
+    for (int i = 0; i < agents_; ++i) corr_sum += corr_[i];
+  } else if (later) {
+    for (int i = 0; i < agents_; ++i)
+      if (works_[i]) corr_sum += corr_[i];
   }
   r.mean_velocity_correlation = later && working > 0 ? corr_sum / working : 1.0;
   if (later) {

@@ -659,6 +659,67 @@ struct VelocityChain {
   }
 };
 
+// What the target census reads and where it writes (count_targets).
+struct TargetCensus {
+  const State* s;
+  const AgentGrid* g;
+  const std::int16_t* table;  // sector_table::table_for(S)
+  double bins;                // sector_table::bins_for(S)
+  int S;                      // sectors
+  double icr2, isr2;          // the indicators' count and sector radii, squared (m^2)
+  double cr2;                 // the controller's count radius, squared (m^2)
+  double reach;               // the largest of the three radii (m)
+  StepWorkspace* w;
+};
+
+// Compiled twice on x86-64 with GCC (the wider instruction set chosen at
+// load time: the tally's four lanes in one register); the same correctly
+// rounded operations either way.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(ENTRAP_NO_CLONES)
+#define ENTRAP_CENSUS_ATTRIBUTES [[gnu::target_clones("arch=x86-64-v3", "default")]]
+#else
+#define ENTRAP_CENSUS_ATTRIBUTES
+#endif
+
+// The census of targets [t0, t1): per target, the controller's count and
+// the indicators' (near, near and committed, occupied sectors), in one pass
+// over the rows of the grid's cells within reach of every radius (each
+// test exact, so the wider reach counts the same). Up to 64 sectors a run
+// of slots at a time (TargetTally::run), else agent by agent.
+ENTRAP_CENSUS_ATTRIBUTES void census_targets(const TargetCensus& c, int t0, int t1) {
+  const State& s = *c.s;
+  const AgentGrid& g = *c.g;
+  StepWorkspace& w = *c.w;
+  const int slots = static_cast<int>(s.x.size());
+  const bool runs = c.S <= sector_table::TargetTally::most_bits;
+  for (int t = t0; t < t1; ++t) {
+    const Vec2 p = s.targets[t].position;
+    sector_table::TargetTally census(c.table, c.bins, c.S, c.icr2, c.isr2);
+    std::int32_t count = 0;
+    const int x0 = g.cx(p.x - c.reach), x1 = g.cx(p.x + c.reach);
+    for (int yy = g.cy(p.y - c.reach); yy <= g.cy(p.y + c.reach); ++yy) {
+      const int from = g.cell_start[yy * g.nx + x0], to = g.cell_start[yy * g.nx + x1 + 1];
+      if (runs) {
+        census.run(s.x.data(), s.y.data(), s.target.data(), from, to, slots, p, t, c.cr2, count);
+      } else {
+        for (int q = from; q < to; ++q) {
+          const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
+          count += dx * dx + dy * dy < c.cr2;
+          census.point({dx, dy}, s.target[q] == t);
+        }
+      }
+    }
+    if (runs)
+      census.finish_bits();
+    else
+      census.flush();
+    w.targets[t].nearby = c.cr2 > 0.0 ? count : 0;
+    w.census_near[t] = census.near;
+    w.census_both[t] = census.both;
+    w.census_occupied[t] = census.filled;
+  }
+}
+
 // The step's per-target reductions: committed agents, and agents within
 // the controller's count radius (through the grid's cells near the target).
 void count_targets(const StepContext& c) {
@@ -681,8 +742,7 @@ void count_targets(const StepContext& c) {
     w.targets[t].committed = tally[t + 1] + tally[width + t + 1] + tally[2 * width + t + 1] + tally[3 * width + t + 1];
   if (c.census_sectors > 0) {
     // With the target census: the controller's count and the indicators'
-    // in one pass over the cells within reach of every radius (each test
-    // exact, so the wider reach counts the same).
+    // in one pass (census_targets).
     const int S = c.census_sectors;
     const std::int16_t* table = sector_table::table_for(S).data();
     const double bins = sector_table::bins_for(S);
@@ -691,32 +751,14 @@ void count_targets(const StepContext& c) {
     w.census_near.resize(nt);
     w.census_both.resize(nt);
     w.census_occupied.resize(nt);
-    auto census_one = [&](int t) {
-      const Vec2 p = s.targets[t].position;
-      sector_table::TargetTally census(table, bins, S, icr2, isr2);
-      std::int32_t count = 0;
-      const int x0 = g.cx(p.x - reach), x1 = g.cx(p.x + reach);
-      for (int yy = g.cy(p.y - reach); yy <= g.cy(p.y + reach); ++yy) {
-        const int to = g.cell_start[yy * g.nx + x1 + 1];
-        for (int q = g.cell_start[yy * g.nx + x0]; q < to; ++q) {
-          const double dx = s.x[q] - p.x, dy = s.y[q] - p.y;
-          count += dx * dx + dy * dy < cr2;
-          census.point({dx, dy}, s.target[q] == t);
-        }
-      }
-      census.flush();
-      w.targets[t].nearby = cr2 > 0.0 ? count : 0;
-      w.census_near[t] = census.near;
-      w.census_both[t] = census.both;
-      w.census_occupied[t] = census.filled;
-    };
+    const TargetCensus job{&s, &g, table, bins, S, icr2, isr2, cr2, reach, &w};
     // (Split between the threads from two targets on, as the indicators
     // split theirs: a few crowded targets are most of the work.)
     if (w.threads > 1 && nt > 1) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(w.threads)
-      for (int t = 0; t < nt; ++t) census_one(t);
+      for (int t = 0; t < nt; ++t) census_targets(job, t, t + 1);
     } else {
-      for (int t = 0; t < nt; ++t) census_one(t);
+      census_targets(job, 0, nt);
     }
     return;  // (no failures: the census is not taken with them)
   }
