@@ -123,7 +123,7 @@ TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
   // probes on and off the targets.
   const Threshold on(always);
   Rng rng(47);
-  int close = 0;
+  int close = 0, sides = 0;
   for (int trial = 0; trial < 300; ++trial) {
     const int nt = std::array{1, 2, 7, 50, 333}[trial % 5];
     const auto t = cloud(trial % 6, nt, rng);
@@ -138,6 +138,20 @@ TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
       const Vec2 p = q % 3 == 0 ? t[q % nt].position : probe(t, rng);
       const double r = std::array{0.0, 1e-6, 3.0, 40.0, 400.0}[q % 5] + (q % 2 ? g.w : 0.0);
       const double bound = g.square_key(p, r);
+      // (The levels' blocks give the cells' own minimum.)
+      const double m = target_index::square_reach(r, g.w, g.x0, g.y0, p);
+      double cells_min = std::numeric_limits<double>::infinity();
+      for (int y = g.row(p.y - m); y <= g.row(p.y + m); ++y)
+        for (int x = g.column(p.x - m); x <= g.column(p.x + m); ++x) cells_min = std::min(cells_min, g.cell_key(y * g.G + x));
+      ASSERT_EQ(bound, cells_min) << "trial " << trial << " probe " << q;
+      sides = std::max(sides, g.column(p.x + m) - g.column(p.x - m) + 1);
+      // (A negative radius, whose square's columns or rows may come out
+      // reversed: as cell by cell, too.)
+      const double mn = target_index::square_reach(-3.0 * g.w, g.w, g.x0, g.y0, p);
+      double reversed_min = std::numeric_limits<double>::infinity();
+      for (int y = g.row(p.y - mn); y <= g.row(p.y + mn); ++y)
+        for (int x = g.column(p.x - mn); x <= g.column(p.x + mn); ++x) reversed_min = std::min(reversed_min, g.cell_key(y * g.G + x));
+      ASSERT_EQ(g.square_key(p, -3.0 * g.w), reversed_min);
       for (int i = 0; i < nt; ++i) {
         const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
         if (!(dx * dx + dy * dy < r * r)) continue;
@@ -147,6 +161,7 @@ TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
     }
   }
   EXPECT_GT(close, 1000);  // (the test meets many targets within the radius)
+  EXPECT_GE(sides, 4);     // (and squares of several cells a side)
 }
 
 TEST(TargetIndex, TheRunsHoldEveryTargetWithinTheRadius) {

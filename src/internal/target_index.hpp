@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -55,12 +56,18 @@ inline std::atomic<double>& disc_most() {
 // Cells per side for `targets` targets (about 16 targets per cell).
 inline int cells_per_side(int targets) { return std::max(1, static_cast<int>(std::sqrt(targets / 16.0))); }
 
+// Levels of block minima of the cells' first keys for a grid of G cells a
+// side: level k (1 to this) holds, at cell (x, y), the smallest first key
+// of the 2^k by 2^k cells from there (where they fit).
+inline std::size_t key_levels(int G) { return G > 1 ? static_cast<std::size_t>(std::bit_width(static_cast<unsigned>(G)) - 1) : 0; }
+
 // Doubles the region needs for `targets` targets with `copies` per-target
 // arrays of `stride` doubles each (0 when no index would be built).
 inline std::size_t size(int targets, int copies, int stride) {
   if (targets < threshold().load(std::memory_order_relaxed)) return 1;
   const std::size_t g = static_cast<std::size_t>(cells_per_side(targets));
-  return 7 + 6 * g * g + g * g + 1 + 2 * static_cast<std::size_t>(targets) + static_cast<std::size_t>(copies) * stride;
+  return 7 + 6 * g * g + g * g + 1 + 2 * static_cast<std::size_t>(targets) + key_levels(static_cast<int>(g)) * g * g +
+         static_cast<std::size_t>(copies) * stride;
 }
 
 // The half side (metres) of the square around p, for radius r, whose
@@ -80,6 +87,7 @@ struct Grid {
   const double* order = nullptr;  // span index by cell-order place
   const double* place = nullptr;  // cell-order place by span index
   const double* copy = nullptr;   // the copies, `stride` apart
+  const double* levels = nullptr; // key_levels(G) levels of G*G block minima (level k at (k - 1) * G*G)
   int targets = 0, stride = 0;
 
   explicit operator bool() const { return G > 0; }
@@ -106,12 +114,32 @@ struct Grid {
   // radius r (metres) meets: at most the first key of every target closer
   // than r to p (its squared distance below r * r, as the scans compute
   // it). Infinity when those cells are empty.
+  // (From the blocks of the largest level that fits the square's cells:
+  // blocks that together cover exactly those cells, overlapping where they
+  // must, so the same minimum as cell by cell; four for a square of 2 to
+  // 3 cells a side.)
   double square_key(Vec2 p, double r) const {
     const double m = square_reach(r, w, x0, y0, p);
     const int c0 = column(p.x - m), c1 = column(p.x + m), r0 = row(p.y - m), r1 = row(p.y + m);
     double key = std::numeric_limits<double>::infinity();
-    for (int y = r0; y <= r1; ++y)
-      for (int x = c0; x <= c1; ++x) key = std::min(key, cell_key(y * G + x));
+    const int side = std::min(c1 - c0, r1 - r0) + 1;
+    if (side <= 1) {  // (one cell wide, or none: a radius below 0)
+      for (int y = r0; y <= r1; ++y)
+        for (int x = c0; x <= c1; ++x) key = std::min(key, cell_key(y * G + x));
+      return key;
+    }
+    const int k = std::bit_width(static_cast<unsigned>(side)) - 1, s = 1 << k;
+    const double* level = levels + static_cast<std::size_t>(k - 1) * G * G;
+    const int last_y = r1 - s + 1, last_x = c1 - s + 1;
+    for (int y = r0;; y += s) {
+      const int yy = std::min(y, last_y);
+      for (int x = c0;; x += s) {
+        const int xx = std::min(x, last_x);
+        key = std::min(key, level[yy * G + xx]);
+        if (xx == last_x) break;
+      }
+      if (yy == last_y) break;
+    }
     return key;
   }
 
@@ -164,7 +192,8 @@ inline Grid view(const double* at, int targets, int stride) {
   g.start = g.cell + 6 * cells;
   g.order = g.start + cells + 1;
   g.place = g.order + targets;
-  g.copy = g.place + targets;
+  g.levels = g.place + targets;
+  g.copy = g.levels + key_levels(g.G) * cells;
   g.targets = targets;
   g.stride = stride;
   return g;
@@ -227,7 +256,8 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
   double* start = cell + 6 * cells;
   double* order = start + cells + 1;
   double* place = order + targets;
-  double* copy = place + targets;
+  double* levels = place + targets;
+  double* copy = levels + key_levels(G) * cells;
   const Grid g = view(out.data(), targets, stride);
   const double inf = std::numeric_limits<double>::infinity();
   for (std::size_t c = 0; c < cells; ++c) {
@@ -254,6 +284,17 @@ void build(int targets, int copies, int stride, Pos&& pos, Key&& key, Value&& va
     b[5] = std::min({b[5], key(i, 0), key(i, 1)});
     order[k] = i;  // (place is written after the sort by key, below)
   });
+  // The levels of block minima, each from the one below (four blocks of
+  // half the side; infinity where a block does not fit).
+  for (std::size_t k = 1; k <= key_levels(G); ++k) {
+    double* level = levels + (k - 1) * cells;
+    const double* below = k == 1 ? nullptr : level - cells;
+    const int half = 1 << (k - 1), s = 2 * half;
+    auto at = [&](int y, int x) { return below ? below[static_cast<std::size_t>(y) * G + x] : cell[6 * (static_cast<std::size_t>(y) * G + x) + 4]; };
+    for (int y = 0; y < G; ++y)
+      for (int x = 0; x < G; ++x)
+        level[static_cast<std::size_t>(y) * G + x] = y + s <= G && x + s <= G ? std::min({at(y, x), at(y, x + half), at(y + half, x), at(y + half, x + half)}) : inf;
+  }
   // Within each cell, by first key (then index): a search can leave a cell
   // at the first target whose bound no longer wins. (Sorted as (key,
   // index) pairs side by side, not through the keys' array.)
