@@ -138,20 +138,19 @@ TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
       const Vec2 p = q % 3 == 0 ? t[q % nt].position : probe(t, rng);
       const double r = std::array{0.0, 1e-6, 3.0, 40.0, 400.0}[q % 5] + (q % 2 ? g.w : 0.0);
       const double bound = g.square_key(p, r);
-      // (The levels' blocks give the cells' own minimum.)
-      const double m = target_index::square_reach(r, g.w, g.x0, g.y0, p);
-      double cells_min = std::numeric_limits<double>::infinity();
-      for (int y = g.row(p.y - m); y <= g.row(p.y + m); ++y)
-        for (int x = g.column(p.x - m); x <= g.column(p.x + m); ++x) cells_min = std::min(cells_min, g.cell_key(y * g.G + x));
-      ASSERT_EQ(bound, cells_min) << "trial " << trial << " probe " << q;
-      sides = std::max(sides, g.column(p.x + m) - g.column(p.x - m) + 1);
-      // (A negative radius, whose square's columns or rows may come out
-      // reversed: as cell by cell, too.)
-      const double mn = target_index::square_reach(-3.0 * g.w, g.w, g.x0, g.y0, p);
-      double reversed_min = std::numeric_limits<double>::infinity();
-      for (int y = g.row(p.y - mn); y <= g.row(p.y + mn); ++y)
-        for (int x = g.column(p.x - mn); x <= g.column(p.x + mn); ++x) reversed_min = std::min(reversed_min, g.cell_key(y * g.G + x));
-      ASSERT_EQ(g.square_key(p, -3.0 * g.w), reversed_min);
+      // (The levels' blocks give the cells' own minimum, cell by cell over
+      // the square of half side m; also for a negative radius, whose
+      // square's columns or rows may come out reversed.)
+      auto cells_min = [&](double radius) {
+        const double m = target_index::square_reach(radius, g.w, g.x0, g.y0, p);
+        double k = std::numeric_limits<double>::infinity();
+        for (int y = g.row(p.y - m); y <= g.row(p.y + m); ++y)
+          for (int x = g.column(p.x - m); x <= g.column(p.x + m); ++x) k = std::min(k, g.cell_key(y * g.G + x));
+        sides = std::max(sides, g.column(p.x + m) - g.column(p.x - m) + 1);
+        return k;
+      };
+      ASSERT_EQ(bound, cells_min(r)) << "trial " << trial << " probe " << q;
+      ASSERT_EQ(g.square_key(p, -3.0 * g.w), cells_min(-3.0 * g.w)) << "trial " << trial << " probe " << q;
       for (int i = 0; i < nt; ++i) {
         const double dx = t[i].position.x - p.x, dy = t[i].position.y - p.y;
         if (!(dx * dx + dy * dy < r * r)) continue;

@@ -183,9 +183,6 @@ class Indicators {
   std::vector<std::int32_t> tgt_;
   std::vector<Vec2> sweep_;          // the sweep's copy of the positions (rarely needed)
   std::vector<int> committed_tally_;
-  std::vector<int> tally_parts_;     // per lane: its share of committed_tally_ (this step)
-  // committed_tally_ from the counted agents' committed targets `pt`.
-  void tally_committed(const std::int32_t* pt, int counted);
   Buckets near_cells_, pair_cells_;
   double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells
 };

@@ -68,6 +68,7 @@ struct StepCensus {
   const std::int32_t* near = nullptr;            // one per target
   const std::int32_t* near_committed = nullptr;  // one per target
   const std::int32_t* occupied = nullptr;        // one per target
+  const std::int32_t* committed = nullptr;       // one per target: the agents committed to it, anywhere
   double count_radius = 0.0, sector_radius = 0.0;  // metres
   int sectors = 0;
   int cx(double x) const { return clamp_index(x * inv_w, nx); }

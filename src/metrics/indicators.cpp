@@ -45,36 +45,6 @@ namespace {
 // The first of `n` items in part `t` of `parts` equal parts.
 int share(int n, int t, int parts) { return static_cast<int>(static_cast<std::int64_t>(n) * t / parts); }
 
-}  // namespace
-
-void Indicators::tally_committed(const std::int32_t* pt, int counted) {
-  // The agents committed to each target (entry 0: to none), in four
-  // tallies of interleaved agents when the targets are few: neighbouring
-  // slots mostly share a target, and one tally's increments of the same
-  // entry would wait on each other. (One thread: split between two it was
-  // no faster, at 10,000 or 100,000 agents.)
-  const int bins = targets_ + 1;
-  const int lanes = bins <= 1024 ? 4 : 1;
-  tally_parts_.assign(static_cast<size_t>(lanes) * bins, 0);
-  const int nt = targets_;
-  auto bin = [nt](std::int32_t t) { return t >= 0 && t < nt ? t + 1 : 0; };
-  int* tally = tally_parts_.data();
-  int k = 0;
-  if (lanes == 4)
-    for (; k + 4 <= counted; k += 4) {
-      ++tally[bin(pt[k])];
-      ++tally[bins + bin(pt[k + 1])];
-      ++tally[2 * bins + bin(pt[k + 2])];
-      ++tally[3 * bins + bin(pt[k + 3])];
-    }
-  for (; k < counted; ++k) ++tally[bin(pt[k])];
-  committed_tally_.assign(bins, 0);
-  for (int j = 0; j < lanes; ++j)
-    for (int b = 0; b < bins; ++b) committed_tally_[b] += tally[static_cast<size_t>(j) * bins + b];
-}
-
-namespace {
-
 // Smallest pairwise distance and the number of pairs closer than `touch`,
 // by a sweep over x (exact).
 std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
@@ -119,7 +89,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
 #pragma omp parallel num_threads(T) if (T > 1)
   {
     const int t = omp_get_thread_num();
-    const int a = static_cast<int>(static_cast<std::int64_t>(n) * t / T), b = static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / T);
+    const int a = share(n, t, T), b = share(n, t + 1, T);
     double lx = a < b ? x[a] : 0.0, ly = a < b ? y[a] : 0.0, hx = lx, hy = ly;
     for (int i = a; i < b; ++i) {
       lx = std::min(lx, x[i]);
@@ -164,7 +134,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
     // Each thread's first place per cell (cell by cell, thread by thread),
     // the cells split between the threads: their points counted, the
     // counts summed in thread order, then the places.
-    const int c0 = static_cast<int>(static_cast<std::int64_t>(cells) * t / T), c1 = static_cast<int>(static_cast<std::int64_t>(cells) * (t + 1) / T);
+    const int c0 = share(cells, t, T), c1 = share(cells, t + 1, T);
 #pragma omp barrier
     std::int32_t total = 0;
     for (int u = 0; u < T; ++u) {
@@ -270,8 +240,7 @@ std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double tou
   if (threads > 1 && n >= 4096) {
 #pragma omp parallel for schedule(static) reduction(min : best2) reduction(+ : touching) num_threads(threads)
     for (int t = 0; t < threads; ++t)
-      points(static_cast<int>(static_cast<std::int64_t>(n) * t / threads), static_cast<int>(static_cast<std::int64_t>(n) * (t + 1) / threads),
-             best2, touching);
+      points(share(n, t, threads), share(n, t + 1, threads), best2, touching);
   } else {
     points(0, n, best2, touching);
   }
@@ -332,7 +301,7 @@ void Indicators::add(const State& s, const StepCensus& census) {
   const bool pairs = mine && census.exact && census.touch == touch_distance();
   const bool cells = mine && census.cell_start != nullptr;
   // (The step's per-target counts when they are the indicators' own.)
-  const bool targets = mine && census.near != nullptr && census.count_radius == params_.count_radius &&
+  const bool targets = mine && census.near != nullptr && census.committed != nullptr && census.count_radius == params_.count_radius &&
                        census.sector_radius == params_.sector_radius && census.sectors == params_.sectors;
   add_state(s, pairs ? &census : nullptr, cells ? &census : nullptr, targets ? &census : nullptr);
 }
@@ -379,7 +348,12 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     pt = tgt_.data();
     counted = static_cast<int>(xs_.size());
   }
-  tally_committed(pt, counted);
+  // The agents committed to each target (entry 0: to none), unless the
+  // step's census has them.
+  if (!counted_targets) {
+    committed_tally_.assign(targets_ + 1, 0);
+    for (int k = 0; k < counted; ++k) ++committed_tally_[pt[k] >= 0 && pt[k] < targets_ ? pt[k] + 1 : 0];
+  }
   // Per target: the agents near it and their sectors, from the cells
   // within reach of it (each target its own entries).
   // The closest pair's cells, a little larger than the last step's closest
@@ -408,7 +382,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   const std::int32_t* tags = reuse ? nullptr : nb.sorted_tag.data();
   // One target's counts into the step's record and the run's sums.
   auto record = [&](int k, int near, int both, int filled) {
-    const int committed = committed_tally_[k + 1];
+    const int committed = counted_targets ? counted_targets->committed[k] : committed_tally_[k + 1];
     r.near[k] = near;
     r.committed[k] = committed;
     r.near_committed[k] = both;

@@ -502,7 +502,7 @@ struct StepWorkspace {
   std::vector<std::int64_t> contacts, held, warnings;  // one counter per thread
   std::vector<double> penetration;                     // per thread: the largest avoided, m
   std::vector<PairTally> pair_tally;                   // per thread: the pair census (when taken)
-  std::vector<std::int32_t> census_near, census_both, census_occupied;  // per target: the target census (when taken)
+  std::vector<std::int32_t> census_near, census_both, census_occupied, census_committed;  // per target: the target census (when taken)
   // Local information and failures (commands_extended): the step's
   // communication links, and per thread the targets an agent knows, their
   // step values (cached for the lists met this step) and BFS scratch.
@@ -751,6 +751,8 @@ void count_targets(const StepContext& c) {
     w.census_near.resize(nt);
     w.census_both.resize(nt);
     w.census_occupied.resize(nt);
+    w.census_committed.resize(nt);
+    for (int t = 0; t < nt; ++t) w.census_committed[t] = w.targets[t].committed;  // (the tally above)
     const TargetCensus job{&s, &g, table, bins, S, icr2, isr2, cr2, reach, &w};
     // (Split between the threads from two targets on, as the indicators
     // split theirs: a few crowded targets are most of the work.)
@@ -1182,6 +1184,7 @@ void Simulation::step(const std::function<void(const State&, const StepCensus&)>
       census.near = w.census_near.data();
       census.near_committed = w.census_both.data();
       census.occupied = w.census_occupied.data();
+      census.committed = w.census_committed.data();
       census.count_radius = c.census_cr;
       census.sector_radius = c.census_sr;
       census.sectors = c.census_sectors;
