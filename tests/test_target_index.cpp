@@ -125,7 +125,7 @@ TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
   Rng rng(47);
   int close = 0, sides = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    const int nt = std::array{1, 2, 7, 50, 333}[trial % 5];
+    const int nt = std::array{1, 2, 7, 50, 333, 4000}[(trial / 6) % 6];  // (4,000: a grid of 15 cells a side, three levels)
     const auto t = cloud(trial % 6, nt, rng);
     std::vector<double> key(nt);
     for (double& k : key) k = rng.uniform(-50.0, 50.0);
@@ -160,7 +160,7 @@ TEST(TargetIndex, SquareKeyBoundsEveryTargetWithinTheRadius) {
     }
   }
   EXPECT_GT(close, 1000);  // (the test meets many targets within the radius)
-  EXPECT_GE(sides, 4);     // (and squares of several cells a side)
+  EXPECT_GE(sides, 8);     // (and squares of several cells a side: the third level)
 }
 
 TEST(TargetIndex, TheRunsHoldEveryTargetWithinTheRadius) {
