@@ -110,6 +110,7 @@ entrap_library(entrap_core core
   src/sim/scene_spec.cpp
   src/sim/state.cpp
   src/sim/simulation.cpp
+  src/sim/cores.cpp
   src/sim/diff_drive.cpp
   src/sim/large_pages.cpp
   src/controllers/registry.cpp

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 
@@ -22,6 +23,8 @@ namespace entrap::app {
 
 namespace {
 
+namespace fs = std::filesystem;
+
 struct CompareOptions {
   std::string scenario = "paper-two-targets";
   std::string controllers = "agent,grn";
@@ -34,11 +37,72 @@ struct CompareOptions {
   std::string out;
   bool quiet = false;
   bool no_replay = false;
+  std::string resume;
+  bool force = false;
 };
 
-int compare(const CompareOptions& o) {
+// The options that make a compare what it is (kept in its journal's first
+// line, for --resume).
+Json options_json(const CompareOptions& o) {
+  return {{"scenario", o.scenario}, {"controllers", o.controllers}, {"sets", o.sets},         {"overlays", o.overlays},
+          {"seeds", o.seeds},       {"first_seed", o.first_seed},   {"steps", o.steps},       {"out", o.out},
+          {"no_replay", o.no_replay}};
+}
+
+CompareOptions options_from_json(const Json& j) {
+  CompareOptions o;
+  o.scenario = j.at("scenario").get<std::string>();
+  o.controllers = j.at("controllers").get<std::string>();
+  o.sets = j.at("sets").get<std::vector<std::string>>();
+  o.overlays = j.at("overlays").get<std::vector<std::string>>();
+  o.seeds = j.at("seeds").get<std::int64_t>();
+  o.first_seed = j.at("first_seed").get<std::int64_t>();
+  o.steps = j.at("steps").get<std::int64_t>();
+  o.out = j.at("out").get<std::string>();
+  o.no_replay = j.at("no_replay").get<bool>();
+  return o;
+}
+
+constexpr const char* journal_name = "compare.journal";
+
+int compare(CompareOptions o, const std::function<bool(const std::string&)>& given) {
+  // --resume: the compare is the journal's; only how it runs may change.
+  std::map<std::int64_t, Json> known;
+  if (!o.resume.empty()) {
+    for (const char* opt : {"scenario", "--controllers", "--set", "--overlay", "--seeds", "--first-seed", "--steps", "--out", "--no-replay"})
+      if (given(opt))
+        throw ScenarioError("--resume " + o.resume, 0, 0, "",
+                            std::string("the compare is the one in the folder's compare.journal; ") + opt +
+                                " cannot be changed (only --threads, --quiet)");
+    const fs::path journal = fs::path(o.resume) / journal_name;
+    std::ifstream in(journal, std::ios::binary);
+    if (!in) throw ScenarioError(o.resume, 0, 0, "", std::string("holds no interrupted compare (no ") + journal_name + ")");
+    std::string line;
+    try {
+      std::getline(in, line);
+      CompareOptions from = options_from_json(Json::parse(line).at("options"));
+      from.threads = o.threads;
+      from.quiet = o.quiet;
+      from.resume = o.resume;
+      from.out = o.resume;
+      o = from;
+    } catch (const Json::exception& e) {
+      throw ScenarioError(journal.string(), 1, 0, "", std::string("unreadable: ") + e.what());
+    }
+    // The runs finished so far; a line cut by a kill is dropped.
+    while (std::getline(in, line)) {
+      if (in.eof()) break;
+      try {
+        const Json r = Json::parse(line);
+        known[r.at("job").get<std::int64_t>()] = r.at("summary");
+      } catch (const Json::exception&) {
+        break;
+      }
+    }
+  }
   const std::vector<std::string> names = split(o.controllers, ',');
   if (names.empty()) throw ScenarioError("--controllers", 0, 0, "", "name at least one controller (see `entrap list`)");
+  check_distinct(names, "--controllers");
   // Every controller's scenario is loaded and checked before anything runs.
   std::vector<LoadedScenario> scenes;
   for (const auto& name : names) {
@@ -49,7 +113,12 @@ int compare(const CompareOptions& o) {
     scenes.push_back(load_scenario(o.scenario, sets, o.overlays));
   }
   const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
-  const std::string out = o.out.empty() ? "runs/compare-" + scenes[0].scene->name : o.out;
+  // The default folder names the controllers when they are not the usual pair.
+  const std::string out = !o.out.empty() ? o.out
+                          : o.controllers == "agent,grn"
+                              ? "runs/compare-" + safe_folder_name(scenes[0].scene->name)
+                              : "runs/compare-" + safe_folder_name(scenes[0].scene->name) + "-" + safe_folder_name(join(names, "-"));
+  o.out = out;
   std::unique_ptr<RunFolder> folder;
   try {
     folder = std::make_unique<RunFolder>(out, "compare.json");
@@ -57,19 +126,58 @@ int compare(const CompareOptions& o) {
     std::cerr << "entrap: " << e.what() << '\n';
     return bad_input;
   }
+  report_stale(*folder);
+  const std::int64_t jobs_total = static_cast<std::int64_t>(names.size()) * o.seeds;
+  check_memory(*scenes[0].scene, std::min<std::int64_t>(jobs_total, o.threads > 0 ? o.threads : resolve_threads(0)), o.force);
+  // The journal of finished runs, in the output folder: what an interrupted
+  // compare keeps (for --resume).
+  const fs::path journal = output_path(out) / journal_name;
+  if (o.resume.empty() && fs::exists(journal))
+    throw ScenarioError(out, 0, 0, "",
+                        std::string("holds an interrupted compare (") + journal_name + "); `entrap compare --resume " + out +
+                            "` finishes it, or delete " + journal.string());
+  std::ofstream log;
+  if (o.resume.empty()) {
+    fs::create_directories(journal.parent_path());
+    log.open(journal, std::ios::binary | std::ios::trunc);
+    log << Json{{"entrap_version", version}, {"options", options_json(o)}}.dump() << '\n';
+  } else {
+    // Rewritten without a line cut by a kill.
+    std::ifstream in(journal, std::ios::binary);
+    std::string first;
+    std::getline(in, first);
+    log.open(journal, std::ios::binary | std::ios::trunc);
+    log << first << '\n';
+    for (const auto& [j, r] : known) log << Json{{"job", j}, {"summary", r}}.dump() << '\n';
+  }
+  log.flush();
+  if (!log) throw std::runtime_error(journal.string() + ": cannot write");
 
   // All runs, in parallel (the library's runner), with a progress line.
   const int nc = static_cast<int>(names.size());
   catch_interrupts();
   Progress progress("compare " + scenes[0].scene->name, nc * o.seeds, "run");
   ManyRunsOptions mo;
-  mo.threads = o.threads;
+  mo.threads = o.threads > 0 ? usable_threads(o.threads) : o.threads;
   mo.progress = [&](std::int64_t finished, std::int64_t) { progress.update(finished); };
   mo.stop = [] { return interrupted(); };
+  mo.cached = [&](std::int64_t j) -> std::optional<Json> {
+    const auto it = known.find(j);
+    if (it == known.end()) return std::nullopt;
+    return it->second;
+  };
+  std::int64_t journaled = static_cast<std::int64_t>(known.size());
+  mo.finished = [&](std::int64_t j, const Json& r) {
+    log << Json{{"job", j}, {"summary", r}}.dump() << '\n';
+    log.flush();
+    ++journaled;
+  };
   const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
   progress.finish();
+  log.close();
   if (!runs) {
-    std::cerr << "entrap: interrupted; nothing was written\n";
+    std::cerr << "entrap: interrupted; " << journaled << " of " << jobs_total << " runs are kept in " << journal.string()
+              << "; `entrap compare --resume " << out << "` finishes the compare\n";
     return 130;
   }
   const std::vector<Json>& results = *runs;
@@ -172,7 +280,7 @@ int compare(const CompareOptions& o) {
     replay_name = "replay-seed" + std::to_string(o.first_seed) + ".html";
     write_replay(ptrs, titles, folder->file(replay_name));
   }
-  folder->commit();
+  folder->commit();  // (the journal goes with the folder it replaces)
   if (!o.quiet)
     std::printf("wrote %s/ (runs.csv, aggregate.csv, tests.csv, compare.json%s%s)\n", folder->final_dir().string().c_str(),
                 replay_name.empty() ? "" : ", ", replay_name.c_str());
@@ -186,20 +294,23 @@ std::function<int()> add_compare(CLI::App& app) {
   auto o = std::make_shared<CompareOptions>();
   cmd->add_option("scenario", o->scenario, "Scenario file or built-in name")->capture_default_str();
   cmd->add_option("--controllers", o->controllers, "Comma-separated controller names")->capture_default_str();
-  cmd->add_option("--seeds", o->seeds, "Number of seeds per controller")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--seeds", o->seeds, "Number of seeds per controller")->capture_default_str()->check(whole_number(1, 100000000));
+  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(whole_number(0));
+  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(whole_number(1, 1000000000));
   cmd->add_option("--set", o->sets, "Override a field for all controllers (key.path=value), or for one (grn:key.path=value)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   add_overlay_option(cmd, o->overlays);
-  cmd->add_option("--threads", o->threads, "Runs in parallel (0: all cores); results do not depend on it")
+  cmd->add_option("--threads", o->threads, "Runs in parallel (0: every core this process may use); results do not depend on it")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 100000));
   cmd->add_option("--out", o->out, "Output folder (default: runs/compare-NAME)");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   cmd->add_flag("--no-replay", o->no_replay, "Do not write the side-by-side replay page of the first seed");
-  return [o] { return compare(*o); };
+  cmd->add_option("--resume", o->resume,
+                  "Finish the interrupted compare in this folder (its compare.journal), without redoing finished runs");
+  cmd->add_flag("--force", o->force, "Run even when the memory estimate exceeds the memory available");
+  return [o, cmd] { return compare(*o, [cmd](const std::string& opt) { return cmd->count(opt) > 0; }); };
 }
 
 }  // namespace entrap::app

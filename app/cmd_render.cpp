@@ -5,6 +5,8 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "progress.hpp"
+#include "util.hpp"
 #include "entrap/render/render.hpp"
 
 namespace entrap::app {
@@ -42,31 +44,49 @@ int render_video(const RunRecord& run, const RenderCommand& o) {
     return internal_error;
   }
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  const fs::path frames = parent / ("." + out.filename().string() + ".frames");
-  fs::remove_all(frames);
-  fs::create_directories(frames);
   RenderOptions ro;
   ro.trail = o.trail;
   ro.panel_width = o.width;
   ro.paths = o.paths;
-  int n = 0;
-  for (std::int64_t k = 0; k <= run.states.back().step; k += o.every) {
-    ro.steps = {k};
-    char name[32];
-    std::snprintf(name, sizeof name, "frame%06d.png", n++);
-    render_png(run, ro, frames / name);
-  }
-  // Even sizes for H.264; a palette for GIF.
+  ro.steps = {0};
+  const auto [w, h] = picture_size(run, ro);
+  // Frames go to ffmpeg through a pipe as raw pixels (nothing on disk but
+  // the video, written to a temporary name and renamed when ffmpeg is done).
   const std::string filter = ext == ".gif" ? "fps=" + std::to_string(o.fps) + ",split[a][b];[a]palettegen[p];[b][p]paletteuse"
                                            : "scale=trunc(iw/2)*2:trunc(ih/2)*2";
   const fs::path tmp = parent / ("." + out.filename().string() + ".tmp" + ext);
-  const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(o.fps) + " -i " +
-                          quoted((frames / "frame%06d.png").string()) + " -vf " + quoted(filter) +
+  const std::string cmd = "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s " + std::to_string(w) + "x" + std::to_string(h) +
+                          " -framerate " + std::to_string(o.fps) + " -i - -vf " + quoted(filter) +
                           (ext == ".mp4" ? " -pix_fmt yuv420p -c:v libx264" : "") + " " + quoted(tmp.string());
-  const int rc = std::system(cmd.c_str());
-  fs::remove_all(frames);
-  if (rc != 0) {
-    fs::remove(tmp);
+  FILE* pipe = popen(cmd.c_str(), "w");
+  if (!pipe) {
+    std::fprintf(stderr, "entrap: cannot start ffmpeg\n");
+    return internal_error;
+  }
+  const std::int64_t last = run.states.back().step;
+  Progress progress("video " + out.filename().string(), last / o.every + 1, "frame");
+  int n = 0;
+  bool written = true;
+  catch_interrupts();
+  for (std::int64_t k = 0; k <= last && written; k += o.every) {
+    ro.steps = {k};
+    const RgbImage img = render_rgb(run, ro);
+    written = std::fwrite(img.rgb.data(), 1, img.rgb.size(), pipe) == img.rgb.size();
+    progress.update(++n);
+    if (interrupted()) {
+      written = false;
+      break;
+    }
+  }
+  progress.finish();
+  const int rc = pclose(pipe);
+  if (!written || rc != 0) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    if (interrupted()) {
+      std::fprintf(stderr, "entrap: interrupted; no video was written\n");
+      return 130;
+    }
     std::fprintf(stderr, "entrap: ffmpeg failed (status %d) encoding %s\n", rc, out.string().c_str());
     return internal_error;
   }
@@ -127,13 +147,13 @@ std::function<int()> add_render(CLI::App& app) {
   auto o = std::make_shared<RenderCommand>();
   cmd->add_option("run", o->dir, "A run folder (written by entrap run)")->required();
   cmd->add_option("--steps", o->steps, "Moments drawn side by side, e.g. 0,14,240,266 (default: the last step)");
-  cmd->add_option("--trail", o->trail, "Steps of trail behind each agent")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--trail", o->trail, "Steps of trail behind each agent")->capture_default_str()->check(whole_number(0, 1000000000));
   cmd->add_flag("--paths", o->paths, "Draw each agent's geodesic path to its target (controller.agent.navigation: geodesic)");
-  cmd->add_option("--width", o->width, "Pixels per panel")->capture_default_str()->check(CLI::Range(100, 10000));
+  cmd->add_option("--width", o->width, "Pixels per panel")->capture_default_str()->check(whole_number(100, 10000));
   cmd->add_option("--name", o->name, "File name without extension (default: snapshot or snapshots-STEPS)");
   cmd->add_option("--video", o->video, "Instead, write an animation of the whole run: FILE.mp4 or FILE.gif (needs ffmpeg)");
-  cmd->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str()->check(CLI::Range(1, 120));
-  cmd->add_option("--every", o->every, "Draw every N-th step in the animation")->capture_default_str()->check(CLI::Range(1, 1000000));
+  cmd->add_option("--fps", o->fps, "Frames per second of the animation")->capture_default_str()->check(whole_number(1, 120));
+  cmd->add_option("--every", o->every, "Draw every N-th step in the animation")->capture_default_str()->check(whole_number(1, 1000000));
   return [o] { return render(*o); };
 }
 

@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "entrap/robots/bridge.hpp"
+#include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
 
 namespace entrap::app {
@@ -44,7 +45,7 @@ std::function<int()> add_robots(CLI::App& app) {
     b.duration = o->duration;
     b.until_entrapped = o->until_entrapped;
     b.speedup = o->speedup;
-    b.out = o->out.empty() ? "runs/robots-" + l.scene->name : o->out;
+    b.out = o->out.empty() ? "runs/robots-" + safe_folder_name(l.scene->name) : o->out;
     catch_interrupts();
     const bool quiet = o->quiet;
     const BridgeResult r = run_bridge(
@@ -61,8 +62,8 @@ std::function<int()> add_robots(CLI::App& app) {
           "%lld malformed and %lld truncated replies; wrote %s/\n",
           static_cast<long long>(r.ticks), static_cast<long long>(r.commands_sent), static_cast<long long>(r.stop_commands_sent),
           static_cast<long long>(r.poses_received), static_cast<long long>(r.reconnects), static_cast<long long>(r.malformed_datagrams),
-          static_cast<long long>(r.malformed_replies), static_cast<long long>(r.truncated_replies), b.out.string().c_str());
-    if (r.exit_code != 0) std::fprintf(stderr, "entrap: %s\n", r.message.c_str());
+          static_cast<long long>(r.malformed_replies), static_cast<long long>(r.truncated_replies), r.out.string().c_str());
+    // (Why it stopped was printed as the last event, once.)
     return r.exit_code;
   };
 }

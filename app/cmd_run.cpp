@@ -13,6 +13,7 @@
 #include "entrap/simulation.hpp"
 #include "entrap/version.hpp"
 #include "progress.hpp"
+#include "util.hpp"
 
 namespace entrap::app {
 
@@ -30,6 +31,7 @@ struct RunOptions {
   bool no_trace = false;
   bool no_render = false;
   bool quiet = false;
+  bool force = false;
   std::int64_t indicators_every = 1;  // steps between the states the indicators see
 };
 
@@ -40,9 +42,11 @@ int run(const RunOptions& o) {
   const LoadedScenario l = load_scenario(o.scenario, overrides, o.overlays);
   const Scene& scene = *l.scene;
   const std::uint64_t seed = scene.seed;
+  check_memory(scene, 1, o.force, !o.no_trace && !o.no_render);
+  const int threads = usable_threads(o.threads);
 
   SimulationOptions so;
-  so.threads = o.threads;
+  so.threads = threads;
   so.search = o.search == "all_pairs" ? NeighbourSearch::all_pairs : NeighbourSearch::grid;
   std::unique_ptr<Simulation> sim;
   try {
@@ -52,7 +56,21 @@ int run(const RunOptions& o) {
   }
 
   // Everything is checked; only now is anything written, into a temporary folder.
-  const std::string out = o.out.empty() ? "runs/" + scene.name + "-seed" + std::to_string(seed) : o.out;
+  // The default folder: the name made safe, with the controller when the
+  // run's is not the scenario's own.
+  const std::string controller = l.resolved["controller"]["name"].get<std::string>();
+  std::string own_controller = controller;
+  if (!o.sets.empty() || !o.overlays.empty()) {
+    try {
+      own_controller = load_scenario(o.scenario).resolved["controller"]["name"].get<std::string>();
+    } catch (const std::exception&) {
+      own_controller.clear();  // (valid only with the overrides)
+    }
+  }
+  const std::string out =
+      !o.out.empty() ? o.out
+                     : "runs/" + safe_folder_name(scene.name) + (controller == own_controller ? "" : "-" + safe_folder_name(controller)) +
+                           "-seed" + std::to_string(seed);
   std::unique_ptr<RunFolder> folder;
   try {
     folder = std::make_unique<RunFolder>(out);
@@ -60,6 +78,7 @@ int run(const RunOptions& o) {
     std::cerr << "entrap: " << e.what() << '\n';
     return bad_input;
   }
+  report_stale(*folder);
 
   catch_interrupts();
   const auto t0 = std::chrono::steady_clock::now();
@@ -67,7 +86,7 @@ int run(const RunOptions& o) {
   IndicatorParams ip = l.indicators;
   ip.every = o.indicators_every;
   Indicators indicators(ip, sim->state().agent_count(), static_cast<int>(sim->state().targets.size()));
-  indicators.set_threads(resolve_threads(o.threads));
+  indicators.set_threads(threads);
   std::ofstream metrics_csv(folder->file("metrics.csv"), std::ios::binary);
   metrics_csv << indicators.csv_header();
   // (Each state added during the next step, with its pair census; its row
@@ -182,8 +201,8 @@ std::function<int()> add_run(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   cmd->add_option("scenario", o->scenario, "Scenario file or built-in name (default: the paper's two-target experiment)")
       ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--steps", o->steps, "Number of steps (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o->seed, "Seed (default: the scenario's)")->check(whole_number(0));
+  cmd->add_option("--steps", o->steps, "Number of steps (default: the scenario's)")->check(whole_number(1, 1000000000));
   cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -193,16 +212,18 @@ std::function<int()> add_run(CLI::App& app) {
                   "Compute the indicators every K steps (and at the last): faster for large swarms; first-entrapment steps "
                   "then come in multiples of K (docs/indicators.md)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", o->threads, "Threads for the step (0: all cores); results do not depend on it")
+      ->check(whole_number(1));
+  cmd->add_option("--threads", o->threads,
+                  "Threads for the step (0: every core this process may use; more are capped there); results do not depend on it")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 100000));
   cmd->add_option("--search", o->search, "Neighbour search: grid, or all_pairs (the reference)")
       ->capture_default_str()
       ->check(CLI::IsMember({"grid", "all_pairs"}));
   cmd->add_flag("--no-trace", o->no_trace, "Do not write trace.csv (nor the snapshot, which is drawn from it)");
   cmd->add_flag("--no-render", o->no_render, "Do not draw snapshot.png, snapshot.svg and replay.html");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
+  cmd->add_flag("--force", o->force, "Run even when the memory estimate exceeds the memory available");
   return [o] { return run(*o); };
 }
 

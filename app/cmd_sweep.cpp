@@ -132,6 +132,7 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
       throw ScenarioError((dir / "sweep.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
     }
   }
+  if (o.threads > 0) o.threads = usable_threads(o.threads);
   // Everything is checked before any run: the lists, the controllers, and
   // the scenario at every point for every controller.
   if (o.vary.empty()) throw ScenarioError("entrap sweep", 0, 0, "", "give at least one --vary key.path=V1,V2,...");
@@ -150,6 +151,7 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
   const std::vector<std::string> names = split(o.controllers, ',');
   if (names.empty()) throw ScenarioError("--controllers", 0, 0, "", "name at least one controller (see `entrap list`)");
   for (const auto& n : names) check_controller(n, "--controllers");
+  check_distinct(names, "--controllers");
   // The points: the first --vary slowest.
   std::vector<std::vector<std::string>> points;
   if (o.zip) {
@@ -188,7 +190,7 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
     }
   const std::string name = scenes[0].scene->name;
   if (!resume) {
-    dir = o.out.empty() ? "runs/sweep-" + name : o.out;
+    dir = o.out.empty() ? "runs/sweep-" + safe_folder_name(name) : o.out;
     new_output_folder(dir, "entrap sweep --resume");
     Json j;
     j["entrap_version"] = version;
@@ -310,9 +312,9 @@ std::function<int()> add_sweep(CLI::App& app) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_flag("--zip", o->zip, "Take the --vary lists together (point i: the i-th value of each) instead of their product");
   cmd->add_option("--controllers", o->controllers, "Comma-separated controller names")->capture_default_str();
-  cmd->add_option("--seeds", o->seeds, "Seeds per point and controller")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--seeds", o->seeds, "Seeds per point and controller")->capture_default_str()->check(whole_number(1, 100000000));
+  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(whole_number(0));
+  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(whole_number(1, 1000000000));
   cmd->add_option("--set", o->sets, "Override a field for all controllers (key.path=value), or for one (grn:key.path=value)")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -320,7 +322,7 @@ std::function<int()> add_sweep(CLI::App& app) {
   cmd->add_option("--threads", o->threads,
                   "Runs in parallel (0: all cores, shared among the MPI ranks of a node); results do not depend on it")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 100000));
   cmd->add_option("--out", o->out, "Output folder (default: runs/sweep-NAME); it must be new or empty");
   cmd->add_option("--resume", o->resume, "Continue the interrupted sweep in this folder, without redoing finished runs");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");

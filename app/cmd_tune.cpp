@@ -474,6 +474,7 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
       throw ScenarioError((dir / "tune.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
     }
   }
+  if (o.threads > 0) o.threads = usable_threads(o.threads);
   const TuneSpec spec = make_spec(o);
   const std::string algorithm = algorithm_of(o, spec.objectives.size());
   const std::int64_t population = population_of(o, algorithm);
@@ -494,7 +495,7 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   const std::string controller = base.resolved["controller"]["name"].get<std::string>();
 
   if (!resume) {
-    dir = o.out.empty() ? "runs/tune-" + name + "-" + controller : o.out;
+    dir = o.out.empty() ? "runs/tune-" + safe_folder_name(name) + "-" + safe_folder_name(controller) : o.out;
     if (fs::exists(dir) && !fs::is_empty(dir))
       throw ScenarioError(
           dir.string(), 0, 0, "",
@@ -682,6 +683,26 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
     }
     hp.finish();
     result["holdout_seeds"] = {o.holdout_first_seed, o.holdout_first_seed + o.holdout - 1};
+    // Whether the best beats the scenario's own values on seeds it never saw:
+    // feasibility first, then every objective at least as good and one better.
+    if (result["holdout"].contains("best")) {
+      const Json& hb = result["holdout"]["best"];
+      const Json& hd = result["holdout"]["defaults"];
+      bool defaults_better = false;
+      if (hd["feasible"].get<bool>() != hb["feasible"].get<bool>()) {
+        defaults_better = hd["feasible"].get<bool>();
+      } else {
+        bool no_worse = true, better = false;
+        for (const auto& ob : spec.objectives) {
+          const double d = hd["objectives"][ob.of.text].get<double>(), b = hb["objectives"][ob.of.text].get<double>();
+          const double gain = ob.maximize ? d - b : b - d;  // > 0: the defaults are better
+          no_worse = no_worse && gain >= 0.0;
+          better = better || gain > 0.0;
+        }
+        defaults_better = no_worse && better;
+      }
+      result["holdout_better"] = defaults_better ? "defaults" : "best";
+    }
     write_file(dir / "holdout.csv", csv);
     write_file(dir / "holdout-runs.csv", runs_csv);
   }
@@ -719,6 +740,11 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
     std::printf("wrote %s/ (evaluations.csv, runs.csv%s%s%s, result.json)\n", dir.string().c_str(), best >= 0 ? ", best.yaml" : "",
                 spec.objectives.size() > 1 ? ", pareto.csv" : "", o.holdout > 0 ? ", holdout.csv" : "");
   }
+  if (result.value("holdout_better", "") == "defaults")
+    std::fprintf(stderr,
+                 "entrap: warning: on the held-out seeds the scenario's own values are better than the best found (result.json: "
+                 "holdout_better); best.yaml is what the tuning seeds liked, not an improvement: keep the defaults, or tune with more "
+                 "--seeds\n");
   return ok;
 }
 
@@ -739,27 +765,27 @@ std::function<int()> add_tune(CLI::App& app) {
   many("--never", o->never, "What an indicator counts as in a run where it never happened: indicator=VALUE (repeatable)");
   many("--set", o->sets, "Override a scenario field before the tuned keys: key.path=value (repeatable)");
   add_overlay_option(cmd, o->overlays);
-  cmd->add_option("--seeds", o->seeds, "Seeds per evaluation")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--first-seed", o->first_seed, "First tuning seed")->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(CLI::PositiveNumber);
-  cmd->add_option("--budget", o->budget, "Evaluations at most")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--seeds", o->seeds, "Seeds per evaluation")->capture_default_str()->check(whole_number(1, 100000000));
+  cmd->add_option("--first-seed", o->first_seed, "First tuning seed")->capture_default_str()->check(whole_number(0));
+  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(whole_number(1, 1000000000));
+  cmd->add_option("--budget", o->budget, "Evaluations at most")->capture_default_str()->check(whole_number(1, 1000000000));
   cmd->add_option("--algorithm", o->algorithm, "cmaes (default), xnes, pso, sade, gaco; several objectives: nsga2 (default), moead");
-  cmd->add_option("--population", o->population, "Population size (default: 16, or 32 for nsga2 and moead)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--seed", o->seed, "The optimiser's seed")->capture_default_str()->check(CLI::Range(0, 2000000000));
+  cmd->add_option("--population", o->population, "Population size (default: 16, or 32 for nsga2 and moead)")->check(whole_number(0, 1000000));
+  cmd->add_option("--seed", o->seed, "The optimiser's seed")->capture_default_str()->check(whole_number(0, 2000000000));
   cmd->add_option("--holdout", o->holdout,
                   "Held-out seeds on which the best and the scenario's own values are measured at the end (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 100000000));
   cmd->add_option("--holdout-first-seed", o->holdout_first_seed, "First held-out seed")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0));
   cmd->add_option("--constraint-method", o->constraint_method,
                   "How an optimiser without constraint handling sees them: weighted (each objective plus weight x violation), kuri, death")
       ->capture_default_str();
   cmd->add_option("--penalty-weight", o->penalty_weight, "The weight of --constraint-method weighted")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Runs in parallel (0: all cores); results do not depend on it")
+  cmd->add_option("--threads", o->threads, "Runs in parallel (0: every core this process may use); results do not depend on it")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, 100000));
   cmd->add_option("--out", o->out, "Output folder (default: runs/tune-NAME-CONTROLLER); it must be new or empty");
   cmd->add_option("--resume", o->resume, "Continue the interrupted tuning in this folder (same result as uninterrupted)");
   cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");

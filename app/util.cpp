@@ -1,12 +1,17 @@
 #include "util.hpp"
 
+#include <charconv>
+#include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <stdexcept>
 
 #include "entrap/controller.hpp"
 #include "entrap/params.hpp"
 #include "entrap/run_folder.hpp"
+#include "entrap/scene.hpp"
+#include "entrap/simulation.hpp"
 
 namespace entrap::app {
 
@@ -80,6 +85,88 @@ void new_output_folder(const fs::path& dir, const std::string& resume_command) {
         dir.string(), 0, 0, "",
         "exists and is not empty; `" + resume_command + " " + dir.string() + "` continues the work there, or choose another --out");
   fs::create_directories(dir);
+}
+
+std::string join(const std::vector<std::string>& parts, const std::string& sep) {
+  std::string out;
+  for (size_t i = 0; i < parts.size(); ++i) out.append(i ? sep : "").append(parts[i]);
+  return out;
+}
+
+void check_distinct(const std::vector<std::string>& names, const std::string& option) {
+  for (size_t i = 0; i < names.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (names[i] == names[j]) throw ScenarioError(option, 0, 0, "", "names '" + names[i] + "' twice; give each controller once");
+}
+
+CLI::Validator whole_number(std::int64_t lo, std::int64_t hi) {
+  std::string range;
+  if (hi == INT64_MAX)
+    range = lo == 0 ? "zero or more" : "at least " + std::to_string(lo);
+  else
+    range = "from " + std::to_string(lo) + " to " + std::to_string(hi);
+  auto check = [lo, hi, range](std::string& text) -> std::string {
+    std::int64_t v = 0;
+    const char* end = text.data() + text.size();
+    const auto res = std::from_chars(text.data(), end, v);
+    if (res.ec == std::errc::result_out_of_range)
+      return "'" + text + "' is too large: it must be a whole number " + range +
+             (hi == INT64_MAX ? ", and 9223372036854775807 (2^63 - 1) at most" : "");
+    if (res.ec != std::errc() || res.ptr != end) return "'" + text + "' is not a whole number (it must be " + range + ")";
+    if (v < lo || v > hi) return "'" + text + "' is out of range: it must be a whole number " + range;
+    return {};
+  };
+  return CLI::Validator(check, "INT " + range, "whole_number");
+}
+
+int usable_threads(int requested) {
+  const CoreCount cores = available_cores();
+  if (requested <= 0) return cores.usable;
+  if (requested > cores.usable) {
+    std::fprintf(stderr, "entrap: warning: --threads %d is more than the %d core%s this process may use (%s); using %d\n", requested,
+                 cores.usable, cores.usable == 1 ? "" : "s",
+                 cores.quota > 0.0 ? "affinity mask and cgroup CPU quota" : "its affinity mask", cores.usable);
+    return cores.usable;
+  }
+  return requested;
+}
+
+namespace {
+// MemAvailable from /proc/meminfo, bytes (0 when unknown).
+double available_memory() {
+  std::ifstream in("/proc/meminfo");
+  for (std::string key; in >> key;) {
+    double kb = 0;
+    in >> kb;
+    if (key == "MemAvailable:") return kb * 1024.0;
+    in.ignore(1 << 10, '\n');
+  }
+  return 0.0;
+}
+}  // namespace
+
+void check_memory(const Scene& scene, std::int64_t concurrent, bool force, bool holds_states) {
+  // About 300 bytes per agent at the peak of a run (measured: 77 MB at
+  // 100,000 agents, 336 MB at 1,000,000), 400 taken; states kept in memory
+  // for a picture or replay add about 56 bytes per agent and step.
+  const double agents = static_cast<double>(scene.agent_count()) + static_cast<double>(scene.target_count());
+  double per_run = 64e6 + 400.0 * agents;
+  if (holds_states) per_run += 56.0 * agents * static_cast<double>(scene.steps + 1);
+  const double need = per_run * static_cast<double>(std::max<std::int64_t>(1, concurrent));
+  const double have = available_memory();
+  if (force || have <= 0.0 || need <= have) return;
+  char text[200];
+  std::snprintf(text, sizeof text, "needs about %.1f GB of memory and %.1f GB is available; lower the counts, or give --force to try anyway",
+                need / 1e9, have / 1e9);
+  throw ScenarioError("agents.count", 0, 0, "", text);
+}
+
+void report_stale(const RunFolder& folder) {
+  for (const auto& p : folder.cleaned())
+    std::fprintf(stderr, "entrap: removed %s, left by an entrap command that was killed\n", p.string().c_str());
+  for (const auto& p : folder.kept_stale())
+    std::fprintf(stderr, "entrap: warning: %s was left by an entrap command killed while replacing a folder, and holds files that are not entrap's; move them back and delete it\n",
+                 p.string().c_str());
 }
 
 }  // namespace entrap::app

@@ -1,9 +1,17 @@
 // Small helpers the subcommands share.
 #pragma once
 
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
+
+namespace entrap {
+struct Scene;
+class RunFolder;
+}  // namespace entrap
 
 namespace entrap::app {
 
@@ -31,5 +39,29 @@ std::vector<std::vector<std::string>> read_rows(const std::filesystem::path& pat
 // A folder for output written as it goes: created, and refused (ScenarioError)
 // when it exists and is not empty, naming the command that resumes it.
 void new_output_folder(const std::filesystem::path& dir, const std::string& resume_command);
+
+// `parts` joined with `sep` between them.
+std::string join(const std::vector<std::string>& parts, const std::string& sep);
+
+// Throws ScenarioError naming `option` when a name is given twice.
+void check_distinct(const std::vector<std::string>& names, const std::string& option);
+
+// A CLI11 check that the option is a whole number from `lo` to `hi`, with a
+// message a person reads ("must be a whole number of at least 1").
+CLI::Validator whole_number(std::int64_t lo, std::int64_t hi = INT64_MAX);
+
+// The threads to use for --threads `requested` (0: every usable core):
+// capped at the cores this process may use (affinity mask, cgroup quota),
+// with a one-line warning on stderr when it asked for more.
+int usable_threads(int requested);
+
+// Refuses (ScenarioError, exit 2) a scene whose memory estimate, for
+// `concurrent` runs at once, exceeds the memory available now
+// (MemAvailable), unless `force`: saying the estimate, so that a huge count
+// fails in a second instead of after minutes.
+void check_memory(const Scene& scene, std::int64_t concurrent, bool force, bool holds_states = false);
+
+// Prints one line per stale temporary folder that `folder` removed or kept.
+void report_stale(const RunFolder& folder);
 
 }  // namespace entrap::app

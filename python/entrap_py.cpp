@@ -280,6 +280,7 @@ struct PySimulation {
 
   // n steps, the indicators fed each state; the GIL released meanwhile.
   void step(std::int64_t n) {
+    if (n < 0) throw std::invalid_argument("n: the number of steps must be zero or more, got " + std::to_string(n));
     py::gil_scoped_release free;
     for (std::int64_t k = 0; k < n; ++k) {
       const std::int64_t at = sim->state().step;
@@ -445,7 +446,14 @@ PYBIND11_MODULE(_entrap, m) {
       "_compare",
       [](const py::object& scenario, std::vector<std::string> controllers, std::int64_t seeds, std::int64_t first_seed, py::object set,
          int threads) {
-        if (controllers.empty()) throw std::invalid_argument("name at least one controller");
+        if (controllers.empty()) throw std::invalid_argument("controllers: name at least one controller");
+        if (seeds < 1) throw std::invalid_argument("seeds: must be a whole number of at least 1, got " + std::to_string(seeds));
+        if (first_seed < 0) throw std::invalid_argument("first_seed: must be zero or more, got " + std::to_string(first_seed));
+        if (threads < 0) throw std::invalid_argument("threads: must be zero (every core) or more, got " + std::to_string(threads));
+        for (size_t i = 0; i < controllers.size(); ++i)
+          for (size_t j = 0; j < i; ++j)
+            if (controllers[i] == controllers[j])
+              throw std::invalid_argument("controllers: names '" + controllers[i] + "' twice; give each controller once");
         // "grn:agents.a_max" keys apply to one controller, as with the CLI's --set.
         std::vector<LoadedScenario> scenes;
         for (const auto& name : controllers) {

@@ -22,6 +22,7 @@ set(ENTRAP_TESTS_LIST
   test_statistics
   test_render
   test_cli
+  test_user_files
   test_tune
   test_tuning
   test_sweep
@@ -50,6 +51,7 @@ endforeach()
 # test_render reads the PNGs back through cairo.
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_cli entrap)
+add_dependencies(test_user_files entrap)
 add_dependencies(test_tune entrap)
 add_dependencies(test_sweep entrap)
 add_dependencies(test_robots entrap fake_world)

@@ -237,8 +237,9 @@ TEST(Report, FiguresAndReportFromACompareAndTwoRuns) {
 }
 
 TEST(Cli, InterruptedCommandsLeaveNothing) {
-  // A run and a comparison stopped by SIGTERM/SIGHUP exit 130 and leave no
-  // output folder and no temporary folder.
+  // A run stopped by SIGTERM exits 130 and leaves no output folder and no
+  // temporary folder; a comparison stopped by SIGHUP exits 130 and leaves
+  // only its journal of finished runs (for --resume, test_user_files.cpp).
   const fs::path dir = scratch("interrupt");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"run open-arena --steps 1000000 --set agents.count=100 -q", "TERM"},
@@ -250,7 +251,12 @@ TEST(Cli, InterruptedCommandsLeaveNothing) {
                             " > /dev/null 2>&1 & pid=$!; sleep 1; kill -" + signal + " $pid; wait $pid; exit $?";
     const int st = std::system(("bash -c '" + cmd + "'").c_str());
     EXPECT_EQ(WEXITSTATUS(st), 130) << args;
-    EXPECT_FALSE(fs::exists(out)) << args;
+    if (signal == "HUP") {
+      ASSERT_TRUE(fs::exists(out / "compare.journal")) << args;
+      EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 1) << args;
+    } else {
+      EXPECT_FALSE(fs::exists(out)) << args;
+    }
   }
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
 }

@@ -168,4 +168,26 @@ TEST(RobotsFile, EveryBadInput) {
   EXPECT_TRUE(contains(error_of(two_robots + "mocap: {port: 70000}\n"), "mocap.port:"));
   EXPECT_TRUE(contains(error_of("robots: [{id: a, adress: h, marker: 1}]\ntargets: [{marker: 3}]\n"), "robots[0].address: is required"));
   EXPECT_TRUE(contains(error_of("robots: {id: a\n"), "robots.yaml:2:1: YAML syntax error"));
+  // Addresses that cannot be one (issue 38): refused when read, not 5 s later.
+  EXPECT_TRUE(contains(error_of("robots: [{id: a, address: 999.1.1.1, marker: 1}]\ntargets: [{marker: 3}]\n"),
+                       "robots[0].address: '999.1.1.1' is not an IPv4 address"));
+  EXPECT_TRUE(contains(error_of("robots: [{id: a, address: \"10.0.0\", marker: 1}]\ntargets: [{marker: 3}]\n"), "is not an IPv4 address"));
+  EXPECT_TRUE(contains(error_of("robots: [{id: a, address: \"r\u00f6bot.local\", marker: 1}]\ntargets: [{marker: 3}]\n"),
+                       "is neither an IPv4 address nor a host name"));
+  EXPECT_TRUE(contains(error_of("robots: [{id: a, address: \"-bad.local:1000\", marker: 1}]\ntargets: [{marker: 3}]\n"),
+                       "is neither an IPv4 address nor a host name"));
+  EXPECT_TRUE(contains(error_of("robots: [{id: a, address: \"a..b\", marker: 1}]\ntargets: [{marker: 3}]\n"), "nor a host name"));
+}
+
+TEST(RobotsFile, HostsThatAreAddressesOrNames) {
+  EXPECT_EQ(host_problem("192.168.1.20"), "");
+  EXPECT_EQ(host_problem("127.0.0.1"), "");
+  EXPECT_EQ(host_problem("localhost"), "");
+  EXPECT_EQ(host_problem("epuck-3.lab.example"), "");
+  EXPECT_NE(host_problem("256.0.0.1"), "");
+  EXPECT_NE(host_problem("1.2.3"), "");
+  EXPECT_NE(host_problem("host_name"), "");
+  EXPECT_NE(host_problem("ho st"), "");
+  EXPECT_NE(host_problem(std::string(64, 'a')), "");
+  EXPECT_EQ(host_problem(std::string(63, 'a')), "");
 }

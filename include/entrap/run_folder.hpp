@@ -44,13 +44,26 @@ class TraceWriter {
 void append_number(std::string& out, double v);
 
 // A run folder written atomically: files go into a temporary sibling folder
-// that replaces `final_dir` only on commit(). Without commit (an error, an
-// exception) the temporary folder is removed and `final_dir` is untouched.
+// (.NAME.tmp-PID) that replaces `final_dir` only on commit(). Without commit
+// (an error, an exception) the temporary folder is removed and `final_dir`
+// is untouched.
+//
+// Nothing entrap did not write is ever deleted: an existing `final_dir` is
+// replaced only when it is empty or an earlier output of the same kind (its
+// `marker` file there); whatever else it holds (a user's notes, a report/
+// folder, render's snapshots: every entry not listed in the folder's
+// manifest .entrap-written, or in an older folder without a manifest, not
+// one of the names entrap's run and compare write) is moved into the new
+// folder unchanged. The manifest lists the entries the commit wrote.
 class RunFolder {
  public:
-  // Throws std::runtime_error when `final_dir` exists and is neither empty
-  // nor an earlier output of the same kind (no `marker` file in it), so that
-  // nothing but an earlier run is replaced.
+  // `final_dir` may be spelled in any way (relative, trailing slash, ".",
+  // through a symlink). Throws std::runtime_error, before anything is
+  // written, when it exists and is not a folder, is neither empty nor an
+  // earlier output of the same kind (no `marker` file in it), holds a file
+  // of its own under a name the run may write, or is (or holds) the current
+  // working folder. Removes stale temporary folders of entrap's naming left
+  // beside it by killed commands (see cleaned()).
   explicit RunFolder(std::filesystem::path final_dir, const std::string& marker = "run.json");
   ~RunFolder();
   RunFolder(const RunFolder&) = delete;
@@ -58,15 +71,42 @@ class RunFolder {
 
   // Path of a file inside the temporary folder.
   std::filesystem::path file(const std::string& name) const { return tmp_ / name; }
-  // Moves the temporary folder into place (replacing an earlier run there).
+  // Moves the temporary folder into place (replacing an earlier run there),
+  // with the entries of the old folder that entrap did not write.
   void commit();
-  const std::filesystem::path& final_dir() const { return final_; }
+  // The output folder as the caller named it (without a trailing slash).
+  const std::filesystem::path& final_dir() const { return shown_; }
+  // Stale temporary folders removed by the constructor (of processes that
+  // no longer run), and ones kept because they hold files that are not
+  // entrap's (a replace that was killed half-way): the caller reports them.
+  const std::vector<std::filesystem::path>& cleaned() const { return cleaned_; }
+  const std::vector<std::filesystem::path>& kept_stale() const { return kept_stale_; }
+
+  // The name of the manifest file in every committed folder.
+  static constexpr const char* manifest = ".entrap-written";
 
  private:
-  std::filesystem::path final_;
+  std::filesystem::path shown_;  // as given
+  std::filesystem::path final_;  // absolute, normal
   std::filesystem::path tmp_;
   bool committed_ = false;
+  std::vector<std::filesystem::path> cleaned_, kept_stale_;
 };
+
+// An output path as the user wrote it, made usable: a trailing separator
+// dropped ("x/" is "x"), "." and ".." resolved against the current folder.
+std::filesystem::path output_path(const std::filesystem::path& given);
+
+// The entries of folder `dir` that entrap did not write: those not in its
+// manifest (RunFolder::manifest), or, without a manifest, not among the
+// names entrap's run and compare write. Names, sorted.
+std::vector<std::string> foreign_entries(const std::filesystem::path& dir);
+
+// `name` made safe as one folder name: letters, digits, '.', '-', '_' and
+// '+' kept, spaces to '-', anything else (separators, control characters,
+// non-ASCII) to '_', no "..", no leading or trailing '.', '-' or '_', at most
+// 80 bytes; "scenario" if nothing is left.
+std::string safe_folder_name(const std::string& name);
 
 // The integrator's contact counters of a run so far, as written to
 // run.json, metrics.json and compared by `entrap compare`: "contacts"

@@ -5,6 +5,7 @@
 #include "entrap/export.hpp"
 
 #include <memory>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -52,6 +53,15 @@ std::string builtin_description(const BuiltinScenario& b);
 // Throws ScenarioError.
 LoadedScenario parse_scenario(const std::string& text, const std::string& file, const std::vector<std::string>& overrides = {},
                               const std::vector<std::string>& overlays = {});
+
+// The largest scenario or overlay file read, in bytes (16 MiB: yaml-cpp
+// takes about a second and 80 MB of memory per MiB of YAML).
+inline constexpr std::uintmax_t max_scenario_bytes = 16u * 1024u * 1024u;
+
+// The text of a scenario or overlay file (`what`: "scenario", "overlay").
+// Throws ScenarioError for a folder, a file it cannot read, or one over
+// max_scenario_bytes.
+std::string read_scenario_text(const std::string& path, const std::string& what);
 
 // Loads a built-in scenario by name, or a file by path, with overlays and
 // overrides as parse_scenario. Throws ScenarioError (missing file, YAML

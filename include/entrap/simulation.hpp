@@ -17,8 +17,19 @@ ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
-// The threads to use for a request: `requested`, or every core for 0 or
-// less; 1 without OpenMP.
+// The cores this process may use: `affinity`, the CPUs in its affinity mask
+// (taskset, mpirun's binding, Slurm's); `quota`, its cgroup's CPU quota in
+// cores (containers, Slurm; 0 when none); `usable`, the smaller of the two
+// (the quota rounded up), at least 1.
+struct CoreCount {
+  int affinity = 1;
+  double quota = 0.0;
+  int usable = 1;
+};
+CoreCount available_cores();
+
+// The threads to use for a request: `requested`, or every usable core
+// (available_cores()) for 0 or less; 1 without OpenMP.
 int resolve_threads(int requested);
 
 struct SimulationOptions {

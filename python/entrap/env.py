@@ -17,6 +17,8 @@ Truncation: the scenario's `steps` reached. `reset(seed=...)` makes the
 same episode for the same seed.
 """
 
+import warnings
+
 import numpy as np
 
 from . import _entrap
@@ -37,8 +39,11 @@ class ParallelEnv:
         self.collision_penalty = float(collision_penalty)
         n = len(self._sim.state["positions"])
         self.possible_agents = [f"agent_{i}" for i in range(n)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.agents = list(self.possible_agents)
         self._v_limit = float(self._sim.scenario["agents"]["v_limit"])
+        self._done = False
+        self.numeric_warnings = 0
 
     # PettingZoo's spaces without gymnasium: shapes and bounds as a dict.
     def observation_space(self, agent):
@@ -60,16 +65,37 @@ class ParallelEnv:
         """Starts an episode; the same seed gives the same episode."""
         self._sim = _entrap.Simulation(self._scenario, seed, self._set, 1)
         self.agents = list(self.possible_agents)
+        self._done = False
         infos = {a: {} for a in self.agents}
         return self._observations(), infos
 
     def step(self, actions):
-        """actions: {agent: (vx, vy)}; agents left out keep still."""
+        """actions: {agent: (vx, vy)}; agents left out keep still. Actions
+        that are not finite are replaced by zero with a RuntimeWarning, and
+        counted in `numeric_warnings` (as `entrap run` counts a controller's
+        answers that are not finite). After the episode's end (termination or
+        truncation) step raises RuntimeError until reset()."""
+        if self._done:
+            raise RuntimeError("the episode has ended (every target entrapped, or max_steps reached); call reset() to start another")
         n = len(self.possible_agents)
         a = np.zeros((n, 2))
+        bad = []
         for i, name in enumerate(self.possible_agents):
             if name in actions:
-                a[i] = np.asarray(actions[name], dtype=float).reshape(2)
+                try:
+                    a[i] = np.asarray(actions[name], dtype=float).reshape(2)
+                except (TypeError, ValueError) as e:
+                    raise ValueError(f"actions[{name!r}]: expected 2 numbers (vx, vy), got {actions[name]!r}") from e
+                if not np.all(np.isfinite(a[i])):
+                    bad.append(name)
+                    a[i] = 0.0
+        unknown = [k for k in actions if k not in self._index]
+        if unknown:
+            raise ValueError(f"actions: unknown agent {unknown[0]!r} (agents are agent_0 .. agent_{n - 1})")
+        if bad:
+            self.numeric_warnings += len(bad)
+            warnings.warn(f"actions of {', '.join(bad)} are not finite; replaced by zero (env.numeric_warnings)", RuntimeWarning,
+                          stacklevel=2)
         self._sim.set_actions(a)
         self._sim.step(1)
         ind = self._sim.last_indicators()
@@ -85,6 +111,7 @@ class ParallelEnv:
         infos = {a: {"step": self._sim.step_count, "occupied": occupied.tolist()} for a in self.agents}
         if entrapped or truncated:
             self.agents = []
+            self._done = True
         return obs, rewards, terminations, truncations, infos
 
     @property

@@ -225,3 +225,42 @@ def test_python_controller_under_local_information_sees_known_targets_and_answer
     assert seen and all(n == 1 for n, _ in seen)
     assert [0] in [ids for _, ids in seen] and [1] in [ids for _, ids in seen]
     assert list(sim.state["committed"]) == [0, 1]
+
+
+def test_odd_arguments_are_one_clear_error_naming_the_argument(tmp_path):
+    # Issue 38: the same rules as the command line.
+    with pytest.raises(ValueError, match="seeds: must be a whole number of at least 1, got 0"):
+        entrap.compare(seeds=0)
+    with pytest.raises(ValueError, match="controllers: names 'agent' twice"):
+        entrap.compare(controllers=("agent", "agent"), seeds=1)
+    with pytest.raises(ValueError, match="first_seed: must be zero or more"):
+        entrap.compare(seeds=1, first_seed=-1)
+    sim = entrap.load(OPEN)
+    with pytest.raises(ValueError, match="n: the number of steps must be zero or more, got -1"):
+        sim.step(-1)
+    assert sim.step_count == 0
+    with pytest.raises(ValueError, match="is a folder, not a scenario file"):
+        entrap.load(str(tmp_path))
+    bad = tmp_path / "q.yaml"
+    bad.write_text('name: "abc\nsteps: 10\n')
+    with pytest.raises(ValueError, match="q.yaml:1:7: the quoted value opened here does not end on this line"):
+        entrap.load(str(bad))
+
+
+def test_env_handles_non_finite_actions_and_refuses_to_step_past_its_end():
+    env = ParallelEnv(OPEN, max_steps=3)
+    env.reset(seed=1)
+    actions = {a: np.array([1.0, 0.0]) for a in env.agents}
+    actions["agent_1"] = np.array([np.nan, 1.0])
+    with pytest.warns(RuntimeWarning, match="actions of agent_1 are not finite; replaced by zero"):
+        env.step(actions)
+    assert env.numeric_warnings == 1
+    with pytest.raises(ValueError, match="unknown agent 'agent_9'"):
+        env.step({"agent_9": (0.0, 0.0)})
+    env.step({})
+    _, _, _, truncations, _ = env.step({})
+    assert all(truncations.values()) and env.agents == []
+    with pytest.raises(RuntimeError, match="the episode has ended"):
+        env.step({})
+    env.reset(seed=1)
+    env.step({})  # a reset starts another

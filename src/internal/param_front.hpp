@@ -23,6 +23,10 @@ using SourceInfo = SpecSource;
 // error throws ScenarioError at its line and column in `file`.
 YAML::Node parse_yaml(const std::string& text, const std::string& file);
 
+// Throws ScenarioError at a quoted value that does not end on the line it
+// starts (yaml-cpp would take the following lines into it).
+void check_quotes(const std::string& text, const std::string& file);
+
 // A reader of the YAML map `node` found at key path `path` ("" at the top),
 // recording resolved values into `*out` (made an object; null: nothing) and
 // the place of every key path it reads into `source->marks`.

@@ -2,6 +2,7 @@
 
 #include "internal/param_front.hpp"
 
+#include <cctype>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -100,7 +101,74 @@ std::string Range::describe() const {
   return "a finite number";
 }
 
+void check_quotes(const std::string& text, const std::string& file) {
+  // yaml-cpp accepts a quote that is never closed and takes the lines after
+  // it into the value ("name: \"abc" then "steps: 10" runs 1000 steps). A
+  // quoted value here must end on the line it starts.
+  const size_t n = text.size();
+  int line = 1;
+  int block_indent = -1;  // inside a block scalar (| or >): lines indented more are its text
+  for (size_t i = 0; i < n; ++line) {
+    size_t e = text.find('\n', i);
+    if (e == std::string::npos) e = n;
+    size_t k = i;
+    while (k < e && (text[k] == ' ' || text[k] == '\t')) ++k;
+    const int indent = static_cast<int>(k - i);
+    const bool blank = k == e || text[k] == '\r';
+    if (block_indent >= 0 && (blank || indent > block_indent)) {
+      i = e + 1;
+      continue;
+    }
+    block_indent = -1;
+    bool token_start = true;  // where a value or key may begin
+    for (size_t c = k; c < e; ++c) {
+      const char ch = text[c];
+      if (ch == '#' && (c == k || text[c - 1] == ' ' || text[c - 1] == '\t')) break;
+      if (ch == ' ' || ch == '\t' || ch == '\r') continue;
+      if ((ch == '"' || ch == '\'') && token_start) {
+        size_t d = c + 1;
+        bool closed = false;
+        while (d < e) {
+          if (ch == '"' && text[d] == '\\') {
+            d += 2;
+            continue;
+          }
+          if (text[d] == ch) {
+            if (ch == '\'' && d + 1 < e && text[d + 1] == '\'') {
+              d += 2;
+              continue;
+            }
+            closed = true;
+            break;
+          }
+          ++d;
+        }
+        if (!closed)
+          throw ScenarioError(file, line, static_cast<int>(c - i) + 1, "",
+                              std::string("the quoted value opened here does not end on this line (a closing ") + ch +
+                                  " is missing?); a quoted value must end on the line it starts");
+        c = d;
+        token_start = false;
+        continue;
+      }
+      if ((ch == '|' || ch == '>') && token_start) {
+        size_t d = c + 1;
+        while (d < e && (std::isdigit(static_cast<unsigned char>(text[d])) || text[d] == '+' || text[d] == '-')) ++d;
+        while (d < e && (text[d] == ' ' || text[d] == '\t' || text[d] == '\r')) ++d;
+        if (d == e || text[d] == '#') {
+          block_indent = indent;
+          break;
+        }
+      }
+      const bool next_blank = c + 1 >= e || text[c + 1] == ' ' || text[c + 1] == '\t' || text[c + 1] == '\r';
+      token_start = ch == '[' || ch == '{' || ch == ',' || ((ch == ':' || ch == '-' || ch == '?') && next_blank);
+    }
+    i = e + 1;
+  }
+}
+
 YAML::Node parse_yaml(const std::string& text, const std::string& file) {
+  check_quotes(text, file);
   YAML::Node root;
   try {
     root = YAML::Load(text);

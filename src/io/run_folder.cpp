@@ -1,5 +1,11 @@
 #include "entrap/run_folder.hpp"
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <fstream>
 #include <numeric>
@@ -65,22 +71,151 @@ void TraceWriter::write(const State& s) {
   out_.write(buf_.data(), static_cast<std::streamsize>(buf_.size()));
 }
 
-RunFolder::RunFolder(std::filesystem::path final_dir, const std::string& marker) : final_(std::move(final_dir)) {
-  namespace fs = std::filesystem;
-  if (fs::exists(final_) && !(fs::is_directory(final_) && (fs::exists(final_ / marker) || fs::is_empty(final_)))) {
-    std::string why = final_.string();
-    why.append(": exists and is not an entrap output folder (no ").append(marker).append("); choose another --out");
-    throw std::runtime_error(why);
+namespace {
+
+namespace fs = std::filesystem;
+
+// The names entrap's run and compare write into their folders (what an
+// older folder without a manifest is taken to hold of entrap's).
+bool entrap_output_name(const std::string& n) {
+  static const char* const names[] = {"run.json",    "trace.csv",     "metrics.json", "metrics.csv", "snapshot.png",
+                                      "snapshot.svg", "replay.html",  "runs.csv",     "aggregate.csv", "tests.csv",
+                                      "compare.json", "compare.journal"};
+  for (const char* k : names)
+    if (n == k) return true;
+  return n.rfind("replay-seed", 0) == 0 && n.size() > 16 && n.compare(n.size() - 5, 5, ".html") == 0;
+}
+
+std::vector<std::string> read_manifest(const fs::path& dir, bool& found) {
+  std::vector<std::string> out;
+  std::ifstream in(dir / RunFolder::manifest, std::ios::binary);
+  found = static_cast<bool>(in);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
+// The process that made a temporary folder named ".NAME.tmp-PID[-K][.old]",
+// or 0 when the name is not of that form.
+long temp_owner(const std::string& n) {
+  if (n.size() < 8 || n[0] != '.') return 0;
+  const size_t at = n.rfind(".tmp-");
+  if (at == std::string::npos || at == 0) return 0;
+  long pid = 0;
+  size_t i = at + 5;
+  const size_t digits = i;
+  for (; i < n.size() && n[i] >= '0' && n[i] <= '9' && i - digits < 10; ++i) pid = pid * 10 + (n[i] - '0');
+  if (i == digits) return 0;
+  std::string_view rest(n.c_str() + i);
+  if (!rest.empty() && rest[0] == '-') {
+    size_t j = 1;
+    while (j < rest.size() && rest[j] >= '0' && rest[j] <= '9') ++j;
+    if (j == 1) return 0;
+    rest.remove_prefix(j);
   }
-  const fs::path parent = final_.has_parent_path() ? final_.parent_path() : fs::path(".");
+  return rest.empty() || rest == ".old" ? pid : 0;
+}
+
+bool process_gone(long pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) == -1 && errno == ESRCH; }
+
+}  // namespace
+
+fs::path output_path(const fs::path& given) {
+  if (given.empty()) throw std::runtime_error("the output folder's name is empty");
+  fs::path p = fs::absolute(given).lexically_normal();
+  while (!p.has_filename() && p.has_relative_path()) p = p.parent_path();
+  return p;
+}
+
+std::vector<std::string> foreign_entries(const fs::path& dir) {
+  bool has_manifest = false;
+  const std::vector<std::string> listed = read_manifest(dir, has_manifest);
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    // (compare's journal of an unfinished compare goes with the folder it
+    // replaces.)
+    if (n == RunFolder::manifest || n == "compare.journal") continue;
+    const bool ours = has_manifest ? std::find(listed.begin(), listed.end(), n) != listed.end() : entrap_output_name(n);
+    if (!ours) out.push_back(n);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::string safe_folder_name(const std::string& name) {
+  std::string s;
+  for (const unsigned char c : name) {
+    if (std::isalnum(c) && c < 128)
+      s += static_cast<char>(c);
+    else if (c == '.' || c == '-' || c == '_' || c == '+')
+      s += static_cast<char>(c);
+    else if (c == ' ')
+      s += '-';
+    else if (s.empty() || s.back() != '_')
+      s += '_';
+  }
+  // No "..", no runs of '_', nothing hidden or trailing.
+  std::string t;
+  for (const char c : s) {
+    if ((c == '.' || c == '_') && !t.empty() && t.back() == c) continue;
+    t += c;
+  }
+  auto edge = [](char c) { return c == '.' || c == '-' || c == '_'; };
+  size_t a = 0, b = t.size();
+  while (a < b && edge(t[a])) ++a;
+  while (b > a && edge(t[b - 1])) --b;
+  t = t.substr(a, std::min<size_t>(b - a, 80));
+  while (!t.empty() && edge(t.back())) t.pop_back();
+  return t.empty() ? "scenario" : t;
+}
+
+RunFolder::RunFolder(fs::path final_dir, const std::string& marker) {
+  std::string shown = final_dir.string();
+  while (shown.size() > 1 && shown.back() == '/') shown.pop_back();
+  shown_ = shown;
+  final_ = fs::weakly_canonical(output_path(final_dir));
+  const std::string name = final_.filename().string();
+  if (fs::exists(final_)) {
+    if (!fs::is_directory(final_)) throw std::runtime_error(shown + ": exists and is not a folder; choose another --out");
+    bool only_journal = true;  // (an interrupted compare's folder, or an empty one)
+    for (const auto& e : fs::directory_iterator(final_))
+      only_journal = only_journal && (e.path().filename() == manifest || e.path().filename() == "compare.journal");
+    if (!(fs::exists(final_ / marker) || only_journal))
+      throw std::runtime_error(cat({shown, ": exists and is not an entrap output folder (no ", marker, "); choose another --out"}));
+    // A file of the user's under a name this run may write.
+    for (const std::string& n : foreign_entries(final_))
+      if (entrap_output_name(n))
+        throw std::runtime_error(cat({shown, "/", n, " was not written by entrap, and the run writes that name; move it away or choose another --out"}));
+  }
+  {
+    std::error_code ec;
+    const fs::path here = fs::weakly_canonical(fs::current_path(ec), ec);
+    const auto [end, _] = std::mismatch(final_.begin(), final_.end(), here.begin(), here.end());
+    if (!ec && end == final_.end())
+      throw std::runtime_error(shown + ": is the current folder (or holds it), which cannot be replaced; run from another folder or choose another --out");
+  }
+  const fs::path parent = final_.parent_path();
   fs::create_directories(parent);
-  std::random_device rd;
+  // Temporary folders of killed commands, beside this one.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(parent, ec)) {
+    const std::string n = e.path().filename().string();
+    if (!process_gone(temp_owner(n)) || !e.is_directory(ec)) continue;
+    if (foreign_entries(e.path()).empty()) {
+      fs::remove_all(e.path(), ec);
+      cleaned_.push_back(e.path());
+    } else {
+      kept_stale_.push_back(e.path());
+    }
+  }
+  const std::string pid = std::to_string(static_cast<long>(::getpid()));
   for (int attempt = 0; attempt < 100; ++attempt) {
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "." + string.
-    std::string name(".");
-    name.append(final_.filename().string()).append(".tmp-").append(std::to_string(rd() % 1000000));
-    const fs::path cand = parent / name;
-    if (fs::create_directory(cand)) {
+    std::string tmp_name = cat({".", name, ".tmp-", pid});
+    if (attempt > 0) tmp_name.append("-").append(std::to_string(attempt));
+    const fs::path cand = parent / tmp_name;
+    if (!fs::exists(cand) && fs::create_directory(cand)) {
       tmp_ = cand;
       return;
     }
@@ -91,14 +226,30 @@ RunFolder::RunFolder(std::filesystem::path final_dir, const std::string& marker)
 RunFolder::~RunFolder() {
   if (!committed_ && !tmp_.empty()) {
     std::error_code ec;
-    std::filesystem::remove_all(tmp_, ec);
+    fs::remove_all(tmp_, ec);
   }
 }
 
 void RunFolder::commit() {
-  namespace fs = std::filesystem;
+  // What this run wrote, so that a later one knows what is not entrap's.
+  {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(tmp_)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    std::string text;
+    for (const auto& n : names) text.append(n).append("\n");
+    std::ofstream out(tmp_ / manifest, std::ios::binary);
+    out << text;
+    if (!out) throw std::runtime_error((tmp_ / manifest).string() + ": cannot write");
+  }
   fs::path old;
   if (fs::exists(final_)) {
+    // The user's entries move to the new folder before the swap.
+    for (const std::string& n : foreign_entries(final_)) {
+      if (fs::exists(tmp_ / n))
+        throw std::runtime_error(cat({shown_.string(), "/", n, " was not written by entrap, and the run wrote that name; nothing was replaced"}));
+      fs::rename(final_ / n, tmp_ / n);
+    }
     old = tmp_.string() + ".old";
     fs::rename(final_, old);
   }

@@ -23,6 +23,7 @@ std::string apply_override(YAML::Node& root, const std::string& spec) {
   const std::string path = spec.substr(0, eq);
   const std::string text = spec.substr(eq + 1);
   YAML::Node value;
+  check_quotes(text, "--set " + path);
   try {
     value = YAML::Load(text);
   } catch (const YAML::Exception& e) {
@@ -263,11 +264,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   source->file = file;
   // Overlay files first, in order, then the --set overrides.
   for (const auto& path : overlays) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw ScenarioError(path, 0, 0, "", "cannot read the overlay file");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    const YAML::Node overlay = parse_yaml(ss.str(), path);
+    const YAML::Node overlay = parse_yaml(read_scenario_text(path, "overlay"), path);
     if (!overlay.IsMap()) throw ScenarioError(path, 1, 1, "", "an overlay must be a map of scenario keys (as in a scenario file)");
     merge_overlay(root, overlay, "", path, *source);
   }
@@ -356,8 +353,8 @@ LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<
                              const std::vector<std::string>& overlays) {
   if (const BuiltinScenario* b = find_builtin(name_or_path))
     return parse_scenario(std::string(b->text), "builtin:" + b->name, overrides, overlays);
-  std::ifstream in(name_or_path, std::ios::binary);
-  if (!in) {
+  std::error_code ec;
+  if (!std::filesystem::exists(name_or_path, ec)) {
     std::vector<std::string> names;
     for (const auto& b : builtin_scenarios()) names.push_back(b.name);
     const std::string near = closest_word(name_or_path, names);
@@ -365,9 +362,25 @@ LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<
         name_or_path, 0, 0, "",
         "no such file or built-in scenario" + (near.empty() ? std::string() : "; did you mean '" + near + "'?") + " (see `entrap list`)");
   }
+  return parse_scenario(read_scenario_text(name_or_path, "scenario"), name_or_path, overrides, overlays);
+}
+
+std::string read_scenario_text(const std::string& path, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw ScenarioError(path, 0, 0, "", "is a folder, not " + std::string(what == "overlay" ? "an " : "a ") + what + " file");
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > max_scenario_bytes)
+    throw ScenarioError(path, 0, 0, "",
+                        "is " + std::to_string(size / (1024 * 1024)) + " MiB; " + what + " files are limited to " +
+                            std::to_string(max_scenario_bytes / (1024 * 1024)) + " MiB (long lists of positions belong in fewer, larger obstacles or a generated scene)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path, 0, 0, "", "cannot read the " + what + " file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), name_or_path, overrides, overlays);
+  if (ss.str().size() > max_scenario_bytes)
+    throw ScenarioError(path, 0, 0, "", what + " files are limited to " + std::to_string(max_scenario_bytes / (1024 * 1024)) + " MiB");
+  return ss.str();
 }
 
 const BuiltinScenario* find_builtin(std::string_view name) {

@@ -318,6 +318,37 @@ void render_png(const RunRecord& run, const RenderOptions& o, const std::filesys
   if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(out.string() + ": cannot write PNG: " + cairo_status_to_string(st));
 }
 
+RgbImage render_rgb(const RunRecord& run, const RenderOptions& o) {
+  const auto steps = moments(run, o);
+  const auto [w, h] = picture_size(run, o);
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_source_rgb(cr, 0.93, 0.93, 0.93);
+  cairo_paint(cr);
+  CairoCanvas canvas(cr);
+  for (size_t k = 0; k < steps.size(); ++k) draw_panel(canvas, run, o, static_cast<int>(k), steps[k]);
+  cairo_destroy(cr);
+  cairo_surface_flush(surface);
+  RgbImage img;
+  img.width = w;
+  img.height = h;
+  img.rgb.resize(static_cast<size_t>(w) * h * 3);
+  // Cairo's RGB24: one native-endian 32-bit word per pixel, 0x00RRGGBB.
+  const unsigned char* data = cairo_image_surface_get_data(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  for (int y = 0; y < h; ++y) {
+    const auto* row = reinterpret_cast<const std::uint32_t*>(data + static_cast<size_t>(y) * stride);
+    std::uint8_t* out = img.rgb.data() + static_cast<size_t>(y) * w * 3;
+    for (int x = 0; x < w; ++x) {
+      out[3 * x] = static_cast<std::uint8_t>(row[x] >> 16);
+      out[3 * x + 1] = static_cast<std::uint8_t>(row[x] >> 8);
+      out[3 * x + 2] = static_cast<std::uint8_t>(row[x]);
+    }
+  }
+  cairo_surface_destroy(surface);
+  return img;
+}
+
 void render_svg(const RunRecord& run, const RenderOptions& o, const std::filesystem::path& out) {
   const auto steps = moments(run, o);
   const auto [w, h] = picture_size(run, o);

@@ -89,7 +89,7 @@ class Bridge {
   const LoadedScenario& l_;
   const Scene& scene_;
   const RobotsFile& file_;
-  const BridgeOptions& o_;
+  BridgeOptions o_;
   const std::function<void(const BridgeEvent&)>& on_event_;
   const std::function<bool()>& should_stop_;
   Clock::time_point t0_;
@@ -123,15 +123,41 @@ void Bridge::event(const std::string& robot, const std::string& what, bool warni
   if (on_event_) on_event_(e);
 }
 
+// Whether an earlier robots log holds what a session recorded (poses or
+// commands), or cannot be read to tell.
+bool log_holds_data(const std::filesystem::path& dir) {
+  try {
+    std::ifstream in(dir / "robots.json");
+    const Json j = Json::parse(in);
+    return j.value("poses_received", 0) > 0 || j.value("commands_sent", 0) > 0 || j.value("status", "") == "running";
+  } catch (const std::exception&) {
+    return true;
+  }
+}
+
 void Bridge::open_log() {
   namespace fs = std::filesystem;
-  const fs::path& dir = o_.out;
-  // Only an earlier robots log is replaced.
+  fs::path dir = output_path(o_.out);
+  // An earlier log with data is never replaced: this session's goes beside
+  // it (DIR-2, DIR-3, ...). One without data (a start-up that failed) is.
   if (fs::exists(dir) && !fs::is_empty(dir)) {
     if (!fs::exists(dir / "robots.json"))
-      throw std::runtime_error(dir.string() + ": exists and is not an earlier `entrap robots` log (no robots.json); choose another --out");
-    fs::remove_all(dir);
+      throw std::runtime_error(o_.out.string() + ": exists and is not an earlier `entrap robots` log (no robots.json); choose another --out");
+    // The first of DIR, DIR-2, DIR-3, ... that is new, or a log without data.
+    const fs::path first = dir;
+    for (int k = 2; log_holds_data(dir); ++k) {
+      dir = first.parent_path() / (first.filename().string() + "-" + std::to_string(k));
+      if (!fs::exists(dir) || fs::is_empty(dir)) break;
+      // (a folder that is not a log, or a log with data, is not touched)
+    }
+    if (dir != first) event("", first.string() + " holds an earlier session's log; this one goes to " + dir.string(), false);
+    // A log without data: its files are replaced (anything else in it stays).
+    if (fs::exists(dir / "robots.json"))
+      for (const char* f : {"run.json", "robots.json", "commands.csv", "poses.csv", "events.csv", "trace.csv", "metrics.csv", "metrics.json"})
+        fs::remove(dir / f);
   }
+  o_.out = dir;
+  r_.out = dir;
   fs::create_directories(dir);
   // run.json first, so that even a log cut short renders.
   Json run;
@@ -620,6 +646,18 @@ BridgeResult run_bridge(const LoadedScenario& scenario, const RobotsFile& robots
                         "the scenario has " + std::to_string(s.target_count()) + " targets but the robots file tracks " +
                             std::to_string(robots.target_markers.size()) + " (they must match)");
   if (!(options.speedup > 0.0)) throw std::invalid_argument("speedup must be positive");
+  // Every robot's host resolves before anything starts.
+  for (size_t i = 0; i < robots.robots.size(); ++i) {
+    const RobotSpec& r = robots.robots[i];
+    addrinfo hints{};
+    hints.ai_family = AF_INET;
+    hints.ai_socktype = SOCK_STREAM;
+    addrinfo* res = nullptr;
+    if (getaddrinfo(r.host.c_str(), nullptr, &hints, &res) != 0 || !res)
+      throw ScenarioError(robots.source, 0, 0, "robots[" + std::to_string(i) + "].address",
+                          "robot " + r.id + ": cannot resolve host '" + r.host + "' to an IPv4 address");
+    freeaddrinfo(res);
+  }
   Bridge b(scenario, robots, options, on_event, should_stop);
   return b.run();
 }

@@ -1,6 +1,11 @@
 #include "entrap/robots/epuck.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
+#include <cctype>
 #include <charconv>
+#include <filesystem>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -211,6 +216,7 @@ RobotsFile parse_robots_file(const std::string& text, const std::string& file) {
       address.resize(colon);
     }
     if (address.empty()) r.fail("address", "has no host");
+    if (const std::string why = host_problem(address); !why.empty()) r.fail("address", why);
     spec.host = address;
     if (!r.has("marker")) r.fail("marker", "is required: the id of this robot's body in the pose stream");
     spec.marker = r.integer("marker", 0, 0, std::numeric_limits<std::int64_t>::max());
@@ -247,11 +253,40 @@ RobotsFile parse_robots_file(const std::string& text, const std::string& file) {
 }
 
 RobotsFile load_robots_file(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw ScenarioError(path, 0, 0, "", "is a folder, not a robots file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path, 0, 0, "", "cannot open the robots file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_robots_file(ss.str(), path);
+  RobotsFile f = parse_robots_file(ss.str(), path);
+  f.source = path;
+  return f;
+}
+
+std::string host_problem(const std::string& host) {
+  // Dotted numbers are an IPv4 literal, and must be a valid one.
+  if (host.find_first_not_of("0123456789.") == std::string::npos) {
+    in_addr a{};
+    if (inet_pton(AF_INET, host.c_str(), &a) != 1) return "'" + host + "' is not an IPv4 address (four numbers from 0 to 255, as 192.168.1.20)";
+    return {};
+  }
+  const std::string why = "'" + host + "' is neither an IPv4 address nor a host name (ASCII letters, digits, '-' and '.', labels of 1 to 63)";
+  if (host.size() > 253) return why;
+  size_t label = 0;
+  for (size_t i = 0; i <= host.size(); ++i) {
+    const char c = i < host.size() ? host[i] : '.';
+    if (c == '.') {
+      if (label == 0 || label > 63 || host[i - 1] == '-' || host[i - label] == '-') return why;
+      label = 0;
+    } else if (std::isalnum(static_cast<unsigned char>(c)) && static_cast<unsigned char>(c) < 128) {
+      ++label;
+    } else if (c == '-') {
+      ++label;
+    } else {
+      return why;
+    }
+  }
+  return {};
 }
 
 }  // namespace entrap

@@ -529,7 +529,7 @@ struct Simulation::Workspace : StepWorkspace {};
 
 int resolve_threads(int requested) {
 #ifdef _OPENMP
-  return std::max(1, requested <= 0 ? omp_get_num_procs() : requested);
+  return std::max(1, requested <= 0 ? available_cores().usable : requested);
 #else
   (void)requested;
   return 1;

@@ -7,6 +7,7 @@
 
 #include "entrap/export.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <vector>
@@ -54,6 +55,15 @@ std::pair<int, int> picture_size(const RunRecord& run, const RenderOptions& o);
 // file that cannot be written.
 void render_png(const RunRecord& run, const RenderOptions& o, const std::filesystem::path& out);
 void render_svg(const RunRecord& run, const RenderOptions& o, const std::filesystem::path& out);
+
+// The picture as pixels: `width` x `height`, rows top to bottom, 3 bytes
+// (red, green, blue) per pixel (the frames `entrap render --video` pipes to
+// ffmpeg). Throws on an unknown step.
+struct RgbImage {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+};
+RgbImage render_rgb(const RunRecord& run, const RenderOptions& o);
 
 }  // namespace entrap
 

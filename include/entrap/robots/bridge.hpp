@@ -55,6 +55,7 @@ struct BridgeResult {
   std::int64_t reconnects = 0;         // connections after a robot's first
   std::int64_t stale_stops = 0;        // robot-periods stopped for an old pose
   bool entrapped = false;              // every target entrapped at once at some period
+  std::filesystem::path out;           // the log folder written (BridgeOptions::out, or DIR-2, ... beside it)
 };
 
 // Runs until the duration, entrapment, an interrupt (`should_stop` true) or a

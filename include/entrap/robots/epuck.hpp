@@ -132,12 +132,18 @@ struct RobotsFile {
   std::string mocap_bind = "0.0.0.0";
   std::uint16_t mocap_port = 5005;
   BridgeSafety safety;
+  std::string source;  // the file it was read from
 };
 
 // Reads a robots file (YAML). Throws ScenarioError (file:line:col, key,
 // what is wrong, what is allowed) on bad input.
 RobotsFile parse_robots_file(const std::string& text, const std::string& file);
 RobotsFile load_robots_file(const std::string& path);
+
+// Why `host` (a robot's address without its port) is not usable, or empty
+// when it is: dotted numbers must be a valid IPv4 address; anything else a
+// host name of ASCII letters, digits, '-' and '.' (labels of 1 to 63).
+std::string host_problem(const std::string& host);
 
 }  // namespace entrap
 

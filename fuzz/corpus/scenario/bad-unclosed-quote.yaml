@@ -1,0 +1,2 @@
+name: "abc
+steps: 10

@@ -1,0 +1,4 @@
+description: |
+  a "block
+  text
+steps: 5

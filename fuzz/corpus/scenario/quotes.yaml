@@ -1,0 +1,3 @@
+description: 'it''s quoted'
+name: "a \" b"  # a "comment
+steps: 5
