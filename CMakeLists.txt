@@ -111,6 +111,7 @@ entrap_library(entrap_core core
   src/sim/state.cpp
   src/sim/simulation.cpp
   src/sim/cores.cpp
+  src/sim/thread_team.cpp
   src/sim/diff_drive.cpp
   src/sim/large_pages.cpp
   src/controllers/registry.cpp

@@ -128,7 +128,8 @@ int run(const RunOptions& o) {
       o.no_trace    ? std::vector<std::string>{"metrics.json", "metrics.csv"}
       : o.no_render ? std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv"}
                     : std::vector<std::string>{"trace.csv", "metrics.json", "metrics.csv", "snapshot.png", "snapshot.svg", "replay.html"};
-  const Json run_json = make_run_json(l, seed, s, files);
+  Json run_json = make_run_json(l, seed, s, files);
+  run_json["execution"] = execution_json(o.threads, *sim);
   metrics_csv.close();
   if (!metrics_csv) throw std::runtime_error(folder->file("metrics.csv").string() + ": cannot write");
   const Json metrics = metrics_json(indicators, s);

@@ -1,6 +1,7 @@
 #include "util.hpp"
 
 #include <charconv>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -159,6 +160,19 @@ void check_memory(const Scene& scene, std::int64_t concurrent, bool force, bool 
   std::snprintf(text, sizeof text, "needs about %.1f GB of memory and %.1f GB is available; lower the counts, or give --force to try anyway",
                 need / 1e9, have / 1e9);
   throw ScenarioError("agents.count", 0, 0, "", text);
+}
+
+Json execution_json(int requested_threads, const Simulation& sim) {
+  const CoreCount cores = available_cores();
+  const ExecutionReport e = sim.execution();
+  Json j;
+  j["threads_requested"] = requested_threads;
+  j["threads"] = e.threads;
+  j["cores"] = {{"affinity", cores.affinity}, {"cgroup_quota", cores.quota}, {"usable", cores.usable}};
+  j["wait_spin_us"] = e.spin_us;
+  j["adaptive_team"] = e.adaptive;
+  j["one_thread_steps"] = e.one_thread_steps;
+  return j;
 }
 
 void report_stale(const RunFolder& folder) {

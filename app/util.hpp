@@ -8,9 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "entrap/json.hpp"
+
 namespace entrap {
 struct Scene;
 class RunFolder;
+class Simulation;
 }  // namespace entrap
 
 namespace entrap::app {
@@ -60,6 +63,13 @@ int usable_threads(int requested);
 // (MemAvailable), unless `force`: saying the estimate, so that a huge count
 // fails in a second instead of after minutes.
 void check_memory(const Scene& scene, std::int64_t concurrent, bool force, bool holds_states = false);
+
+// How a run used the machine, for run.json's "execution" (not part of the
+// results: the same run on another machine or team writes other values):
+// the threads asked for and used, the cores found (affinity mask, cgroup
+// quota), how long the team's waits spin before they sleep, and the steps
+// the team governor ran on one thread.
+Json execution_json(int requested_threads, const Simulation& sim);
 
 // Prints one line per stale temporary folder that `folder` removed or kept.
 void report_stale(const RunFolder& folder);

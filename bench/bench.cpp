@@ -2,6 +2,7 @@
 //
 //   build/bench/entrap_bench [--reps N] [--csv FILE] [--markdown FILE] [--only REGEX] [--whole] [benchmark flags]
 //   build/bench/entrap_bench --paired [--reps N] [--markdown FILE]
+//   build/bench/entrap_bench --busy K [--reps N] [--markdown FILE] [--command 'CMD' ...]   (bench/busy.cpp)
 //
 // --whole: instead (or with --only, as well), whole runs from placement
 // (never restored, the indicators on and off, 1 and 2 threads) at 1,000,
@@ -338,9 +339,14 @@ std::string fmt(double v, int digits) {
 
 }  // namespace
 
+namespace entrap::bench {
+int busy_main(int spinners, int reps, const std::string& markdown, const std::vector<std::string>& commands, const std::string& only);
+}
+
 int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--memory") == 0) return memory_child(argv[2]);
-  int reps = 5;
+  int reps = 5, busy = -1;
+  std::vector<std::string> commands;
   std::string csv_path = "bench-results.csv", md_path, only = ".*";
   bool whole = false, paired = false;
   std::vector<char*> args{argv[0]};
@@ -358,10 +364,15 @@ int main(int argc, char** argv) {
       whole = true;
     else if (a == "--paired")
       paired = true;
+    else if (a == "--busy" && i + 1 < argc)
+      busy = std::stoi(argv[++i]);
+    else if (a == "--command" && i + 1 < argc)
+      commands.push_back(argv[++i]);
     else
       args.push_back(argv[i]);
   }
   if (paired) return paired_main(reps, md_path);
+  if (busy >= 0) return entrap::bench::busy_main(busy, reps, md_path, commands, only);
   // The repetitions of all benchmarks in random order, so that a ratio of
   // two (the grid against the reference, 2 threads against 1) compares
   // medians taken over the same stretch of a shared machine's varying speed.

@@ -4,8 +4,8 @@
 // code (run both, interleaved); the benchmark program's table is what
 // docs/performance.md quotes.
 //
-// Usage: entrap_step_time [SCENE [SAMPLES [THREADS]]]
-//   (defaults swarm_10k 200 1). Prints "min median" in ns per agent-step.
+// Usage: entrap_step_time [SCENE [SAMPLES [THREADS [ADAPT]]]]
+//   (defaults swarm_10k 200 1 1; ADAPT 0 turns the team governor off). Prints "min median" in ns per agent-step.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -22,12 +22,15 @@ int main(int argc, char** argv) {
     const std::string name = argc > 1 ? argv[1] : "swarm_10k";
     const int samples = argc > 2 ? std::atoi(argv[2]) : 200;
     const int threads = argc > 3 ? std::atoi(argv[3]) : 1;
+    const bool adapt = argc > 4 ? std::atoi(argv[4]) != 0 : true;
     if (samples < 1 || threads < 1) {
       std::fprintf(stderr, "entrap_step_time: SAMPLES and THREADS must be positive integers\n");
       return 2;
     }
     const LoadedScenario scene = bench::make_bench_scene(name);
-    Simulation sim(scene.scene, 1, SimulationOptions{threads, NeighbourSearch::grid});
+    SimulationOptions so{threads, NeighbourSearch::grid};
+    so.adapt_threads = adapt;
+    Simulation sim(scene.scene, 1, so);
     // As the benchmark program: three warm-up steps, then every sample
     // restarts from the same state and times two steps.
     for (int i = 0; i < 3; ++i) sim.step();

@@ -23,6 +23,7 @@ set(ENTRAP_TESTS_LIST
   test_render
   test_cli
   test_user_files
+  test_thread_team
   test_tune
   test_tuning
   test_sweep

@@ -130,7 +130,18 @@ TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   ASSERT_EQ(b.status, 0) << b.output;
   const std::string trace = read(dir / "a" / "trace.csv");
   EXPECT_EQ(trace, read(dir / "b" / "trace.csv"));
-  EXPECT_EQ(read(dir / "a" / "run.json"), read(dir / "b" / "run.json"));
+  // run.json too, but for how each was executed (issue 40).
+  nlohmann::json ja = entrap::test::read_json(dir / "a" / "run.json"), jb = entrap::test::read_json(dir / "b" / "run.json");
+  EXPECT_EQ(ja["execution"]["threads"], 1);
+  EXPECT_EQ(jb["execution"]["threads_requested"], 2);
+  EXPECT_EQ(jb["execution"]["threads"], std::min(2, jb["execution"]["cores"]["usable"].get<int>()));
+  EXPECT_GE(jb["execution"]["cores"]["usable"].get<int>(), 1);
+  EXPECT_LE(jb["execution"]["cores"]["usable"].get<int>(), jb["execution"]["cores"]["affinity"].get<int>());
+  EXPECT_GT(jb["execution"]["wait_spin_us"].get<double>(), 0.0);
+  EXPECT_LE(jb["execution"]["one_thread_steps"].get<int>(), 200);
+  ja.erase("execution");
+  jb.erase("execution");
+  EXPECT_EQ(ja, jb);
   // 201 steps (0..200) of 12 agents and 2 targets, plus the header.
   EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 1 + 201 * 14);
   // The snapshot of the last step is in the folder.

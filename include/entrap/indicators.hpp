@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +23,8 @@
 ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
+
+class ThreadTeam;  // (internal: the threads of a step)
 
 struct IndicatorParams {
   double count_radius = 32.0;     // R_count: "agents near a target", metres
@@ -92,6 +95,10 @@ class Indicators {
   std::int64_t states_added() const { return steps_seen_; }
   // Threads add() may use (default 1); the values do not depend on it.
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  int threads() const { return threads_; }
+  // Runs the threads on `team` (the simulation's, so that one team serves
+  // both; IndicatorFeed does it) instead of a team of their own.
+  void share_team(std::shared_ptr<ThreadTeam> team) { team_ = std::move(team); }
 
   // Per-step values of the last state added.
   const StepIndicators& last() const { return last_; }
@@ -164,8 +171,9 @@ class Indicators {
     // (x[i], y[i]), no more than about max(cells_per_point * n, 1024) of
     // them (larger cells then); with `tag`, each point's tag[i] kept in
     // the points' order too.
+    // With `threads` of `team` (both needed for more than one thread).
     void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1,
-               const std::int32_t* tag = nullptr);
+               const std::int32_t* tag = nullptr, ThreadTeam* team = nullptr);
     LargeVector<std::int32_t> counts;  // per thread and cell (the build's)
     std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
     std::vector<int> span_lo, span_hi; // per thread: the cells its points are in (the build's)
@@ -176,6 +184,8 @@ class Indicators {
 
  private:
   int threads_ = 1;
+  std::shared_ptr<ThreadTeam> team_;  // at least threads_ threads (made when first needed)
+  ThreadTeam& team();
   std::vector<char> works_;          // by agent id, this step
   // The counted agents' positions and committed targets, in slot order,
   // when some have failed (else the state's own arrays are read).
@@ -213,6 +223,7 @@ class IndicatorFeed {
   Indicators& ind_;
   std::int64_t every_;
   std::int64_t added_ = -1;  // the step of the last state added (-1: none)
+  int threads_ = 1;          // the indicators' threads when the feed began
 };
 
 }  // namespace entrap

@@ -17,6 +17,8 @@ ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
 
+class ThreadTeam;  // (internal: the threads of a step)
+
 // The cores this process may use: `affinity`, the CPUs in its affinity mask
 // (taskset, mpirun's binding, Slurm's); `quota`, its cgroup's CPU quota in
 // cores (containers, Slurm; 0 when none); `usable`, the smaller of the two
@@ -35,6 +37,22 @@ int resolve_threads(int requested);
 struct SimulationOptions {
   int threads = 1;                                 // threads for phase 1 (0: all cores); results never depend on it
   NeighbourSearch search = NeighbourSearch::grid;  // all_pairs is the reference
+  // With more than one thread: run stretches of steps on one thread while
+  // the full team is measured slower (a busy machine, where a descheduled
+  // thread holds up every barrier); probed again now and then. Never
+  // changes a result.
+  bool adapt_threads = true;
+};
+
+// How a simulation used its threads: the team asked for (resolved), how
+// long its waits spin before they sleep (microseconds), whether it adapts,
+// the steps run and those run on one thread.
+struct ExecutionReport {
+  int threads = 1;
+  double spin_us = 0.0;
+  bool adaptive = false;
+  std::int64_t steps = 0;
+  std::int64_t one_thread_steps = 0;
 };
 
 // Fills a packet's per-target reductions (committed, nearby) and the
@@ -128,6 +146,13 @@ class Simulation {
     for (std::int64_t k = 0; k < n; ++k) step();
   }
 
+  // The team the next step runs on (1 to the threads asked for).
+  int team() const;
+  // The threads the steps run on (internal: shared with the indicators).
+  std::shared_ptr<ThreadTeam> thread_team() const;
+  // How the steps so far used their threads.
+  ExecutionReport execution() const;
+
   const State& state() const { return state_; }
   // Replaces the state (a copy of this run's, for example, to replay from
   // it); it must have the scene's agent and target counts.
@@ -136,6 +161,7 @@ class Simulation {
   std::shared_ptr<const Scene> scene_ptr() const { return scene_; }
 
  private:
+  void step_on_team(const std::function<void(const State&, const StepCensus&)>& before_move);
   struct Workspace;
   std::shared_ptr<const Scene> scene_;
   SimulationOptions options_;

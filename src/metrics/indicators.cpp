@@ -1,6 +1,8 @@
 #include "entrap/indicators.hpp"
 
-#include <omp.h>
+#include "internal/thread_team.hpp"
+
+#include <atomic>
 
 #include <algorithm>
 #include <charconv>
@@ -65,8 +67,10 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 }  // namespace
 
 void Indicators::Buckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads,
-                                const std::int32_t* tag) {
-  const int T = threads > 1 && n >= 4096 ? threads : 1;
+                                const std::int32_t* tag, ThreadTeam* team) {
+  const int T = team && threads > 1 && n >= 4096 ? std::min(threads, team->size()) : 1;
+  ThreadTeam solo(1);
+  ThreadTeam& pool = T > 1 ? *team : solo;
   items.resize(n);
   // (Eight points of padding past the end: the closest pair's blocks read
   // up to seven past a run, and mask them.)
@@ -86,9 +90,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
   // lie in a band of rows: it clears and counts only the cells from its
   // first to its last, and the sums read only the threads whose band
   // holds the cell.
-#pragma omp parallel num_threads(T) if (T > 1)
-  {
-    const int t = omp_get_thread_num();
+  pool.run(T, [&](int t, int) {
     const int a = share(n, t, T), b = share(n, t + 1, T);
     double lx = a < b ? x[a] : 0.0, ly = a < b ? y[a] : 0.0, hx = lx, hy = ly;
     for (int i = a; i < b; ++i) {
@@ -99,9 +101,8 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
     }
     lows[t] = {lx, ly};
     highs[t] = {hx, hy};
-#pragma omp barrier
-#pragma omp single
-    {
+    pool.barrier();
+    if (t == 0) {
       Vec2 hi = lo = n ? Vec2{x[0], y[0]} : Vec2{};
       for (int u = 0; u < T; ++u) {
         if (static_cast<std::int64_t>(n) * u / T == static_cast<std::int64_t>(n) * (u + 1) / T) continue;
@@ -118,6 +119,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
       counts.resize(static_cast<size_t>(nx) * ny * T);
       runs.assign(T + 1, 0);
     }
+    pool.barrier();
     const int cells = nx * ny;
     std::int32_t* mine = counts.data() + static_cast<size_t>(cells) * t;
     // This thread's band of cells (the whole rows of its points' bounding
@@ -135,16 +137,17 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
     // the cells split between the threads: their points counted, the
     // counts summed in thread order, then the places.
     const int c0 = share(cells, t, T), c1 = share(cells, t + 1, T);
-#pragma omp barrier
+pool.barrier();
     std::int32_t total = 0;
     for (int u = 0; u < T; ++u) {
       const std::int32_t* theirs = counts.data() + static_cast<size_t>(cells) * u;
       for (int c = std::max(c0, span_lo[u]); c < std::min(c1, span_hi[u] + 1); ++c) total += theirs[c];
     }
     runs[t + 1] = total;
-#pragma omp barrier
-#pragma omp single
-    for (int u = 0; u < T; ++u) runs[u + 1] += runs[u];
+    pool.barrier();
+    if (t == 0)
+      for (int u = 0; u < T; ++u) runs[u + 1] += runs[u];
+    pool.barrier();
     std::int32_t at = runs[t];
     for (int c = c0; c < c1; ++c) {
       start[c] = at;
@@ -157,7 +160,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
       }
     }
     if (t == T - 1) start[cells] = at;
-#pragma omp barrier
+pool.barrier();
     for (int i = a; i < b; ++i) {
       const int ci = cx(x[i]), ri = cy(y[i]);
       const std::int32_t place = mine[ri * nx + ci]++;
@@ -167,7 +170,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
       sorted_cy[place] = ri;
       if (tag) sorted_tag[place] = tag[i];
     }
-  }
+  });
 }
 
 namespace {
@@ -181,7 +184,7 @@ namespace {
 // once. Squared distances compared, one root at the end (the root is
 // monotone: the same bits as the smallest root); a pair touches when its
 // root is below `touch`, tested exactly for the few pairs near it.
-std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double touch, int threads) {
+std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double touch, int threads, ThreadTeam& team) {
   const LargeVector<Vec2>& p = b.sorted;
   const int n = static_cast<int>(b.items.size());
   double best2 = std::numeric_limits<double>::infinity();
@@ -238,9 +241,14 @@ std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double tou
     }
   };
   if (threads > 1 && n >= 4096) {
-#pragma omp parallel for schedule(static) reduction(min : best2) reduction(+ : touching) num_threads(threads)
-    for (int t = 0; t < threads; ++t)
-      points(share(n, t, threads), share(n, t + 1, threads), best2, touching);
+    // Each thread its share; the minimum and the count are the same in any order.
+    std::vector<double> best(threads, std::numeric_limits<double>::infinity());
+    std::vector<int> touches(threads, 0);
+    team.run(threads, [&](int t, int tn) { points(share(n, t, tn), share(n, t + 1, tn), best[t], touches[t]); });
+    for (int t = 0; t < threads; ++t) {
+      best2 = std::min(best2, best[t]);
+      touching += touches[t];
+    }
   } else {
     points(0, n, best2, touching);
   }
@@ -362,13 +370,13 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   // (With the step's census there are no pair cells: the targets' own.)
   const double touch = touch_distance();
   const bool pair_search = counted >= 2 && !census;
-  if (pair_search) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_);
+  if (pair_search) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_, nullptr, &team());
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
   const bool reuse = pair_search && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
   // (Cells of the reach: three rows per target. Half the reach leaves
   // out more points but was slower with five rows, twice it too. The
   // step's cells when it has them.)
-  if (!reuse && !grid) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt);
+  if (!reuse && !grid) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt, &team());
   const Buckets& nb = reuse ? pair_cells_ : near_cells_;
   // Per target, row by row of the cells within reach, the cells of a row
   // that the disc of radius `reach` meets, as one run of the cell order
@@ -433,8 +441,10 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     record(k, tally.near, tally.both, tally.filled);
   };
   if (threads_ > 1 && targets_ > 1 && !counted_targets) {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
-    for (int k = 0; k < targets_; ++k) count_target(k);
+    std::atomic<int> next{0};  // (targets handed out one at a time)
+    team().run(threads_, [&](int, int) {
+      for (int k; (k = next.fetch_add(1, std::memory_order_relaxed)) < targets_;) count_target(k);
+    });
   } else {
     for (int k = 0; k < targets_; ++k) count_target(k);
   }
@@ -482,8 +492,14 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     prev_next_[k] = {p.x, p.y, v.x, v.y, travelled, target};
   };
   if (threads_ > 1 && agents_ > 4096) {
-#pragma omp parallel for schedule(static) reduction(+ : switches) num_threads(threads_)
-    for (int k = 0; k < agents_; ++k) agent(k, switches);
+    std::vector<std::int64_t> part(threads_, 0);  // (a sum: the same in any order)
+    team().run(threads_, [&](int t, int tn) {
+      auto& mine = part[t];
+      decltype(switches) count = 0;
+      for (int k = share(agents_, t, tn); k < share(agents_, t + 1, tn); ++k) agent(k, count);
+      mine = count;
+    });
+    for (const auto v : part) switches += v;
   } else {
     for (int k = 0; k < agents_; ++k) agent(k, switches);
   }
@@ -504,8 +520,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     }
   };
   if (threads_ > 1 && agents_ > 4096) {
-#pragma omp parallel for schedule(static) num_threads(threads_)
-    for (int t = 0; t < threads_; ++t) by_id(share(agents_, t, threads_), share(agents_, t + 1, threads_));
+    team().run(threads_, [&](int t, int tn) { by_id(share(agents_, t, tn), share(agents_, t + 1, tn)); });
   } else {
     by_id(0, agents_);
   }
@@ -543,7 +558,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     pairs = {census->min_distance, census->touching};
     pair_guess_ = std::isfinite(pairs.first) ? pairs.first : 0.0;
   } else if (counted >= 2) {
-    pairs = closest_in_cells(pair_cells_, touch, threads_);
+    pairs = closest_in_cells(pair_cells_, touch, threads_, team());
     if (!std::isfinite(pairs.first)) {
       sweep_.resize(counted);
       for (int k = 0; k < counted; ++k) sweep_[k] = {px[k], py[k]};
@@ -559,13 +574,25 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
 }
 
 IndicatorFeed::IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64_t every)
-    : sim_(sim), ind_(indicators), every_(every < 1 ? 1 : every), added_(indicators.states_added() > 0 ? indicators.last().step : -1) {
+    : sim_(sim),
+      ind_(indicators),
+      every_(every < 1 ? 1 : every),
+      added_(indicators.states_added() > 0 ? indicators.last().step : -1),
+      threads_(indicators.threads()) {
   sim_.set_pair_census(ind_.touch_distance());
   ind_.ask_target_census(sim_);
+  ind_.share_team(sim_.thread_team());
+}
+
+ThreadTeam& Indicators::team() {
+  if (!team_ || team_->size() < threads_) team_ = std::make_shared<ThreadTeam>(threads_);
+  return *team_;
 }
 
 bool IndicatorFeed::step() {
   bool added = false;
+  // The indicators' team follows the step's (one thread on a busy machine).
+  ind_.set_threads(sim_.team() == 1 ? 1 : threads_);
   sim_.step([&](const State& s, const StepCensus& pairs) {
     if (s.step % every_ != 0 || s.step <= added_) return;
     ind_.add(s, pairs);

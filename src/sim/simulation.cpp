@@ -7,12 +7,11 @@
 #include <numbers>
 #include <stdexcept>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 #include "entrap/large_pages.hpp"
 #include "internal/lanes.hpp"
 #include "internal/sector_table.hpp"
+#include "internal/team_governor.hpp"
+#include "internal/thread_team.hpp"
 
 namespace entrap {
 
@@ -127,40 +126,28 @@ struct Balance {
 
 // Runs body(k, thread) for k in [0, n), each k standing for `agents_per_k`
 // agents: on the calling thread when threads is 1 or the swarm is small
-// (under 256 agents per thread a parallel region costs more than it saves),
-// else on `threads` threads, each over its run of the balance (slots in
+// (under 256 agents per thread a region costs more than it saves), else on
+// `threads` threads of `team`, each over its run of the balance (slots in
 // groups of `align`). With `timed`, each thread's time goes to the balance.
 template <class Body>
-void parallel_for(int threads, int n, int agents_per_k, Balance& balance, int align, Body&& body, bool timed = false) {
+void parallel_for(ThreadTeam& team, int threads, int n, int agents_per_k, Balance& balance, int align, Body&& body, bool timed = false) {
   if (threads <= 1 || static_cast<std::int64_t>(n) * agents_per_k < 256 * threads) {
     for (int k = 0; k < n; ++k) body(k, 0);
     return;
   }
-#pragma omp parallel num_threads(threads)
-  {
-    int tid = 0;
-#ifdef _OPENMP
-    tid = omp_get_thread_num();
-#endif
+  team.run(threads, [&](int tid, int) {
     const auto start = timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
     const int from = balance.bound(tid, n, align), to = balance.bound(tid + 1, n, align);
     for (int k = from; k < to; ++k) body(k, tid);
     if (timed) balance.seconds[tid] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  }
+  });
 }
 
-// Runs body(thread, threads) on `threads` threads (on the calling thread
-// alone when it is 1); the body may use `#pragma omp barrier`.
+// Runs body(thread, threads) on `threads` threads of `team` (on the calling
+// thread alone when it is 1); the body may call team.barrier().
 template <class Body>
-void parallel_region(int threads, Body&& body) {
-#ifdef _OPENMP
-  if (threads > 1) {
-#pragma omp parallel num_threads(threads)
-    body(omp_get_thread_num(), omp_get_num_threads());
-    return;
-  }
-#endif
-  body(0, 1);
+void parallel_region(ThreadTeam& team, int threads, Body&& body) {
+  team.run(threads, std::forward<Body>(body));
 }
 
 // Sorts the slots of `s` by grid cell, and by id within a cell, and fills
@@ -171,7 +158,7 @@ void parallel_region(int threads, Body&& body) {
 // insertion sort then puts the ids in order within each cell (the counting
 // sort kept the old order, so only agents that changed cells are out of
 // place). The order is (cell, id) whatever the thread count.
-void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const Balance& balance, int align) {
+void sort_slots(ThreadTeam& pool, State& s, AgentGrid& g, Reorder& r, int mem, int threads, const Balance& balance, int align) {
   const int n = s.agent_count();
   const int cells = static_cast<int>(g.cell_start.size()) - 1;
   const int team = threads <= 1 || n < 256 * threads ? 1 : threads;
@@ -181,7 +168,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
   int first_cell[64], last_cell[64];  // per thread: the cells its agents are in
   const bool cells_known = g.cells_known;
   g.cells_known = false;
-  parallel_region(std::min(team, 64), [&](int t, int tn) {
+  parallel_region(pool, std::min(team, 64), [&](int t, int tn) {
     // The balance's runs of slots (equal runs if the team is not the one
     // the balance is for).
     const bool balanced = tn == static_cast<int>(balance.share.size());
@@ -204,7 +191,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
     last_cell[t] = c_max;
     if (c_min <= c_max) std::fill(count + c_min, count + c_max + 1, 0);
     for (int k = lo; k < hi; ++k) ++count[g.cell_of[k]];
-#pragma omp barrier
+pool.barrier();
     // Each thread's cells: from the cell of its first slot (so mostly those
     // of its own agents), kept in increasing order.
     int c_lo = 0, c_hi = cells;
@@ -220,7 +207,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
     for (int u = 0; u < tn; ++u)
       for (int c = std::max(c_lo, first_cell[u]); c < std::min(c_hi, last_cell[u] + 1); ++c) sum += g.fill[u][c];
     partial[t] = sum;
-#pragma omp barrier
+pool.barrier();
     std::int32_t at = 0;
     for (int u = 0; u < t; ++u) at += static_cast<std::int32_t>(partial[u]);
     for (int c = c_lo; c < c_hi; ++c) {
@@ -233,14 +220,14 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
       }
     }
     if (t == tn - 1) g.cell_start[cells] = n;
-#pragma omp barrier
+pool.barrier();
     // The scatter, with each new slot's (cell, id) key.
     for (int k = lo; k < hi; ++k) {
       const int to = count[g.cell_of[k]]++;
       g.perm[to] = k;
       g.key[to] = AgentGrid::key_of(g.cell_of[k], s.id[k]);
     }
-#pragma omp barrier
+pool.barrier();
     // Ids ascending within each cell of this thread's cells.
     for (int a = g.cell_start[c_lo] + 1; a < g.cell_start[c_hi]; ++a) {
       if (g.key[a] >= g.key[a - 1]) continue;
@@ -255,7 +242,7 @@ void sort_slots(State& s, AgentGrid& g, Reorder& r, int mem, int threads, const 
       g.key[b] = key;
       g.perm[b] = k;
     }
-#pragma omp barrier
+pool.barrier();
     // Moving the data: each thread its range of new slots.
     for (int to = lo; to < hi; ++to) {
       const int k = g.perm[to];
@@ -520,27 +507,27 @@ struct StepWorkspace {
   AgentGrid grid;
   Reorder reorder;
   Balance balance;
-  int threads = 1;
+  int threads = 1;  // this step's team (governor.team(), at most the threads asked for)
+  int full_threads = 1;
+  TeamGovernor governor;
+  std::shared_ptr<ThreadTeam> team;  // full_threads threads, shared with the indicators (IndicatorFeed)
 };
 
 }  // namespace
 
 struct Simulation::Workspace : StepWorkspace {};
 
-int resolve_threads(int requested) {
-#ifdef _OPENMP
-  return std::max(1, requested <= 0 ? available_cores().usable : requested);
-#else
-  (void)requested;
-  return 1;
-#endif
-}
+int resolve_threads(int requested) { return std::max(1, requested <= 0 ? available_cores().usable : std::min(requested, 255)); }
 
 Simulation::Simulation(std::shared_ptr<const Scene> scene, std::uint64_t seed, SimulationOptions options)
     : scene_(std::move(scene)), options_(options), state_(initial_state(*scene_, seed)), work_(std::make_unique<Workspace>()) {
   const int n = state_.agent_count();
   Workspace& w = *work_;
   w.threads = resolve_threads(options_.threads);
+  w.full_threads = w.threads;
+  w.governor.configure(w.threads, options_.adapt_threads);
+  w.team = std::make_shared<ThreadTeam>(w.threads);
+  if (w.governor.adaptive()) w.team->wake();  // (started now, ready by the first probe)
   w.balance.configure(w.threads);
   w.desired.resize(n);
   w.next_target.resize(n);
@@ -757,8 +744,10 @@ void count_targets(const StepContext& c) {
     // (Split between the threads from two targets on, as the indicators
     // split theirs: a few crowded targets are most of the work.)
     if (w.threads > 1 && nt > 1) {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(w.threads)
-      for (int t = 0; t < nt; ++t) census_targets(job, t, t + 1);
+      std::atomic<int> next{0};  // (targets handed out one at a time)
+      w.team->run(w.threads, [&](int, int) {
+        for (int t; (t = next.fetch_add(1, std::memory_order_relaxed)) < nt;) census_targets(job, t, t + 1);
+      });
     } else {
       census_targets(job, 0, nt);
     }
@@ -784,8 +773,9 @@ void count_targets(const StepContext& c) {
     w.targets[t].nearby = count;
   };
   if (w.threads > 1 && nt >= 64) {
-#pragma omp parallel for schedule(static) num_threads(w.threads)
-    for (int t = 0; t < nt; ++t) count_one(t);
+    w.team->run(w.threads, [&](int u, int un) {
+      for (int t = static_cast<int>(static_cast<std::int64_t>(nt) * u / un); t < static_cast<std::int64_t>(nt) * (u + 1) / un; ++t) count_one(t);
+    });
   } else {
     for (int t = 0; t < nt; ++t) count_one(t);
   }
@@ -879,7 +869,7 @@ void commands_extended(const StepContext& c, const VelocityChain& chain) {
   const int nt = c.nt, mem = c.mem;
   const double cr = c.controller.count_radius();
   if (local && std::isfinite(sm.comm_range)) w.links = comm_links(scene, s);
-  parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+  parallel_for(*w.team, w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
     const int self = s.id[k];
     const std::span<const double> memory(s.memory.data() + static_cast<size_t>(k) * mem, mem);
     const std::span<double> next_memory(w.next_memory.data() + static_cast<size_t>(k) * mem, mem);
@@ -941,7 +931,7 @@ void commands_from_packets(const StepContext& c, const VelocityChain& chain) {
   const SensingModel& sm = c.scene.sensing;
   const int ring = static_cast<int>(s.sensed.size());
   const int mem = c.mem;
-  parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+  parallel_for(*w.team, w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
     const int self = s.id[k];
     const bool received = !(sm.loss > 0.0) || event_rng(s.seed, stream_packet_loss, self, s.step).uniform() >= sm.loss;
     const int age = received ? sm.latency : std::min(s.pose_age[self] + 1, ring - 1);
@@ -967,7 +957,7 @@ void commands_in_batches(const StepContext& c, const VelocityChain& chain) {
   const int n = c.n, nt = c.nt, mem = c.mem;
   const int batches = (n + command_batch - 1) / command_batch;
   parallel_for(
-      w.threads, batches, command_batch, w.balance, 1,
+      *w.team, w.threads, batches, command_batch, w.balance, 1,
       [&](int bi, int tid) {
         const int k0 = bi * command_batch, k1 = std::min(n, k0 + command_batch);
         std::vector<NeighbourView>& buffer = w.neighbours[tid];
@@ -1068,7 +1058,7 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
   if (c.differential) {
     const DiffDriveParams& drive = scene.agent.drive;
     const double dt = scene.control_period;
-    parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+    parallel_for(*w.team, w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
       const Vec2 want = chain.wish(k, tid);
       const Vec2 p = s.position(k);
       // Wheels from the heading the robot knows (measured, with sensing);
@@ -1087,7 +1077,7 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
     });
   } else {
     // The velocities came from phase 1: the moves.
-    parallel_for(w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
+    parallel_for(*w.team, w.threads, c.n, 1, w.balance, command_batch, [&](int k, int tid) {
       const Vec2 p = s.position(k);
       settle(k, tid, p, p + w.desired[k], w.desired[k]);
     });
@@ -1125,6 +1115,30 @@ void Simulation::set_target_census(double count_radius, double sector_radius, in
 void Simulation::step() { step({}); }
 
 void Simulation::step(const std::function<void(const State&, const StepCensus&)>& before_move) {
+  Workspace& w = *work_;
+  if (!w.governor.adaptive()) return step_on_team(before_move);
+  // The team for this step, and its time for the next choice; a team not
+  // in use sleeps at once between regions.
+  w.threads = w.governor.team();
+  if (w.governor.parked()) w.team->park(true);
+  const auto start = std::chrono::steady_clock::now();
+  step_on_team(before_move);
+  w.governor.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  w.threads = w.full_threads;
+  if (w.governor.probing_full_next()) w.team->wake();
+}
+
+int Simulation::team() const { return work_->governor.team(); }
+
+std::shared_ptr<ThreadTeam> Simulation::thread_team() const { return work_->team; }
+
+ExecutionReport Simulation::execution() const {
+  const Workspace& w = *work_;
+  return {w.full_threads, std::chrono::duration<double, std::micro>(ThreadTeam::spin_limit()).count(), w.governor.adaptive(),
+          w.governor.steps(), w.governor.one_thread_steps()};
+}
+
+void Simulation::step_on_team(const std::function<void(const State&, const StepCensus&)>& before_move) {
   const Scene& scene = *scene_;
   const Controller& controller = *scene.controller;
   State& s = state_;
@@ -1155,7 +1169,7 @@ void Simulation::step(const std::function<void(const State&, const StepCensus&)>
                           : 0};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
-  if (c.use_grid) sort_slots(s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
+  if (c.use_grid) sort_slots(*w.team, s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // slots by grid cell
   count_targets(c);                                                                              // committed and nearby agents per target
   controller.prepare_step(scene, w.targets, w.step_values);                                      // the controller's per-step values
   if (c.sensing) record_packet(scene, s);                                                        // this step's packet of measured poses
