@@ -85,7 +85,14 @@ std::optional<std::string> polygon_defect(const std::vector<Vec2>& vertices);
 inline Box segment_box(Vec2 a, Vec2 b) { return {{std::min(a.x, b.x), std::min(a.y, b.y)}, {std::max(a.x, b.x), std::max(a.y, b.y)}}; }
 
 // Closest point to p on segment [a, b].
-Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p);
+// (Inline: the swept moves call it for every edge they test.)
+inline Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p) {
+  const Vec2 ab = b - a;
+  const double len2 = norm2(ab);
+  if (len2 <= 0.0) return a;
+  const double t = std::clamp(dot(p - a, ab) / len2, 0.0, 1.0);
+  return a + ab * t;
+}
 
 // Where a move from a to b first meets a boundary: the fraction t of the
 // move (0 <= t <= 1) at which the segment a + t (b - a) reaches it, and the

@@ -18,14 +18,6 @@ BoundaryPoint closest_boundary_point(const Circle& c, Vec2 p) {
 
 bool inside(const Circle& c, Vec2 p) { return norm2(p - c.center) < c.radius * c.radius; }
 
-Vec2 closest_point_on_segment(Vec2 a, Vec2 b, Vec2 p) {
-  const Vec2 ab = b - a;
-  const double len2 = norm2(ab);
-  if (len2 <= 0.0) return a;
-  const double t = std::clamp(dot(p - a, ab) / len2, 0.0, 1.0);
-  return a + ab * t;
-}
-
 bool inside(const Polygon& poly, Vec2 p) {
   // Even-odd crossing test on a horizontal ray; a point on an edge is outside.
   const auto& v = poly.vertices;

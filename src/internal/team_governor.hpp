@@ -75,7 +75,10 @@ class TeamGovernor {
   double recent_median() const { return middle(recent_); }
   void decide() {
     ++probes_;
-    const double probed = middle(probe_), kept = recent_median();
+    // The probe's cost: the faster of its last two steps (its first ones
+    // pay for waking the other team and warming its caches), against the
+    // middle of the kept team's last four.
+    const double probed = std::min(probe_[probe_len - 1], probe_[probe_len - 2]), kept = recent_median();
     // The other team must be clearly faster (8 %) to take over. The next
     // probe waits the longer the slower the team not chosen was, so that
     // probes cost at most about 2 % (4 steps at a cost ratio r every
@@ -89,9 +92,7 @@ class TeamGovernor {
       interval_ = std::clamp(wait, 16, 4096);
     } else {
       chosen_cost_ = kept;
-      // (The first probe of a run is tried again soon whatever it measured:
-      // a worker's first start can take milliseconds on a virtual machine.)
-      interval_ = probes_ == 1 ? 16 : std::clamp(std::max(wait, interval_ * 2), 16, 4096);
+      interval_ = std::clamp(std::max(wait, interval_ * 2), 16, 4096);
     }
     filled_ = 0;  // (the steps before the probe are not compared again)
   }
