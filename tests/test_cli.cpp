@@ -388,3 +388,24 @@ TEST(Cli, IndicatorsEveryKSteps) {
   EXPECT_EQ(bad.status, 2) << bad.output;
   EXPECT_FALSE(fs::exists(dir / "d"));
 }
+
+TEST(Cli, ThreadsFollowTheCoresTheProcessMayUse) {
+  // Issue 40: --threads 0 and the cap count the affinity mask (here one
+  // core, by taskset), and run.json says what was found and used.
+  if (std::system("command -v taskset > /dev/null 2>&1") != 0) GTEST_SKIP() << "taskset not installed";
+  const fs::path dir = scratch("cores");
+  const Result r = entrap::test::shell("taskset -c 0 " + std::string(ENTRAP_BIN) + " run --steps 30 -q --threads 2 --out " + (dir / "a").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: --threads 2 is more than the 1 core this process may use"), std::string::npos) << r.output;
+  const nlohmann::json e = entrap::test::read_json(dir / "a" / "run.json")["execution"];
+  EXPECT_EQ(e["cores"]["affinity"], 1);
+  EXPECT_EQ(e["cores"]["usable"], 1);
+  EXPECT_EQ(e["threads_requested"], 2);
+  EXPECT_EQ(e["threads"], 1);
+  EXPECT_EQ(e["adaptive_team"], false);  // (one thread: nothing to choose)
+  const Result all = entrap::test::shell("taskset -c 0 " + std::string(ENTRAP_BIN) + " run --steps 30 -q --threads 0 --out " + (dir / "b").string());
+  ASSERT_EQ(all.status, 0) << all.output;
+  EXPECT_EQ(all.output.find("warning"), std::string::npos) << all.output;
+  EXPECT_EQ(entrap::test::read_json(dir / "b" / "run.json")["execution"]["threads"], 1);
+  EXPECT_EQ(read(dir / "a" / "trace.csv"), read(dir / "b" / "trace.csv"));
+}

@@ -303,22 +303,8 @@ std::pair<int, int> picture_size(const RunRecord& run, const RenderOptions& o) {
   return {panels * o.panel_width, static_cast<int>(std::ceil(2 * margin + run.scene->arena.height * sc))};
 }
 
-void render_png(const RunRecord& run, const RenderOptions& o, const std::filesystem::path& out) {
-  const auto steps = moments(run, o);
-  const auto [w, h] = picture_size(run, o);
-  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
-  cairo_t* cr = cairo_create(surface);
-  cairo_set_source_rgb(cr, 0.93, 0.93, 0.93);
-  cairo_paint(cr);
-  CairoCanvas canvas(cr);
-  for (size_t k = 0; k < steps.size(); ++k) draw_panel(canvas, run, o, static_cast<int>(k), steps[k]);
-  cairo_destroy(cr);
-  const cairo_status_t st = cairo_surface_write_to_png(surface, out.string().c_str());
-  cairo_surface_destroy(surface);
-  if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(out.string() + ": cannot write PNG: " + cairo_status_to_string(st));
-}
-
-RgbImage render_rgb(const RunRecord& run, const RenderOptions& o) {
+// The picture drawn by cairo on a surface of its own (the caller destroys it).
+static cairo_surface_t* draw_surface(const RunRecord& run, const RenderOptions& o) {
   const auto steps = moments(run, o);
   const auto [w, h] = picture_size(run, o);
   cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
@@ -329,6 +315,19 @@ RgbImage render_rgb(const RunRecord& run, const RenderOptions& o) {
   for (size_t k = 0; k < steps.size(); ++k) draw_panel(canvas, run, o, static_cast<int>(k), steps[k]);
   cairo_destroy(cr);
   cairo_surface_flush(surface);
+  return surface;
+}
+
+void render_png(const RunRecord& run, const RenderOptions& o, const std::filesystem::path& out) {
+  cairo_surface_t* surface = draw_surface(run, o);
+  const cairo_status_t st = cairo_surface_write_to_png(surface, out.string().c_str());
+  cairo_surface_destroy(surface);
+  if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(out.string() + ": cannot write PNG: " + cairo_status_to_string(st));
+}
+
+RgbImage render_rgb(const RunRecord& run, const RenderOptions& o) {
+  cairo_surface_t* surface = draw_surface(run, o);
+  const int w = cairo_image_surface_get_width(surface), h = cairo_image_surface_get_height(surface);
   RgbImage img;
   img.width = w;
   img.height = h;
