@@ -3,6 +3,8 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <utility>
+#include <vector>
 
 #include "cluster.hpp"
 #include "commands.hpp"
@@ -58,15 +60,12 @@ int command(int argc, char** argv) {
       "Run `entrap list` for the built-in scenarios, `entrap run` for the paper's two-target experiment."};
   app.set_version_flag("--version", std::string("entrap ") + entrap::version);
   app.require_subcommand(1);
-  std::function<int()> action;
-  const auto run = add_run(app);
-  const auto validate = add_validate(app);
-  const auto list = add_list(app);
-  const auto compare = add_compare(app);
-  const auto render = add_render(app);
-  const auto robots = add_robots(app);
-  const auto tune = add_tune(app);
-  const auto sweep = add_sweep(app);
+  // The subcommands, each registered once; the one given runs.
+  const std::pair<const char*, std::function<int()> (*)(CLI::App&)> table[] = {
+      {"run", add_run},       {"validate", add_validate}, {"list", add_list},   {"compare", add_compare},
+      {"render", add_render}, {"robots", add_robots},     {"tune", add_tune},   {"sweep", add_sweep}};
+  std::vector<std::pair<std::string, std::function<int()>>> actions;
+  for (const auto& [name, add] : table) actions.emplace_back(name, add(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -76,17 +75,14 @@ int command(int argc, char** argv) {
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "entrap: " << e.what() << " (see entrap --help)\n";
+    // The help to read: the subcommand's, when one was named.
+    std::string help = "entrap --help";
+    for (const auto* sub : app.get_subcommands()) help = "entrap " + sub->get_name() + " --help";
+    std::cerr << "entrap: " << e.what() << " (see " << help << ")\n";
     return bad_input;
   }
-  if (app.got_subcommand("run")) return guarded(run);
-  if (app.got_subcommand("validate")) return guarded(validate);
-  if (app.got_subcommand("list")) return guarded(list);
-  if (app.got_subcommand("compare")) return guarded(compare);
-  if (app.got_subcommand("render")) return guarded(render);
-  if (app.got_subcommand("robots")) return guarded(robots);
-  if (app.got_subcommand("tune")) return guarded(tune);
-  if (app.got_subcommand("sweep")) return guarded(sweep);
+  for (const auto& [name, action] : actions)
+    if (app.got_subcommand(name)) return guarded(action);
   return bad_input;
 }
 

@@ -347,7 +347,7 @@ int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--memory") == 0) return memory_child(argv[2]);
   int reps = 5, busy = -1;
   std::vector<std::string> commands;
-  std::string csv_path = "bench-results.csv", md_path, only = ".*";
+  std::string csv_path = "build/bench-results.csv", md_path, only = ".*";  // (not in the source tree: --csv to keep one)
   bool whole = false, paired = false;
   std::vector<char*> args{argv[0]};
   for (int i = 1; i < argc; ++i) {

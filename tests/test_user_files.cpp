@@ -113,6 +113,14 @@ TEST(UserFiles, ARerunKeepsWhatEntrapDidNotWrite) {
     EXPECT_FALSE(contains(manifest, "notes.txt")) << manifest;
     EXPECT_TRUE(contains(manifest, kind == "run" ? "run.json" : "compare.json")) << manifest;
   }
+  // A folder written before the manifest: entrap's names are its, the rest the user's.
+  const fs::path legacy = dir / "legacy";
+  ASSERT_EQ(run_cli("run --steps 20 -q --out " + legacy.string()).status, 0);
+  fs::remove(legacy / entrap::RunFolder::manifest);
+  std::ofstream(legacy / "notes.txt") << "mine";
+  ASSERT_EQ(run_cli("run --steps 20 -q --out " + legacy.string()).status, 0);
+  EXPECT_EQ(slurp(legacy / "notes.txt"), "mine");
+  EXPECT_FALSE(contains(slurp(legacy / entrap::RunFolder::manifest), "notes.txt"));
   // A file of the user's under a name entrap writes: refused before any work.
   const fs::path run = dir / "run";
   fs::remove(run / "snapshot.png");

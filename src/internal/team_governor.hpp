@@ -103,7 +103,7 @@ class TeamGovernor {
   std::array<double, probe_len> probe_{};
   std::array<double, 4> recent_{};
   size_t filled_ = 0;
-  int since_probe_ = 0, interval_ = 16;
+  int since_probe_ = 0, interval_ = 4;  // (the first probe after four steps)
   double chosen_cost_ = 0.0;
   std::int64_t steps_ = 0, one_thread_steps_ = 0;
   int probes_ = 0;
