@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -228,7 +229,9 @@ TEST(UserFiles, OddInputsAreRefusedUpFrontInOneLine) {
 
 TEST(UserFiles, AnInterruptedCompareResumesToTheSameBytes) {
   const fs::path dir = scratch("resume");
-  const std::string args = "compare --seeds 400 --steps 300 --no-replay -q";
+  // (Fewer seeds under the sanitizers, which run every step several times slower.)
+  const bool sanitized = std::getenv("ASAN_OPTIONS") != nullptr;
+  const std::string args = std::string("compare --seeds ") + (sanitized ? "100" : "400") + " --steps 300 --no-replay -q";
   ASSERT_EQ(run_cli(args + " --threads 2 --out " + (dir / "whole").string()).status, 0);
   // Stopped by a signal (the finished runs kept), then killed outright.
   const fs::path out = dir / "cut";
