@@ -68,6 +68,7 @@ constexpr const char* journal_name = "compare.journal";
 int compare(CompareOptions o, const std::function<bool(const std::string&)>& given) {
   // --resume: the compare is the journal's; only how it runs may change.
   std::map<std::int64_t, Json> known;
+  Json began;  // (resume: the scenarios the compare began with, as resolved)
   if (!o.resume.empty()) {
     for (const char* opt : {"scenario", "--controllers", "--set", "--overlay", "--seeds", "--first-seed", "--steps", "--out", "--no-replay"})
       if (given(opt))
@@ -80,7 +81,9 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
     std::string line;
     try {
       std::getline(in, line);
-      CompareOptions from = options_from_json(Json::parse(line).at("options"));
+      const Json head = Json::parse(line);
+      CompareOptions from = options_from_json(head.at("options"));
+      began = head.value("resolved", Json());
       from.threads = o.threads;
       from.quiet = o.quiet;
       from.resume = o.resume;
@@ -112,6 +115,14 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
     if (o.steps > 0) sets.push_back("steps=" + std::to_string(o.steps));
     scenes.push_back(load_scenario(o.scenario, sets, o.overlays));
   }
+  // A resumed compare must run what it began with (a scenario file edited
+  // since would mix two experiments in one table).
+  if (!o.resume.empty() && began.is_array())
+    for (size_t c = 0; c < names.size(); ++c)
+      if (c >= began.size() || began[c] != scenes[c].resolved)
+        throw ScenarioError("--resume " + o.resume, 0, 0, "",
+                            "the scenario of controller " + names[c] + " is not the one the compare began with (" + o.scenario +
+                                " changed?); restore it, or start a new compare in another folder");
   const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
   // The default folder names the controllers when they are not the usual pair.
   const std::string out = !o.out.empty() ? o.out
@@ -140,7 +151,9 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
   if (o.resume.empty()) {
     fs::create_directories(journal.parent_path());
     log.open(journal, std::ios::binary | std::ios::trunc);
-    log << Json{{"entrap_version", version}, {"options", options_json(o)}}.dump() << '\n';
+    Json resolved = Json::array();
+    for (const auto& l : scenes) resolved.push_back(l.resolved);
+    log << Json{{"entrap_version", version}, {"options", options_json(o)}, {"resolved", resolved}}.dump() << '\n';
   } else {
     // Rewritten without a line cut by a kill.
     std::ifstream in(journal, std::ios::binary);

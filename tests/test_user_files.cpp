@@ -320,3 +320,17 @@ TEST(UserFiles, TuneSaysWhenTheDefaultsAreBetterOnHeldOutSeeds) {
   EXPECT_TRUE(contains(r.output, "warning: on the held-out seeds the scenario's own values are better")) << r.output;
   EXPECT_EQ(entrap::test::read_json(dir / "t" / "result.json")["holdout_better"], "defaults");
 }
+
+TEST(UserFiles, AResumedCompareRefusesAScenarioEditedSinceItBegan) {
+  const fs::path dir = scratch("edited");
+  std::ofstream(dir / "s.yaml") << "name: s\nsteps: 300\n";
+  const fs::path out = dir / "c";
+  const std::string cmd = std::string(ENTRAP_BIN) + " compare " + (dir / "s.yaml").string() + " --seeds 400 --threads 1 --no-replay -q --out " +
+                          out.string() + " > /dev/null 2>&1 & pid=$!; sleep 1; kill -TERM $pid; wait $pid; exit $?";
+  ASSERT_EQ(WEXITSTATUS(std::system(("bash -c '" + cmd + "'").c_str())), 130);
+  std::ofstream(dir / "s.yaml") << "name: s\nsteps: 300\nagents: {count: 10}\n";
+  expect_refused(run_cli("compare --resume " + out.string()), "is not the one the compare began with", "edited");
+  EXPECT_TRUE(fs::exists(out / "compare.journal"));
+  std::ofstream(dir / "s.yaml") << "name: s\nsteps: 300\n";
+  EXPECT_EQ(run_cli("compare --resume " + out.string() + " -q").status, 0);
+}
