@@ -2,7 +2,6 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <sstream>
 
@@ -67,7 +66,6 @@ constexpr const char* journal_name = "compare.journal";
 
 int compare(CompareOptions o, const std::function<bool(const std::string&)>& given) {
   // --resume: the compare is the journal's; only how it runs may change.
-  std::map<std::int64_t, Json> known;
   Json began;  // (resume: the scenarios the compare began with, as resolved)
   if (!o.resume.empty()) {
     for (const char* opt : {"scenario", "--controllers", "--set", "--overlay", "--seeds", "--first-seed", "--steps", "--out", "--no-replay"})
@@ -91,16 +89,6 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
       o = from;
     } catch (const Json::exception& e) {
       throw ScenarioError(journal.string(), 1, 0, "", std::string("unreadable: ") + e.what());
-    }
-    // The runs finished so far; a line cut by a kill is dropped.
-    while (std::getline(in, line)) {
-      if (in.eof()) break;
-      try {
-        const Json r = Json::parse(line);
-        known[r.at("job").get<std::int64_t>()] = r.at("summary");
-      } catch (const Json::exception&) {
-        break;
-      }
     }
   }
   const std::vector<std::string> names = split(o.controllers, ',');
@@ -126,7 +114,7 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
   const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
   // The default folder names the controllers when they are not the usual pair.
   const std::string out = !o.out.empty() ? o.out
-                          : o.controllers == "agent,grn"
+                          : names == std::vector<std::string>{"agent", "grn"}
                               ? "runs/compare-" + safe_folder_name(scenes[0].scene->name)
                               : "runs/compare-" + safe_folder_name(scenes[0].scene->name) + "-" + safe_folder_name(join(names, "-"));
   o.out = out;
@@ -147,24 +135,14 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
     throw ScenarioError(out, 0, 0, "",
                         std::string("holds an interrupted compare (") + journal_name + "); `entrap compare --resume " + out +
                             "` finishes it, or delete " + journal.string());
-  std::ofstream log;
+  std::vector<std::string> header;
   if (o.resume.empty()) {
     fs::create_directories(journal.parent_path());
-    log.open(journal, std::ios::binary | std::ios::trunc);
     Json resolved = Json::array();
     for (const auto& l : scenes) resolved.push_back(l.resolved);
-    log << Json{{"entrap_version", version}, {"options", options_json(o)}, {"resolved", resolved}}.dump() << '\n';
-  } else {
-    // Rewritten without a line cut by a kill.
-    std::ifstream in(journal, std::ios::binary);
-    std::string first;
-    std::getline(in, first);
-    log.open(journal, std::ios::binary | std::ios::trunc);
-    log << first << '\n';
-    for (const auto& [j, r] : known) log << Json{{"job", j}, {"summary", r}}.dump() << '\n';
+    header.push_back(Json{{"entrap_version", version}, {"options", options_json(o)}, {"resolved", resolved}}.dump());
   }
-  log.flush();
-  if (!log) throw std::runtime_error(journal.string() + ": cannot write");
+  RunJournal log(journal, jobs_total, !o.resume.empty(), 1, header);
 
   // All runs, in parallel (the library's runner), with a progress line.
   const int nc = static_cast<int>(names.size());
@@ -174,22 +152,13 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
   mo.threads = o.threads > 0 ? usable_threads(o.threads) : o.threads;
   mo.progress = [&](std::int64_t finished, std::int64_t) { progress.update(finished); };
   mo.stop = [] { return interrupted(); };
-  mo.cached = [&](std::int64_t j) -> std::optional<Json> {
-    const auto it = known.find(j);
-    if (it == known.end()) return std::nullopt;
-    return it->second;
-  };
-  std::int64_t journaled = static_cast<std::int64_t>(known.size());
-  mo.finished = [&](std::int64_t j, const Json& r) {
-    log << Json{{"job", j}, {"summary", r}}.dump() << '\n';
-    log.flush();
-    ++journaled;
-  };
+  mo.cached = [&](std::int64_t j) { return log.cached(j); };
+  mo.finished = [&](std::int64_t j, const Json& r) { log.add(j, r); };
   const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
   progress.finish();
   log.close();
   if (!runs) {
-    std::cerr << "entrap: interrupted; " << journaled << " of " << jobs_total << " runs are kept in " << journal.string()
+    std::cerr << "entrap: interrupted; " << log.size() << " of " << jobs_total << " runs are kept in " << journal.string()
               << "; `entrap compare --resume " << out << "` finishes the compare\n";
     return 130;
   }

@@ -56,20 +56,15 @@ int run(const RunOptions& o) {
   }
 
   // Everything is checked; only now is anything written, into a temporary folder.
-  // The default folder: the name made safe, with the controller when the
-  // run's is not the scenario's own.
+  // The default folder: the name made safe, with the controller when an
+  // override or overlay named it (it is not the scenario's own).
   const std::string controller = l.resolved["controller"]["name"].get<std::string>();
-  std::string own_controller = controller;
-  if (!o.sets.empty() || !o.overlays.empty()) {
-    try {
-      own_controller = load_scenario(o.scenario).resolved["controller"]["name"].get<std::string>();
-    } catch (const std::exception&) {
-      own_controller.clear();  // (valid only with the overrides)
-    }
-  }
+  bool named = false;
+  for (const char* k : {"controller", "controller.name"})
+    named = named || (l.where && (l.where->overridden.count(k) > 0 || l.where->overlaid.count(k) > 0));
   const std::string out =
       !o.out.empty() ? o.out
-                     : "runs/" + safe_folder_name(scene.name) + (controller == own_controller ? "" : "-" + safe_folder_name(controller)) +
+                     : "runs/" + safe_folder_name(scene.name) + (named ? "-" + safe_folder_name(controller) : "") +
                            "-seed" + std::to_string(seed);
   std::unique_ptr<RunFolder> folder;
   try {

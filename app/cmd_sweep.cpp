@@ -198,29 +198,9 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
     write_file(dir / "sweep.json", j.dump(2) + "\n");
   }
 
-  // The runs done so far (resume): the journal, one JSON line per run, in
-  // the order they finished; a line cut by a kill is dropped.
+  // The runs done so far (resume): the journal (RunJournal).
   const std::int64_t total = static_cast<std::int64_t>(scenes.size()) * o.seeds;
-  std::map<std::int64_t, Json> known;
-  const fs::path journal = dir / "runs.journal";
-  if (resume && fs::exists(journal)) {
-    std::ifstream in(journal, std::ios::binary);
-    std::string kept, line;
-    while (std::getline(in, line)) {
-      if (in.eof()) break;
-      try {
-        const Json r = Json::parse(line);
-        const std::int64_t j = r.at("job").get<std::int64_t>();
-        if (j < 0 || j >= total) continue;
-        known[j] = r.at("summary");
-        kept += line + "\n";
-      } catch (const Json::exception&) {
-        break;
-      }
-    }
-    std::ofstream(journal, std::ios::binary | std::ios::trunc) << kept;
-  }
-  std::ofstream log(journal, std::ios::binary | std::ios::app);
+  RunJournal log(dir / "runs.journal", total, resume);
 
   catch_interrupts();
   Progress progress("sweep " + name + " (" + std::to_string(points.size()) + " points)", total, "run");
@@ -230,15 +210,8 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
     if (!o.quiet) progress.update(f);
   };
   mo.stop = [] { return interrupted(); };
-  mo.cached = [&](std::int64_t j) -> std::optional<Json> {
-    const auto it = known.find(j);
-    if (it == known.end()) return std::nullopt;
-    return it->second;
-  };
-  mo.finished = [&](std::int64_t j, const Json& s) {
-    log << Json{{"job", j}, {"summary", s}}.dump() << '\n';
-    log.flush();
-  };
+  mo.cached = [&](std::int64_t j) { return log.cached(j); };
+  mo.finished = [&](std::int64_t j, const Json& s) { log.add(j, s); };
   const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
   progress.finish();
   log.close();
@@ -294,7 +267,7 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
   write_file(dir / "aggregate.csv", agg);
   write_file(dir / "tests.csv", tests);
   // The journal served its purpose; the folder is now the same whoever ran it.
-  fs::remove(journal);
+  fs::remove(dir / "runs.journal");
   if (!o.quiet)
     std::printf("entrap sweep: %s, %zu points x %d controllers x %lld seeds = %lld runs\nwrote %s/ (runs.csv, aggregate.csv, tests.csv)\n",
                 name.c_str(), points.size(), nc, static_cast<long long>(o.seeds), static_cast<long long>(total), dir.string().c_str());

@@ -149,10 +149,12 @@ double available_memory() {
 void check_memory(const Scene& scene, std::int64_t concurrent, bool force, bool holds_states) {
   // About 300 bytes per agent at the peak of a run (measured: 77 MB at
   // 100,000 agents, 336 MB at 1,000,000), 400 taken; states kept in memory
-  // for a picture or replay add about 56 bytes per agent and step.
+  // for the picture and replay add about 90 bytes per agent and step
+  // (measured: 10,000 agents, 200 steps, 232 MB against 49 MB without),
+  // 100 taken.
   const double agents = static_cast<double>(scene.agent_count()) + static_cast<double>(scene.target_count());
   double per_run = 64e6 + 400.0 * agents;
-  if (holds_states) per_run += 56.0 * agents * static_cast<double>(scene.steps + 1);
+  if (holds_states) per_run += 100.0 * agents * static_cast<double>(scene.steps + 1);
   const double need = per_run * static_cast<double>(std::max<std::int64_t>(1, concurrent));
   const double have = available_memory();
   if (force || have <= 0.0 || need <= have) return;
@@ -173,6 +175,43 @@ Json execution_json(int requested_threads, const Simulation& sim) {
   j["adaptive_team"] = e.adaptive;
   j["one_thread_steps"] = e.one_thread_steps;
   return j;
+}
+
+RunJournal::RunJournal(const fs::path& path, std::int64_t total, bool resume, int header_lines, const std::vector<std::string>& header)
+    : header_(header) {
+  if (resume) {
+    header_.clear();
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    for (int k = 0; k < header_lines && std::getline(in, line); ++k) header_.push_back(line);
+    while (std::getline(in, line)) {
+      if (in.eof()) break;  // (no newline after it: cut by a kill)
+      try {
+        const Json r = Json::parse(line);
+        const std::int64_t j = r.at("job").get<std::int64_t>();
+        if (j >= 0 && j < total) known_[j] = r.at("summary");
+      } catch (const Json::exception&) {
+        break;
+      }
+    }
+  }
+  out_.open(path, std::ios::binary | std::ios::trunc);
+  for (const auto& h : header_) out_ << h << '\n';
+  for (const auto& [j, r] : known_) out_ << Json{{"job", j}, {"summary", r}}.dump() << '\n';
+  out_.flush();
+  if (!out_) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+std::optional<Json> RunJournal::cached(std::int64_t j) const {
+  const auto it = known_.find(j);
+  if (it == known_.end()) return std::nullopt;
+  return it->second;
+}
+
+void RunJournal::add(std::int64_t j, const Json& summary) {
+  out_ << Json{{"job", j}, {"summary", summary}}.dump() << '\n';
+  out_.flush();
+  ++added_;
 }
 
 void report_stale(const RunFolder& folder) {

@@ -5,6 +5,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +73,33 @@ void check_memory(const Scene& scene, std::int64_t concurrent, bool force, bool 
 // quota), how long the team's waits spin before they sleep, and the steps
 // the team governor ran on one thread.
 Json execution_json(int requested_threads, const Simulation& sim);
+
+// The journal of finished runs that makes compare and sweep resumable: after
+// `header_lines` lines of the command's own, one JSON line {"job": j,
+// "summary": {...}} per run, in the order the runs finished, flushed as each
+// arrives. Reading it back keeps the runs with 0 <= j < total and drops a
+// last line cut by a kill; the file is then rewritten without that line.
+class RunJournal {
+ public:
+  // Resuming: reads `path` (if it exists) and keeps its header lines. New:
+  // an empty journal at `path` (replaced) with `header` as its header.
+  RunJournal(const std::filesystem::path& path, std::int64_t total, bool resume, int header_lines = 0,
+             const std::vector<std::string>& header = {});
+  const std::vector<std::string>& header() const { return header_; }
+  // The runs in the journal: read back, and added since.
+  std::int64_t size() const { return static_cast<std::int64_t>(known_.size()) + added_; }
+  // The summary of run j when it is in the journal.
+  std::optional<Json> cached(std::int64_t j) const;
+  // Appends run j (flushed).
+  void add(std::int64_t j, const Json& summary);
+  void close() { out_.close(); }
+
+ private:
+  std::vector<std::string> header_;
+  std::map<std::int64_t, Json> known_;
+  std::int64_t added_ = 0;
+  std::ofstream out_;
+};
 
 // Prints one line per stale temporary folder that `folder` removed or kept.
 void report_stale(const RunFolder& folder);

@@ -1,4 +1,5 @@
 add_executable(entrap_bench bench.cpp busy.cpp scenes.cpp)
+target_compile_definitions(entrap_bench PRIVATE ENTRAP_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(entrap_bench PRIVATE entrap_core benchmark::benchmark)
 add_executable(entrap_step_time step_time.cpp scenes.cpp)
 target_link_libraries(entrap_step_time PRIVATE entrap_core)

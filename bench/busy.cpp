@@ -5,8 +5,8 @@
 // Times, idle and then beside K spinning processes (each a busy loop, killed
 // at the end and bounded by an alarm if this program dies), the median over
 // N repetitions (1 and 2 threads alternating within each) of:
-//   - a whole 1000-step run of the crowd scene (200 agents, 10 Levy targets,
-//     indicators on, as `entrap run --no-trace --no-render`), at 1 thread, at
+//   - a whole 1000-step run of the crowd scene (bench/crowd-200-10.yaml: 200
+//     agents, 10 Levy targets; indicators on, as `entrap run --no-trace --no-render`), at 1 thread, at
 //     2 threads with the team governor (the default) and at 2 threads
 //     without it (SimulationOptions::adapt_threads false: OpenMP's waits
 //     alone, what entrap did before);
@@ -68,12 +68,6 @@ double seconds_of(const std::function<void()>& fn) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-const char* crowd_yaml =
-    "name: crowd-200-10\nsteps: 1000\nseed: 1\narena: {width: 500, height: 500}\n"
-    "agents: {count: 200, region: {min: [20, 20], max: [200, 200]}, min_spacing: 6, v_limit: 4, a_max: 1}\n"
-    "targets: {count: 10, motion: levy, speed: 1.8, region: {min: [100, 100], max: [400, 400]}}\n"
-    "controller: {name: agent}\n";
-
 // A whole run as `entrap run --no-trace --no-render` does it.
 void crowd_run(const LoadedScenario& l, int threads, bool adapt) {
   SimulationOptions so;
@@ -96,7 +90,7 @@ struct Case {
 
 int busy_main(int spinners, int reps, const std::string& markdown, const std::vector<std::string>& commands, const std::string& only) {
   const std::regex only_re(only);
-  const LoadedScenario crowd = parse_scenario(crowd_yaml, "crowd-200-10");
+  const LoadedScenario crowd = load_scenario(ENTRAP_BENCH_DIR "/crowd-200-10.yaml");
   std::vector<LoadedScenario> paper;
   for (const char* c : {"agent", "grn"}) paper.push_back(load_scenario("paper-two-targets", {std::string("controller.name=") + c}));
   std::vector<Case> cases;
@@ -126,7 +120,8 @@ int busy_main(int spinners, int reps, const std::string& markdown, const std::ve
   for (const Case& c : cases) {
     if (!std::regex_search(c.name, only_re)) continue;
     std::vector<double> idle_median, busy_median;
-    for (const int load : {0, spinners}) {
+    for (int phase = 0; phase < 2; ++phase) {
+      const int load = phase == 0 ? 0 : spinners;
       const std::vector<pid_t> pids = start_spinners(load);
       std::vector<std::vector<double>> times(c.variants.size());
       for (int r = 0; r < reps; ++r)
@@ -136,7 +131,7 @@ int busy_main(int spinners, int reps, const std::string& markdown, const std::ve
           times[i].push_back(seconds_of(c.variants[i].second));
         }
       stop_spinners(pids);
-      for (auto& t : times) (load == 0 ? idle_median : busy_median).push_back(median(t));
+      for (auto& t : times) (phase == 0 ? idle_median : busy_median).push_back(median(t));
       std::fprintf(stderr, "%s, %d spinning: done\n", c.name.c_str(), load);
     }
     for (size_t v = 0; v < c.variants.size(); ++v) {

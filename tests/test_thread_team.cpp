@@ -93,9 +93,11 @@ TEST(TeamGovernor, ChoosesTheFasterTeamAndProbesRarelyWhenTheOtherIsMuchSlower) 
   std::tie(team, ones) = govern(100e-6, 1e-3, 1000);
   EXPECT_EQ(team, 1);
   EXPECT_GT(ones, 980);  // at most a couple of probes of two steps each
-  // Alike: whatever it picks, it keeps probing cheaply.
+  // Alike: the full team is not 8 % faster, so one thread stays, and the
+  // probes (four steps each, ever further apart) stay few.
   std::tie(team, ones) = govern(100e-6, 100e-6, 1000);
-  EXPECT_GE(ones, 0);
+  EXPECT_EQ(team, 1);
+  EXPECT_LE(1000 - ones, 40);
   // Without adapting: always the full team.
   std::tie(team, ones) = govern(100e-6, 1e-3, 100, false);
   EXPECT_EQ(team, 2);

@@ -267,6 +267,11 @@ TEST(UserFiles, AStaleTemporaryFolderIsCleanedByTheNextCommand) {
   const fs::path stale = dir / (".r.tmp-" + std::to_string(child));
   fs::create_directories(stale);
   std::ofstream(stale / "trace.csv") << "step,kind\n";
+  std::ofstream(stale / entrap::RunFolder::temporary).flush();
+  // A user's folder of the same naming, without entrap's marker: left alone.
+  const fs::path mine = dir / (".mine.tmp-" + std::to_string(child));
+  fs::create_directories(mine);
+  std::ofstream(mine / "trace.csv") << "my data\n";
   const fs::path alive = dir / ".q.tmp-1";
   fs::create_directories(alive);
   const CliResult r = run_cli("run --steps 5 -q --out " + (dir / "r").string());
@@ -274,6 +279,8 @@ TEST(UserFiles, AStaleTemporaryFolderIsCleanedByTheNextCommand) {
   EXPECT_FALSE(fs::exists(stale));
   EXPECT_TRUE(contains(r.output, "left by an entrap command that was killed")) << r.output;
   EXPECT_TRUE(fs::exists(alive));  // (its process runs)
+  EXPECT_EQ(slurp(mine / "trace.csv"), "my data\n");
+  EXPECT_FALSE(fs::exists(dir / "r" / entrap::RunFolder::temporary));
 }
 
 TEST(UserFiles, AFailedRobotsStartNeverReplacesALogWithData) {

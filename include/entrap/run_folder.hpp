@@ -76,14 +76,17 @@ class RunFolder {
   void commit();
   // The output folder as the caller named it (without a trailing slash).
   const std::filesystem::path& final_dir() const { return shown_; }
-  // Stale temporary folders removed by the constructor (of processes that
-  // no longer run), and ones kept because they hold files that are not
-  // entrap's (a replace that was killed half-way): the caller reports them.
+  // Stale temporary folders removed by the constructor (entrap's, of
+  // processes that no longer run), and ones kept because they hold files
+  // that are not entrap's (a replace that was killed half-way): the caller
+  // reports them. Folders of that naming without entrap's marker are left.
   const std::vector<std::filesystem::path>& cleaned() const { return cleaned_; }
   const std::vector<std::filesystem::path>& kept_stale() const { return kept_stale_; }
 
-  // The name of the manifest file in every committed folder.
+  // The name of the manifest file in every committed folder, and of the
+  // marker in every temporary one (so that a stale one is known as entrap's).
   static constexpr const char* manifest = ".entrap-written";
+  static constexpr const char* temporary = ".entrap-temporary";
 
  private:
   std::filesystem::path shown_;  // as given

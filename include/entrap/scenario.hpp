@@ -55,7 +55,8 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
                               const std::vector<std::string>& overlays = {});
 
 // The largest scenario or overlay file read, in bytes (16 MiB: yaml-cpp
-// takes about a second and 80 MB of memory per MiB of YAML).
+// takes about 0.4 s and 70 MB of memory per MiB of YAML; measured: a list
+// of positions of 10 MiB in 4.0 s, 707 MB).
 inline constexpr std::uintmax_t max_scenario_bytes = 16u * 1024u * 1024u;
 
 // The text of a scenario or overlay file (`what`: "scenario", "overlay").

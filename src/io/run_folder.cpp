@@ -136,7 +136,7 @@ std::vector<std::string> foreign_entries(const fs::path& dir) {
     const std::string n = e.path().filename().string();
     // (compare's journal of an unfinished compare goes with the folder it
     // replaces.)
-    if (n == RunFolder::manifest || n == "compare.journal") continue;
+    if (n == RunFolder::manifest || n == RunFolder::temporary || n == "compare.journal") continue;
     const bool ours = has_manifest ? std::find(listed.begin(), listed.end(), n) != listed.end() : entrap_output_name(n);
     if (!ours) out.push_back(n);
   }
@@ -203,6 +203,9 @@ RunFolder::RunFolder(fs::path final_dir, const std::string& marker) {
   for (const auto& e : fs::directory_iterator(parent, ec)) {
     const std::string n = e.path().filename().string();
     if (!process_gone(temp_owner(n)) || !e.is_directory(ec)) continue;
+    // Only a folder entrap can tell it made: a temporary one (its marker) or
+    // a replaced one (.old, its manifest); anything else is not touched.
+    if (!fs::exists(e.path() / temporary) && !(n.ends_with(".old") && fs::exists(e.path() / manifest))) continue;
     if (foreign_entries(e.path()).empty()) {
       fs::remove_all(e.path(), ec);
       cleaned_.push_back(e.path());
@@ -217,6 +220,7 @@ RunFolder::RunFolder(fs::path final_dir, const std::string& marker) {
     const fs::path cand = parent / tmp_name;
     if (!fs::exists(cand) && fs::create_directory(cand)) {
       tmp_ = cand;
+      std::ofstream(tmp_ / temporary).flush();
       return;
     }
   }
@@ -232,6 +236,7 @@ RunFolder::~RunFolder() {
 
 void RunFolder::commit() {
   // What this run wrote, so that a later one knows what is not entrap's.
+  fs::remove(tmp_ / temporary);
   {
     std::vector<std::string> names;
     for (const auto& e : fs::directory_iterator(tmp_)) names.push_back(e.path().filename().string());

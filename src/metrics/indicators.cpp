@@ -137,7 +137,7 @@ void Indicators::Buckets::build(const double* x, const double* y, int n, double 
     // the cells split between the threads: their points counted, the
     // counts summed in thread order, then the places.
     const int c0 = share(cells, t, T), c1 = share(cells, t + 1, T);
-pool.barrier();
+    pool.barrier();
     std::int32_t total = 0;
     for (int u = 0; u < T; ++u) {
       const std::int32_t* theirs = counts.data() + static_cast<size_t>(cells) * u;
@@ -160,7 +160,7 @@ pool.barrier();
       }
     }
     if (t == T - 1) start[cells] = at;
-pool.barrier();
+    pool.barrier();
     for (int i = a; i < b; ++i) {
       const int ci = cx(x[i]), ri = cy(y[i]);
       const std::int32_t place = mine[ri * nx + ci]++;

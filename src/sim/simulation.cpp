@@ -143,13 +143,6 @@ void parallel_for(ThreadTeam& team, int threads, int n, int agents_per_k, Balanc
   });
 }
 
-// Runs body(thread, threads) on `threads` threads of `team` (on the calling
-// thread alone when it is 1); the body may call team.barrier().
-template <class Body>
-void parallel_region(ThreadTeam& team, int threads, Body&& body) {
-  team.run(threads, std::forward<Body>(body));
-}
-
 // Sorts the slots of `s` by grid cell, and by id within a cell, and fills
 // g.cell_start: a counting sort, in parallel. Each thread counts and
 // scatters its own range of slots (agents seldom change cells, so that is
@@ -168,7 +161,8 @@ void sort_slots(ThreadTeam& pool, State& s, AgentGrid& g, Reorder& r, int mem, i
   int first_cell[64], last_cell[64];  // per thread: the cells its agents are in
   const bool cells_known = g.cells_known;
   g.cells_known = false;
-  parallel_region(pool, std::min(team, 64), [&](int t, int tn) {
+  // (The body may call pool.barrier().)
+  pool.run(std::min(team, 64), [&](int t, int tn) {
     // The balance's runs of slots (equal runs if the team is not the one
     // the balance is for).
     const bool balanced = tn == static_cast<int>(balance.share.size());
@@ -191,7 +185,7 @@ void sort_slots(ThreadTeam& pool, State& s, AgentGrid& g, Reorder& r, int mem, i
     last_cell[t] = c_max;
     if (c_min <= c_max) std::fill(count + c_min, count + c_max + 1, 0);
     for (int k = lo; k < hi; ++k) ++count[g.cell_of[k]];
-pool.barrier();
+    pool.barrier();
     // Each thread's cells: from the cell of its first slot (so mostly those
     // of its own agents), kept in increasing order.
     int c_lo = 0, c_hi = cells;
@@ -207,7 +201,7 @@ pool.barrier();
     for (int u = 0; u < tn; ++u)
       for (int c = std::max(c_lo, first_cell[u]); c < std::min(c_hi, last_cell[u] + 1); ++c) sum += g.fill[u][c];
     partial[t] = sum;
-pool.barrier();
+    pool.barrier();
     std::int32_t at = 0;
     for (int u = 0; u < t; ++u) at += static_cast<std::int32_t>(partial[u]);
     for (int c = c_lo; c < c_hi; ++c) {
@@ -220,14 +214,14 @@ pool.barrier();
       }
     }
     if (t == tn - 1) g.cell_start[cells] = n;
-pool.barrier();
+    pool.barrier();
     // The scatter, with each new slot's (cell, id) key.
     for (int k = lo; k < hi; ++k) {
       const int to = count[g.cell_of[k]]++;
       g.perm[to] = k;
       g.key[to] = AgentGrid::key_of(g.cell_of[k], s.id[k]);
     }
-pool.barrier();
+    pool.barrier();
     // Ids ascending within each cell of this thread's cells.
     for (int a = g.cell_start[c_lo] + 1; a < g.cell_start[c_hi]; ++a) {
       if (g.key[a] >= g.key[a - 1]) continue;
@@ -242,7 +236,7 @@ pool.barrier();
       g.key[b] = key;
       g.perm[b] = k;
     }
-pool.barrier();
+    pool.barrier();
     // Moving the data: each thread its range of new slots.
     for (int to = lo; to < hi; ++to) {
       const int k = g.perm[to];
