@@ -110,12 +110,20 @@ entrap_library(entrap_core core
   src/sim/scene_spec.cpp
   src/sim/state.cpp
   src/sim/simulation.cpp
+  src/sim/neighbours.cpp
+  src/sim/census.cpp
+  src/sim/sensing.cpp
+  src/sim/commands.cpp
+  src/sim/moves.cpp
   src/sim/cores.cpp
   src/sim/thread_team.cpp
   src/sim/diff_drive.cpp
   src/sim/large_pages.cpp
   src/controllers/registry.cpp
-  src/controllers/agent/agent.cpp
+  src/controllers/agent/equations.cpp
+  src/controllers/agent/seq.cpp
+  src/controllers/agent/batch.cpp
+  src/controllers/agent/params.cpp
   src/controllers/grn/grn.cpp
   src/metrics/indicators.cpp
   src/metrics/statistics.cpp
