@@ -124,6 +124,7 @@ entrap_library(entrap_core core
   src/controllers/agent/seq.cpp
   src/controllers/agent/batch.cpp
   src/controllers/agent/params.cpp
+  src/controllers/agent/navigation.cpp
   src/controllers/grn/grn.cpp
   src/metrics/indicators.cpp
   src/metrics/statistics.cpp
@@ -156,7 +157,8 @@ if(ENTRAP_CLI)
     find_package(MPI COMPONENTS CXX)
   endif()
   add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp
-                        app/cmd_robots.cpp app/cmd_tune.cpp app/cmd_sweep.cpp app/cluster.cpp app/progress.cpp app/util.cpp)
+                        app/cmd_robots.cpp app/cmd_tune.cpp app/cmd_sweep.cpp app/cluster.cpp app/progress.cpp app/util.cpp
+                        app/options.cpp)
   entrap_own_target(entrap)
   target_include_directories(entrap PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11 Pagmo::pagmo)

@@ -7,6 +7,7 @@
 
 #include "cluster.hpp"
 #include "commands.hpp"
+#include "options.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/render/replay.hpp"
 #include "entrap/run_folder.hpp"
@@ -17,6 +18,7 @@
 #include "entrap/version.hpp"
 #include "progress.hpp"
 #include "util.hpp"
+#include "internal/format.hpp"
 
 namespace entrap::app {
 
@@ -24,19 +26,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CompareOptions {
-  std::string scenario = "paper-two-targets";
+struct CompareOptions : BatchOptions {
   std::string controllers = "agent,grn";
-  std::vector<std::string> sets;
-  std::vector<std::string> overlays;
-  std::int64_t seeds = 20;
-  std::int64_t first_seed = 1;
-  std::int64_t steps = -1;
-  int threads = 0;
-  std::string out;
-  bool quiet = false;
   bool no_replay = false;
-  std::string resume;
   bool force = false;
 };
 
@@ -274,24 +266,12 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
 std::function<int()> add_compare(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("compare", "Run several controllers over many seeds on one scenario and compare the indicators");
   auto o = std::make_shared<CompareOptions>();
-  cmd->add_option("scenario", o->scenario, "Scenario file or built-in name")->capture_default_str();
+  add_batch_options(cmd, *o,
+                    {"Number of seeds per controller", "First seed", "Output folder (default: runs/compare-NAME)",
+                     "Finish the interrupted compare in this folder (its compare.journal), without redoing finished runs"});
   cmd->add_option("--controllers", o->controllers, "Comma-separated controller names")->capture_default_str();
-  cmd->add_option("--seeds", o->seeds, "Number of seeds per controller")->capture_default_str()->check(whole_number(1, 100000000));
-  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(whole_number(0));
-  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(whole_number(1, 1000000000));
-  cmd->add_option("--set", o->sets, "Override a field for all controllers (key.path=value), or for one (grn:key.path=value)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  add_overlay_option(cmd, o->overlays);
-  cmd->add_option("--threads", o->threads, "Runs in parallel (0: every core this process may use); results do not depend on it")
-      ->capture_default_str()
-      ->check(whole_number(0, 100000));
-  cmd->add_option("--out", o->out, "Output folder (default: runs/compare-NAME)");
-  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   cmd->add_flag("--no-replay", o->no_replay, "Do not write the side-by-side replay page of the first seed");
-  cmd->add_option("--resume", o->resume,
-                  "Finish the interrupted compare in this folder (its compare.journal), without redoing finished runs");
-  cmd->add_flag("--force", o->force, "Run even when the memory estimate exceeds the memory available");
+  add_force_option(cmd, o->force);
   return [o, cmd] { return compare(*o, [cmd](const std::string& opt) { return cmd->count(opt) > 0; }); };
 }
 

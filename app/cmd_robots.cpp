@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "entrap/robots/bridge.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
@@ -10,10 +11,9 @@
 namespace entrap::app {
 
 namespace {
-struct RobotsOptions {
-  std::string scenario = "epuck-arena";
+struct RobotsOptions : SceneOptions {
+  RobotsOptions() { scenario = "epuck-arena"; }
   std::string robots;
-  std::vector<std::string> sets;
   std::string out;
   double duration = 0.0;
   bool until_entrapped = false;
@@ -26,20 +26,17 @@ std::function<int()> add_robots(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "robots", "Drive real E-puck2 robots with a controller: poses in over UDP, wheel commands out over Wi-Fi (docs/robots.md)");
   auto o = std::make_shared<RobotsOptions>();
-  cmd->add_option("scenario", o->scenario, "Scenario (arena, controller, drive, metrics) - file or built-in name")->capture_default_str();
+  add_scene_options(cmd, *o, set_help, "Scenario (arena, controller, drive, metrics) - file or built-in name");
   cmd->add_option("--robots", o->robots, "Robots file: robots (id, address, marker), targets (marker), mocap, safety")->required();
-  cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_option("--out", o->out, "Log folder (default: runs/robots-SCENARIO)");
   cmd->add_option("--duration", o->duration, "Seconds of control after start-up (default: until Ctrl-C)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--until-entrapped", o->until_entrapped, "Stop once every target is entrapped at once");
   cmd->add_option("--speedup", o->speedup, "Run the clock this many times faster (tests with fake robots only)")
       ->check(CLI::PositiveNumber)
       ->group("Testing");
-  cmd->add_flag("-q,--quiet", o->quiet, "Print warnings only");
+  add_quiet_option(cmd, o->quiet, "Print warnings only");
   return [o] {
-    const LoadedScenario l = load_scenario(o->scenario, o->sets);
+    const LoadedScenario l = load_scenario(o->scenario, o->sets, o->overlays);
     const RobotsFile robots = load_robots_file(o->robots);
     BridgeOptions b;
     b.duration = o->duration;

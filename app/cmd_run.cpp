@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/render/render.hpp"
 #include "entrap/render/replay.hpp"
@@ -19,10 +20,7 @@ namespace entrap::app {
 
 namespace {
 
-struct RunOptions {
-  std::string scenario = "paper-two-targets";
-  std::vector<std::string> sets;
-  std::vector<std::string> overlays;
+struct RunOptions : SceneOptions {
   std::int64_t seed = -1;
   std::int64_t steps = -1;
   std::string out;
@@ -195,14 +193,9 @@ int run(const RunOptions& o) {
 std::function<int()> add_run(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("run", "Run a scenario (file or built-in name) and write its run folder");
   auto o = std::make_shared<RunOptions>();
-  cmd->add_option("scenario", o->scenario, "Scenario file or built-in name (default: the paper's two-target experiment)")
-      ->capture_default_str();
+  add_scene_options(cmd, *o, set_help, "Scenario file or built-in name (default: the paper's two-target experiment)");
   cmd->add_option("--seed", o->seed, "Seed (default: the scenario's)")->check(whole_number(0));
-  cmd->add_option("--steps", o->steps, "Number of steps (default: the scenario's)")->check(whole_number(1, 1000000000));
-  cmd->add_option("--set", o->sets, "Override a scenario field: key.path=value (repeatable)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  add_overlay_option(cmd, o->overlays);
+  add_steps_option(cmd, o->steps, "Number of steps (default: the scenario's)");
   cmd->add_option("--out", o->out, "Output folder (default: runs/NAME-seedS)");
   cmd->add_option("--indicators-every", o->indicators_every,
                   "Compute the indicators every K steps (and at the last): faster for large swarms; first-entrapment steps "
@@ -218,8 +211,8 @@ std::function<int()> add_run(CLI::App& app) {
       ->check(CLI::IsMember({"grid", "all_pairs"}));
   cmd->add_flag("--no-trace", o->no_trace, "Do not write trace.csv (nor the snapshot, which is drawn from it)");
   cmd->add_flag("--no-render", o->no_render, "Do not draw snapshot.png, snapshot.svg and replay.html");
-  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
-  cmd->add_flag("--force", o->force, "Run even when the memory estimate exceeds the memory available");
+  add_quiet_option(cmd, o->quiet);
+  add_force_option(cmd, o->force);
   return [o] { return run(*o); };
 }
 

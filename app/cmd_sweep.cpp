@@ -12,6 +12,7 @@
 
 #include "cluster.hpp"
 #include "commands.hpp"
+#include "options.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/runner.hpp"
 #include "entrap/scenario.hpp"
@@ -25,16 +26,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct SweepOptions {
-  std::string scenario = "paper-two-targets";
+struct SweepOptions : BatchOptions {
   std::vector<std::string> vary;
   bool zip = false;
   std::string controllers = "agent,grn";
-  std::vector<std::string> sets, overlays;
-  std::int64_t seeds = 20, first_seed = 1, steps = -1;
-  int threads = 0;
-  std::string out, resume;
-  bool quiet = false;
 };
 
 Json options_json(const SweepOptions& o) {
@@ -66,11 +61,10 @@ struct Varied {
 // "key.path=V1,V2,...": commas inside [] or {} belong to a value.
 Varied parse_vary(const std::string& spec) {
   const auto bad = [&](const std::string& what) { return ScenarioError("--vary " + spec, 0, 0, "", what); };
-  const size_t eq = spec.find('=');
-  if (eq == std::string::npos || eq == 0) throw bad("expected key.path=V1,V2,... (for example agents.count=6,12,24)");
+  const KeyAssignment given = parse_key_assignment("--vary", spec, "V1,V2,...", "agents.count=6,12,24");
   Varied v;
-  v.key = spec.substr(0, eq);
-  const std::string list = spec.substr(eq + 1);
+  v.key = given.path;
+  const std::string& list = given.value;
   if (list.find_first_not_of(' ') == std::string::npos) throw bad("the list of values is empty");
   int depth = 0;
   std::string cur;
@@ -279,26 +273,13 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
 std::function<int()> add_sweep(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("sweep", "Compare controllers at every point of a grid of scenario values");
   auto o = std::make_shared<SweepOptions>();
-  cmd->add_option("scenario", o->scenario, "Scenario file or built-in name")->capture_default_str();
-  cmd->add_option("--vary", o->vary, "A varied key and its values: key.path=V1,V2,... (repeatable; the first varies slowest)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add_batch_options(cmd, *o,
+                    {"Seeds per point and controller", "First seed", "Output folder (default: runs/sweep-NAME); it must be new or empty",
+                     "Continue the interrupted sweep in this folder, without redoing finished runs",
+                     "Runs in parallel (0: all cores, shared among the MPI ranks of a node); results do not depend on it"});
+  add_repeatable(cmd, "--vary", o->vary, "A varied key and its values: key.path=V1,V2,... (repeatable; the first varies slowest)");
   cmd->add_flag("--zip", o->zip, "Take the --vary lists together (point i: the i-th value of each) instead of their product");
   cmd->add_option("--controllers", o->controllers, "Comma-separated controller names")->capture_default_str();
-  cmd->add_option("--seeds", o->seeds, "Seeds per point and controller")->capture_default_str()->check(whole_number(1, 100000000));
-  cmd->add_option("--first-seed", o->first_seed, "First seed")->capture_default_str()->check(whole_number(0));
-  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(whole_number(1, 1000000000));
-  cmd->add_option("--set", o->sets, "Override a field for all controllers (key.path=value), or for one (grn:key.path=value)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  add_overlay_option(cmd, o->overlays);
-  cmd->add_option("--threads", o->threads,
-                  "Runs in parallel (0: all cores, shared among the MPI ranks of a node); results do not depend on it")
-      ->capture_default_str()
-      ->check(whole_number(0, 100000));
-  cmd->add_option("--out", o->out, "Output folder (default: runs/sweep-NAME); it must be new or empty");
-  cmd->add_option("--resume", o->resume, "Continue the interrupted sweep in this folder, without redoing finished runs");
-  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   return [o, cmd] { return sweep(*o, [cmd](const std::string& opt) { return cmd->count(opt) > 0; }); };
 }
 

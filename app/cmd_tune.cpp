@@ -28,6 +28,7 @@
 
 #include "cluster.hpp"
 #include "commands.hpp"
+#include "options.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/tuning.hpp"
 #include "entrap/version.hpp"
@@ -41,11 +42,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // The command line as given (what tune.json keeps, so --resume can rebuild it).
-struct TuneOptions {
-  std::string scenario = "paper-two-targets";
+struct TuneOptions : BatchOptions {
   std::string controller;
-  std::vector<std::string> params, minimize, maximize, constraints, never, sets, overlays;
-  std::int64_t seeds = 20, first_seed = 1, steps = -1;
+  std::vector<std::string> params, minimize, maximize, constraints, never;
   std::int64_t budget = 200;
   std::string algorithm;  // "" : cmaes for one objective, nsga2 for more
   std::int64_t population = 0;
@@ -53,9 +52,6 @@ struct TuneOptions {
   std::int64_t holdout = 100, holdout_first_seed = 1001;
   std::string constraint_method = "weighted";
   double penalty_weight = 1000;
-  int threads = 0;
-  std::string out, resume;
-  bool quiet = false;
 };
 
 struct Interrupted {};
@@ -753,21 +749,17 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
 std::function<int()> add_tune(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("tune", "Optimise scenario parameters (a controller's, or any key) over many seeds with pagmo2");
   auto o = std::make_shared<TuneOptions>();
-  cmd->add_option("scenario", o->scenario, "Scenario file or built-in name")->capture_default_str();
+  add_batch_options(cmd, *o,
+                    {"Seeds per evaluation", "First tuning seed", "Output folder (default: runs/tune-NAME-CONTROLLER); it must be new or empty",
+                     "Continue the interrupted tuning in this folder (same result as uninterrupted)",
+                     BatchHelp{}.threads, "Override a scenario field before the tuned keys: key.path=value (repeatable)"});
   cmd->add_option("--controller", o->controller, "Controller to tune (default: the scenario's)");
-  const auto many = [&](const char* name, std::vector<std::string>& v, const char* help) {
-    cmd->add_option(name, v, help)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  };
+  const auto many = [&](const char* name, std::vector<std::string>& v, const char* help) { add_repeatable(cmd, name, v, help); };
   many("--param", o->params, "A tuned key and its bounds: key.path=LO:HI[:log][:int] (repeatable)");
   many("--minimize", o->minimize, "An objective to minimise: STAT(indicator), STAT mean, median, min, max or pNN (repeatable)");
   many("--maximize", o->maximize, "An objective to maximise, as --minimize (objectives: the --minimize ones, then the --maximize ones)");
   many("--constraint", o->constraints, "'STAT(indicator) >= X' or '<= X' (repeatable)");
   many("--never", o->never, "What an indicator counts as in a run where it never happened: indicator=VALUE (repeatable)");
-  many("--set", o->sets, "Override a scenario field before the tuned keys: key.path=value (repeatable)");
-  add_overlay_option(cmd, o->overlays);
-  cmd->add_option("--seeds", o->seeds, "Seeds per evaluation")->capture_default_str()->check(whole_number(1, 100000000));
-  cmd->add_option("--first-seed", o->first_seed, "First tuning seed")->capture_default_str()->check(whole_number(0));
-  cmd->add_option("--steps", o->steps, "Steps per run (default: the scenario's)")->check(whole_number(1, 1000000000));
   cmd->add_option("--budget", o->budget, "Evaluations at most")->capture_default_str()->check(whole_number(1, 1000000000));
   cmd->add_option("--algorithm", o->algorithm, "cmaes (default), xnes, pso, sade, gaco; several objectives: nsga2 (default), moead");
   cmd->add_option("--population", o->population, "Population size (default: 16, or 32 for nsga2 and moead)")->check(whole_number(0, 1000000));
@@ -783,12 +775,6 @@ std::function<int()> add_tune(CLI::App& app) {
                   "How an optimiser without constraint handling sees them: weighted (each objective plus weight x violation), kuri, death")
       ->capture_default_str();
   cmd->add_option("--penalty-weight", o->penalty_weight, "The weight of --constraint-method weighted")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Runs in parallel (0: every core this process may use); results do not depend on it")
-      ->capture_default_str()
-      ->check(whole_number(0, 100000));
-  cmd->add_option("--out", o->out, "Output folder (default: runs/tune-NAME-CONTROLLER); it must be new or empty");
-  cmd->add_option("--resume", o->resume, "Continue the interrupted tuning in this folder (same result as uninterrupted)");
-  cmd->add_flag("--quiet,-q", o->quiet, "Print nothing on success");
   return [o, cmd] { return tune(*o, [cmd](const std::string& opt) { return cmd->count(opt) > 0; }); };
 }
 

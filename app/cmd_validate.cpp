@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/state.hpp"
 
@@ -9,16 +10,12 @@ namespace entrap::app {
 
 std::function<int()> add_validate(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("validate", "Check a scenario (file or built-in name) without running it");
-  auto scenario = std::make_shared<std::string>();
-  auto sets = std::make_shared<std::vector<std::string>>();
-  auto overlays = std::make_shared<std::vector<std::string>>();
-  cmd->add_option("scenario", *scenario, "Scenario file or built-in name")->required();
-  cmd->add_option("--set", *sets, "Override a field: key.path=value (repeatable)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  add_overlay_option(cmd, *overlays);
-  return [=] {
-    const LoadedScenario l = load_scenario(*scenario, *sets, *overlays);
+  auto o = std::make_shared<SceneOptions>();
+  o->scenario.clear();  // (no default: validate checks the one it is given)
+  add_scene_options(cmd, *o);
+  cmd->get_option("scenario")->required();
+  return [o] {
+    const LoadedScenario l = load_scenario(o->scenario, o->sets, o->overlays);
     // Placement is part of validity: try it with the scenario's seed.
     const State s = l.initial_state_checked(l.scene->seed);
     std::printf("%s: valid (%d agents, %d targets, %zu obstacles, %lld steps, controller %s)\n", l.source.c_str(), s.agent_count(),

@@ -24,10 +24,6 @@ std::function<int()> add_robots(CLI::App& app);
 std::function<int()> add_tune(CLI::App& app);
 std::function<int()> add_sweep(CLI::App& app);
 
-// Adds --overlay FILE (repeatable) to `cmd`: YAML files of scenario keys
-// merged over the scenario, in order, before --set.
-void add_overlay_option(CLI::App* cmd, std::vector<std::string>& overlays);
-
 // Runs `body`, turning bad-input exceptions into one line on stderr and exit 2.
 int guarded(const std::function<int()>& body);
 

@@ -27,13 +27,6 @@ void catch_interrupts() {
 
 bool interrupted() { return interrupt_flag; }
 
-void add_overlay_option(CLI::App* cmd, std::vector<std::string>& overlays) {
-  cmd->add_option("--overlay", overlays,
-                  "Merge a YAML file of scenario keys over the scenario before --set (repeatable; e.g. tune's best.yaml)")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-}
-
 int guarded(const std::function<int()>& body) {
   try {
     return body();

@@ -13,6 +13,7 @@
 #include "entrap/run_folder.hpp"
 #include "entrap/scene.hpp"
 #include "entrap/simulation.hpp"
+#include "internal/format.hpp"
 
 namespace entrap::app {
 

@@ -1,4 +1,4 @@
-#include "entrap/large_pages.hpp"
+#include "internal/large_pages.hpp"
 
 #include <gtest/gtest.h>
 #include <cstdint>

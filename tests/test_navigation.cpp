@@ -35,7 +35,7 @@ double length(const std::vector<Vec2>& path) {
 
 // The way's length as AGENT sees it (the target's field, the agent's visibility).
 double way_length(const Scene& scene, Vec2 from, Vec2 to) {
-  const NavigationGraph& g = *scene.navigation;
+  const NavigationGraph& g = *agent_navigation(scene);
   std::vector<double> field(g.size());
   g.target_field(scene, to, field);
   std::vector<char> visible;
@@ -48,8 +48,8 @@ double way_length(const Scene& scene, Vec2 from, Vec2 to) {
 TEST(Navigation, AroundASingleSquare) {
   // Square [40, 60]^2, clearance 1: the nodes sit at (39, 61), (61, 61), ...
   const auto l = scene_with("  - polygon: [[40, 40], [60, 40], [60, 60], [40, 60]]\n");
-  ASSERT_TRUE(l.scene->navigation);
-  const NavigationGraph& g = *l.scene->navigation;
+  ASSERT_TRUE(agent_navigation(*l.scene));
+  const NavigationGraph& g = *agent_navigation(*l.scene);
   EXPECT_EQ(g.size(), 4);
   // From (20, 50) to (80, 50): over (39, 61) and (61, 61) (or the mirror below).
   const double expected = 2 * std::hypot(19.0, 11.0) + 22.0;
@@ -84,7 +84,7 @@ TEST(Navigation, AroundAU) {
   // [the base's upper-left corner]; the right side is the mirror.
   const double expected = std::hypot(17.0, 21.0) + 4.0 + 44.0 + std::hypot(21.0, 17.0);
   EXPECT_NEAR(way_length(*l.scene, {50, 40}, {50, 80}), expected, 1e-9);
-  EXPECT_NEAR(length(l.scene->navigation->path(*l.scene, {50, 40}, {50, 80})), expected, 1e-9);
+  EXPECT_NEAR(length(agent_navigation(*l.scene)->path(*l.scene, {50, 40}, {50, 80})), expected, 1e-9);
 }
 
 TEST(Navigation, AClosedRoomIsUnreachableAndNeverChosen) {
@@ -97,7 +97,7 @@ TEST(Navigation, AClosedRoomIsUnreachableAndNeverChosen) {
       "controller: {name: agent, agent: {navigation: geodesic, navigation_clearance: 1}}\n",
       "closed.yaml");
   EXPECT_FALSE(std::isfinite(way_length(*l.scene, {10, 10}, {75, 75})));
-  EXPECT_TRUE(l.scene->navigation->path(*l.scene, {10, 10}, {75, 75}).empty());
+  EXPECT_TRUE(agent_navigation(*l.scene)->path(*l.scene, {10, 10}, {75, 75}).empty());
   Simulation sim(l.scene, 1);
   for (int k = 0; k < 50; ++k) {
     sim.step();

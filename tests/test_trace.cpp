@@ -7,6 +7,7 @@
 
 #include <sstream>
 #include "helpers.hpp"
+#include "internal/format.hpp"
 
 using namespace entrap;
 namespace fs = std::filesystem;

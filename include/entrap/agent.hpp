@@ -6,6 +6,7 @@
 #include "entrap/export.hpp"
 
 #include <cmath>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -16,6 +17,8 @@
 ENTRAP_PUBLIC_BEGIN
 
 namespace entrap {
+
+class NavigationGraph;
 
 // Eq. 1: the braking curve D(r, a, p), in m/step. r in metres (distance to
 // the stopping point), a the preferred acceleration (m/step^2), p the gain
@@ -149,6 +152,18 @@ void seq_values(const AgentParams& P, const Observation& obs, std::span<double> 
 // kept when within the hysteresis margin. -1 when there are no targets.
 int seq_decision(const AgentParams& P, const Observation& obs);
 
+// The shortest paths among a scene's obstacles that AGENT's geodesic
+// navigation follows: built once per scene (AgentController::prepare_scene),
+// kept in Scene::controller_data.
+struct AgentSceneData final : ControllerSceneData {
+  explicit AgentSceneData(std::shared_ptr<const NavigationGraph> g) : navigation(std::move(g)) {}
+  std::shared_ptr<const NavigationGraph> navigation;
+};
+
+// The navigation graph of `scene` when its controller is AGENT with
+// geodesic navigation, else null.
+const NavigationGraph* agent_navigation(const Scene& scene);
+
 class AgentController final : public Controller {
  public:
   // `corner_bound`: at least the number of nodes of the scene's navigation
@@ -168,9 +183,11 @@ class AgentController final : public Controller {
   const AgentParams& params() const { return params_; }
   // Metres beyond which an obstacle cannot affect the command.
   double obstacle_range() const override { return obstacle_range_; }
-  double navigation_clearance() const override {
-    return params_.navigation == Navigation::geodesic ? params_.navigation_clearance : -1.0;
-  }
+  // Geodesic navigation: the scene's navigation graph (AgentSceneData), and
+  // the paths along it.
+  std::shared_ptr<const ControllerSceneData> prepare_scene(const Scene& scene) const override;
+  bool plans_paths(const Scene& scene) const override { return agent_navigation(scene) != nullptr; }
+  std::vector<Vec2> path(const Scene& scene, Vec2 from, Vec2 to) const override;
 
  private:
   // The geodesic mode's decision and approach for one agent.
@@ -186,6 +203,11 @@ class AgentController final : public Controller {
 
 // Reads AgentParams from the scenario block `controller.agent`.
 AgentParams read_agent_params(ParamReader& r, double v_limit);
+
+// The registry's factory of "agent": the parameters read from `r`, checked
+// against `scene` (geodesic navigation needs at most max_navigation_corners
+// obstacle corners).
+std::unique_ptr<Controller> make_agent_controller(ParamReader& r, const Scene& scene);
 
 }  // namespace entrap
 

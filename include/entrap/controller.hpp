@@ -68,6 +68,11 @@ struct Command {
   std::int32_t target;  // committed target, -1 for none
 };
 
+// The base of what a controller keeps per scene (Controller::prepare_scene).
+struct ControllerSceneData {
+  virtual ~ControllerSceneData() = default;
+};
+
 class Controller {
  public:
   virtual ~Controller() = default;
@@ -78,9 +83,16 @@ class Controller {
   // Obstacles farther than this many metres never change a command (the
   // scene's obstacle index is built for it; infinite: every obstacle matters).
   virtual double obstacle_range() const { return std::numeric_limits<double>::infinity(); }
-  // The clearance in metres of the scene's navigation graph this controller
-  // uses (Scene::navigation, built by Scene::finalize); negative: none.
-  virtual double navigation_clearance() const { return -1.0; }
+  // What the controller computes once per scene and keeps beside it (AGENT:
+  // its navigation graph): called by Scene::finalize once the scene is
+  // complete, kept in Scene::controller_data, read back through
+  // Observation::scene. Null: nothing.
+  virtual std::shared_ptr<const ControllerSceneData> prepare_scene(const Scene& /*scene*/) const { return nullptr; }
+  // Whether the controller plans ways around obstacles in `scene`, and the
+  // way it would take from `from` to `to` (waypoints in metres, ending at
+  // `to`; empty when there is none), for pictures (render --paths, replay).
+  virtual bool plans_paths(const Scene& /*scene*/) const { return false; }
+  virtual std::vector<Vec2> path(const Scene& /*scene*/, Vec2 /*from*/, Vec2 /*to*/) const { return {}; }
   // Agents within this many metres of a target are counted in TargetView::nearby
   // (0: not needed, not counted).
   virtual double count_radius() const { return 0.0; }

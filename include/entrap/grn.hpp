@@ -107,6 +107,9 @@ class GrnController final : public Controller {
 
 GrnParams read_grn_params(ParamReader& r, double v_limit);
 
+// The registry's factory of "grn": the parameters read from `r`.
+std::unique_ptr<Controller> make_grn_controller(ParamReader& r, const Scene& scene);
+
 }  // namespace entrap
 
 ENTRAP_PUBLIC_END

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "entrap/geometry.hpp"
+#include "entrap/indicator_params.hpp"
 #include "entrap/json.hpp"
-#include "entrap/large_pages.hpp"
 #include "entrap/params.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/state.hpp"
@@ -25,20 +25,6 @@ ENTRAP_PUBLIC_BEGIN
 namespace entrap {
 
 class ThreadTeam;  // (internal: the threads of a step)
-
-struct IndicatorParams {
-  double count_radius = 32.0;     // R_count: "agents near a target", metres
-  int sectors = 6;                // world-fixed sectors around each target (1 to 360)
-  double sector_radius = 32.0;    // radius of the sector circle, metres
-  double body_radius = 0.5;       // collisions: two agents closer than twice this, metres
-  double seconds_per_step = 0.0;  // the scene's control period (0: no times in seconds)
-  // The scene has failures: only working agents are counted, and the
-  // summary says who failed when (agents_failed, failures).
-  bool failures = false;
-  // The states added are every `every` steps apart (entrap run
-  // --indicators-every): recorded in the summary's params when above 1.
-  std::int64_t every = 1;
-};
 
 // The world-fixed sector (0 .. sectors - 1) of an agent at `offset`
 // metres from a target (offset not zero): sector k spans the angles
@@ -69,6 +55,9 @@ struct StepIndicators {
 class Indicators {
  public:
   Indicators(IndicatorParams params, int agents, int targets);
+  ~Indicators();
+  Indicators(Indicators&&) noexcept;
+  Indicators& operator=(Indicators&&) noexcept;
 
   // Adds the state of the next step (steps must come in order, from 0).
   // Costs O(agents + targets) per step (buckets of agents, no sort; the
@@ -85,38 +74,38 @@ class Indicators {
   void add(const State& state, const StepCensus& pairs);
   // The distance under which two agents collide (twice body_radius), metres:
   // the touch of the pair census these indicators can use.
-  double touch_distance() const { return 2.0 * params_.body_radius; }
+  double touch_distance() const;
   // Asks `sim` for the per-target counts these indicators take
   // (Simulation::set_target_census with their radii and sectors), so that
   // add(state, census) reads them from the step's own pass over the agents
   // near each target instead of counting again (the same values).
   void ask_target_census(Simulation& sim) const;
   // The states added so far (the last one's step is last().step).
-  std::int64_t states_added() const { return steps_seen_; }
+  std::int64_t states_added() const;
   // Threads add() may use (default 1); the values do not depend on it.
-  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
-  int threads() const { return threads_; }
+  void set_threads(int threads);
+  int threads() const;
   // Runs the threads on `team` (the simulation's, so that one team serves
   // both; IndicatorFeed does it) instead of a team of their own.
-  void share_team(std::shared_ptr<ThreadTeam> team) { team_ = std::move(team); }
+  void share_team(std::shared_ptr<ThreadTeam> team);
 
   // Per-step values of the last state added.
-  const StepIndicators& last() const { return last_; }
+  const StepIndicators& last() const;
   // Velocity correlation of each agent (by id) at the last step: cos of the
   // angle between v(t) and v(t-1); 1 when both are zero, 0 when one is.
-  const std::vector<double>& velocity_correlation() const { return corr_; }
+  const std::vector<double>& velocity_correlation() const;
 
   // First step at which some target had all sectors occupied.
-  std::optional<std::int64_t> first_one() const { return first_one_; }
+  std::optional<std::int64_t> first_one() const;
   // First step at which all targets had all sectors occupied at once.
-  std::optional<std::int64_t> first_all() const { return first_all_; }
+  std::optional<std::int64_t> first_all() const;
   // First step at which each target was entrapped (per target).
-  const std::vector<std::optional<std::int64_t>>& first_each() const { return first_each_; }
+  const std::vector<std::optional<std::int64_t>>& first_each() const;
   // First step by which every target had been entrapped at least once.
   std::optional<std::int64_t> first_all_each() const;
   // Mean path length of the agents (all of them, failed ones too) from step
   // 0 to first_all(), metres.
-  std::optional<double> distance_to_entrap() const { return distance_to_entrap_; }
+  std::optional<double> distance_to_entrap() const;
 
   // The run's summary (metrics.json): "never" where a run never entrapped.
   Json summary() const;
@@ -125,76 +114,8 @@ class Indicators {
   std::string csv_row() const;
 
  private:
-  void add_state(const State& state, const StepCensus* pairs, const StepCensus* cells, const StepCensus* targets);
-  IndicatorParams params_;
-  int agents_, targets_;
-  std::int64_t steps_seen_ = 0;
-  StepIndicators last_;
-  // Each agent's last step, together (one cache line per agent).
-  struct Previous {
-    double x = 0, y = 0, vx = 0, vy = 0, travelled = 0;
-    int target = -1;
-  };
-  // (The per-agent arrays in large pages: docs/performance.md, "Whole runs".)
-  LargeVector<Previous> prev_, prev_next_;  // by the last step's slot
-  LargeVector<std::int32_t> last_slot_;     // by agent id: its slot in prev_ (-1: none yet)
-  std::vector<double> corr_;                // by id
-  LargeVector<double> corr_slot_;           // by this step's slot
-  std::optional<std::int64_t> first_one_, first_all_;
-  std::vector<std::optional<std::int64_t>> first_each_;
-  std::optional<double> distance_to_entrap_;
-  // Running sums for the summary.
-  std::vector<double> sum_near_, sum_committed_, sum_occupancy_;
-  std::vector<std::int64_t> steps_entrapped_;
-  std::int64_t steps_all_entrapped_ = 0;
-  double sum_imbalance_ = 0.0;
-  double overall_min_distance_;
-  std::int64_t total_collisions_ = 0;
-  double sum_corr_ = 0.0;
-  std::int64_t corr_count_ = 0;
-  std::int64_t switches_ = 0;
-  std::vector<std::int64_t> failed_step_;  // by agent id: the first step it was seen failed (-1: never)
-  std::int64_t working_steps_ = 0;         // agent-steps of working agents from step 1 on
- public:
-  // Points (the counted agents) sorted into square cells, for the queries
-  // of add(): agents near a target, pairs of close agents.
-  struct Buckets {
-    Vec2 lo;
-    double cell = 1.0, inv = 1.0;
-    int nx = 1, ny = 1;
-    LargeVector<std::int32_t> start;  // nx * ny + 1 offsets into items
-    LargeVector<std::int32_t> items;  // point indices, ascending within a cell
-    LargeVector<Vec2> sorted;         // the points in the order of items
-    LargeVector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
-    LargeVector<std::int32_t> sorted_tag;            // their tags (when built with tags)
-    // Cells of at least `cell` metres over the bounding box of the n points
-    // (x[i], y[i]), no more than about max(cells_per_point * n, 1024) of
-    // them (larger cells then); with `tag`, each point's tag[i] kept in
-    // the points' order too.
-    // With `threads` of `team` (both needed for more than one thread).
-    void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1,
-               const std::int32_t* tag = nullptr, ThreadTeam* team = nullptr);
-    LargeVector<std::int32_t> counts;  // per thread and cell (the build's)
-    std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
-    std::vector<int> span_lo, span_hi; // per thread: the cells its points are in (the build's)
-    std::vector<Vec2> lows, highs;     // per thread: its points' bounding box (the build's)
-    int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
-    int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
-  };
-
- private:
-  int threads_ = 1;
-  std::shared_ptr<ThreadTeam> team_;  // at least threads_ threads (made when first needed)
-  ThreadTeam& team();
-  std::vector<char> works_;          // by agent id, this step
-  // The counted agents' positions and committed targets, in slot order,
-  // when some have failed (else the state's own arrays are read).
-  std::vector<double> xs_, ys_;
-  std::vector<std::int32_t> tgt_;
-  std::vector<Vec2> sweep_;          // the sweep's copy of the positions (rarely needed)
-  std::vector<int> committed_tally_;
-  Buckets near_cells_, pair_cells_;
-  double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells
+  struct Impl;  // (src/metrics/indicators_impl.hpp)
+  std::unique_ptr<Impl> impl_;
 };
 
 // Feeds a run's states to its indicators: each state during the step that
@@ -225,6 +146,10 @@ class IndicatorFeed {
   std::int64_t added_ = -1;  // the step of the last state added (-1: none)
   int threads_ = 1;          // the indicators' threads when the feed began
 };
+
+// metrics.json of a run: the indicators' summary and the contact counters
+// of its final state (contact_counters, run_folder.hpp).
+Json metrics_json(const Indicators& indicators, const State& final_state);
 
 }  // namespace entrap
 

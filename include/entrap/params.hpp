@@ -108,6 +108,19 @@ class ParamReader {
   std::unique_ptr<Impl> impl_;
 };
 
+// One "key.path=value" as the command line gives it (--set, --vary,
+// --param): the key path, its keys (cut at the dots) and the value's text.
+// Throws ScenarioError naming `option`: "OPTION SPEC: expected
+// key.path=FORM (for example EXAMPLE)" without an '=' or a key before it,
+// "OPTION PATH: PATH: empty key in the path" for a path like "a..b".
+struct KeyAssignment {
+  std::string path;
+  std::vector<std::string> keys;
+  std::string value;
+};
+KeyAssignment parse_key_assignment(const std::string& option, const std::string& spec, const std::string& form,
+                                   const std::string& example);
+
 }  // namespace entrap
 
 ENTRAP_PUBLIC_END

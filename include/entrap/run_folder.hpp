@@ -14,7 +14,6 @@
 #include <string>
 #include <vector>
 
-#include "entrap/indicators.hpp"
 #include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scenario.hpp"
@@ -39,9 +38,6 @@ class TraceWriter {
   std::ostream& out_;
   std::string buf_;
 };
-
-// Appends the shortest decimal text that reads back as exactly `v`.
-void append_number(std::string& out, double v);
 
 // A run folder written atomically: files go into a temporary sibling folder
 // (.NAME.tmp-PID) that replaces `final_dir` only on commit(). Without commit
@@ -116,10 +112,6 @@ std::string safe_folder_name(const std::string& name);
 // (moves that met a wall or an obstacle), "held_moves", "shortened_moves"
 // and "max_penetration_m" (metres), see State.
 Json contact_counters(const State& state);
-
-// metrics.json of a run: the indicators' summary and the contact counters
-// of its final state.
-Json metrics_json(const Indicators& indicators, const State& final_state);
 
 // Reads a trace written by TraceWriter back into states, one per step, and
 // calls fn(state) for each in order. Throws std::runtime_error naming the

@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "entrap/indicators.hpp"
+#include "entrap/indicator_params.hpp"
 #include "entrap/json.hpp"
 #include "entrap/params.hpp"
 #include "entrap/scene.hpp"

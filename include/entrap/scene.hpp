@@ -24,7 +24,7 @@ ENTRAP_PUBLIC_BEGIN
 namespace entrap {
 
 class Controller;
-class NavigationGraph;
+struct ControllerSceneData;
 
 // The arena [0, width] x [0, height] in metres, walled on all four sides.
 struct Arena {
@@ -221,11 +221,12 @@ struct Scene {
   int target_count() const { return static_cast<int>(target_placement.targets.size()); }
 
   ObstacleIndex obstacle_index;  // built by finalize()
-  // Shortest paths among the obstacles, built by finalize() when the
-  // controller asks for them (navigation_clearance() >= 0), else null.
-  std::shared_ptr<const NavigationGraph> navigation;
+  // What the scene's controller keeps for this scene (its prepare_scene(),
+  // called by finalize(); AGENT's navigation graph), else null.
+  std::shared_ptr<const ControllerSceneData> controller_data;
 
-  // Builds the derived data (the obstacle index) once the controller is set.
+  // Builds the derived data (the obstacle index, the controller's data) once
+  // the controller is set.
   void finalize();
 
   // Calls fn(obstacle) for every obstacle that may lie within

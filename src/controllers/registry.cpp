@@ -1,15 +1,13 @@
+// The controller registry: the built-in entries (each controller's own
+// factory reads its parameters) and the ones programs register.
 #include <algorithm>
 #include <deque>
 #include <mutex>
 #include <stdexcept>
 
 #include "entrap/agent.hpp"
-#include "entrap/navigation.hpp"
-#include "entrap/scene.hpp"
 #include "entrap/controller.hpp"
 #include "entrap/grn.hpp"
-#include "entrap/params.hpp"
-#include "entrap/scene.hpp"
 
 namespace entrap {
 
@@ -21,21 +19,8 @@ struct Registry {
   std::mutex lock;
   std::deque<ControllerEntry> entries;
   Registry() {
-    entries.push_back({"agent", "AGENT: adaptive grouping entrapping (Wang et al. 2022)",
-                       [](ParamReader& params, const Scene& scene) -> std::unique_ptr<Controller> {
-                         const AgentParams P = read_agent_params(params, scene.agent.v_limit);
-                         // The graph is built once per scene, in O(nodes^3): keep it to scenes it suits.
-                         const int bound = navigation_corner_bound(scene);
-                         if (P.navigation == Navigation::geodesic && bound > max_navigation_corners)
-                           params.fail("navigation", "geodesic navigation handles scenes of up to " + std::to_string(max_navigation_corners) +
-                                                         " obstacle corners (polygon vertices + 8 per circle); this one has " +
-                                                         std::to_string(bound) + " (use navigation: direct)");
-                         return std::make_unique<AgentController>(P, bound);
-                       }});
-    entries.push_back({"grn", "GRN: gene regulatory network entrapping, the paper's baseline (Jin 2012, Peng 2016)",
-                       [](ParamReader& params, const Scene& scene) -> std::unique_ptr<Controller> {
-                         return std::make_unique<GrnController>(read_grn_params(params, scene.agent.v_limit));
-                       }});
+    entries.push_back({"agent", "AGENT: adaptive grouping entrapping (Wang et al. 2022)", make_agent_controller});
+    entries.push_back({"grn", "GRN: gene regulatory network entrapping, the paper's baseline (Jin 2012, Peng 2016)", make_grn_controller});
   }
 };
 

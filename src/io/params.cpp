@@ -78,6 +78,26 @@ std::string printable(const std::string& text) {
   return out;
 }
 
+KeyAssignment parse_key_assignment(const std::string& option, const std::string& spec, const std::string& form,
+                                   const std::string& example) {
+  const size_t eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError(option + " " + spec, 0, 0, "", "expected key.path=" + form + " (for example " + example + ")");
+  KeyAssignment a;
+  a.path = spec.substr(0, eq);
+  a.value = spec.substr(eq + 1);
+  size_t from = 0;
+  for (;;) {
+    const size_t dot = a.path.find('.', from);
+    const std::string k = a.path.substr(from, dot == std::string::npos ? std::string::npos : dot - from);
+    if (k.empty()) throw ScenarioError(option + " " + a.path, 0, 0, a.path, "empty key in the path");
+    a.keys.push_back(k);
+    if (dot == std::string::npos) break;
+    from = dot + 1;
+  }
+  return a;
+}
+
 ScenarioError::ScenarioError(std::string file, int line, int column, std::string path, std::string message)
     : std::runtime_error(format_error(file, line, column, path, message)),
       file_(std::move(file)),

@@ -14,14 +14,9 @@
 #include <string_view>
 
 #include "entrap/version.hpp"
+#include "internal/format.hpp"
 
 namespace entrap {
-
-void append_number(std::string& out, double v) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, res.ptr);
-}
 
 namespace {
 
@@ -358,12 +353,6 @@ void read_trace(const std::string& path, int agents, int targets, const std::fun
     }
   }
   if (rows_in_step != 0) throw std::runtime_error(cat({path, ": the last step is incomplete"}));
-}
-
-Json metrics_json(const Indicators& indicators, const State& final_state) {
-  Json m = indicators.summary();
-  m.update(contact_counters(final_state));
-  return m;
 }
 
 Json make_run_json(const LoadedScenario& scenario, std::uint64_t seed, const State& final_state, const std::vector<std::string>& files) {

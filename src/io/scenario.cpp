@@ -17,23 +17,16 @@ namespace {
 
 // Applies one "a.b.c=value" override to the YAML tree; returns the key path.
 std::string apply_override(YAML::Node& root, const std::string& spec) {
-  const size_t eq = spec.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw ScenarioError("--set " + spec, 0, 0, "", "expected key.path=value (for example agents.count=20)");
-  const std::string path = spec.substr(0, eq);
-  const std::string text = spec.substr(eq + 1);
+  const KeyAssignment set = parse_key_assignment("--set", spec, "value", "agents.count=20");
+  const std::string& path = set.path;
+  const std::string& text = set.value;
+  const std::vector<std::string>& keys = set.keys;
   YAML::Node value;
   check_quotes(text, "--set " + path);
   try {
     value = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ScenarioError("--set " + path, 0, 0, path, "the value is not valid YAML: " + e.msg);
-  }
-  std::vector<std::string> keys;
-  std::stringstream ss(path);
-  for (std::string k; std::getline(ss, k, '.');) {
-    if (k.empty()) throw ScenarioError("--set " + path, 0, 0, path, "empty key in the path");
-    keys.push_back(k);
   }
   YAML::Node cur = root;
   for (size_t i = 0; i < keys.size(); ++i) {

@@ -1,6 +1,6 @@
 #include "entrap/indicators.hpp"
 
-#include "internal/thread_team.hpp"
+#include "metrics/indicators_impl.hpp"
 
 #include <atomic>
 
@@ -15,12 +15,13 @@
 #include <string>
 
 #include "entrap/run_folder.hpp"
+#include "internal/format.hpp"
 #include "internal/lanes.hpp"
 #include "internal/sector_table.hpp"
 
 namespace entrap {
 
-Indicators::Indicators(IndicatorParams params, int agents, int targets)
+Indicators::Impl::Impl(IndicatorParams params, int agents, int targets)
     : params_(params),
       agents_(agents),
       targets_(targets),
@@ -66,7 +67,7 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 
 }  // namespace
 
-void Indicators::Buckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads,
+void IndicatorBuckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads,
                                 const std::int32_t* tag, ThreadTeam* team) {
   const int T = team && threads > 1 && n >= 4096 ? std::min(threads, team->size()) : 1;
   ThreadTeam solo(1);
@@ -184,7 +185,7 @@ namespace {
 // once. Squared distances compared, one root at the end (the root is
 // monotone: the same bits as the smallest root); a pair touches when its
 // root is below `touch`, tested exactly for the few pairs near it.
-std::pair<double, int> closest_in_cells(const Indicators::Buckets& b, double touch, int threads, ThreadTeam& team) {
+std::pair<double, int> closest_in_cells(const IndicatorBuckets& b, double touch, int threads, ThreadTeam& team) {
   const LargeVector<Vec2>& p = b.sorted;
   const int n = static_cast<int>(b.items.size());
   double best2 = std::numeric_limits<double>::infinity();
@@ -297,13 +298,7 @@ void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out) {
   sector_table::sectors(offsets, n, sector_table::table_for(sectors).data(), sector_table::bins_for(sectors), sectors, out);
 }
 
-void Indicators::add(const State& s) { add_state(s, nullptr, nullptr, nullptr); }
-
-void Indicators::ask_target_census(Simulation& sim) const {
-  sim.set_target_census(params_.count_radius, params_.sector_radius, params_.sectors);
-}
-
-void Indicators::add(const State& s, const StepCensus& census) {
+void Indicators::Impl::add(const State& s, const StepCensus& census) {
   // (Only without failures: the census and the cells hold every agent.)
   const bool mine = census.step == s.step && s.failed_at.empty();
   const bool pairs = mine && census.exact && census.touch == touch_distance();
@@ -314,15 +309,10 @@ void Indicators::add(const State& s, const StepCensus& census) {
   add_state(s, pairs ? &census : nullptr, cells ? &census : nullptr, targets ? &census : nullptr);
 }
 
-void Indicators::add_state(const State& s, const StepCensus* census, const StepCensus* grid, const StepCensus* counted_targets) {
+// The agents the indicators count this step (the working ones), in slot
+// order: the state's own arrays, or copies of the working agents' entries.
+Indicators::Impl::Counted Indicators::Impl::count_agents(const State& s) {
   StepIndicators& r = last_;
-  r.step = s.step;
-  const int S = params_.sectors;
-  const std::int16_t* table = sector_table::table_for(S).data();  // (the sectors: sector_table.hpp)
-  const double bins = sector_table::bins_for(S);
-  const double cr2 = params_.count_radius * params_.count_radius;
-  const double sr2 = params_.sector_radius * params_.sector_radius;
-  const double reach = std::max(params_.count_radius, params_.sector_radius);
   // Only working agents count (failures: the state says who has failed).
   int working = agents_;
   const bool all_work = s.failed_at.empty();
@@ -356,6 +346,23 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     pt = tgt_.data();
     counted = static_cast<int>(xs_.size());
   }
+  return {px, py, pt, counted, working, all_work};
+}
+
+// Per target: the agents near it, committed to it and its occupied
+// sectors, into the step's record and the run's sums.
+void Indicators::Impl::count_targets(const State& s, const Counted& c, const StepCensus* census, const StepCensus* grid,
+                                     const StepCensus* counted_targets) {
+  StepIndicators& r = last_;
+  const int S = params_.sectors;
+  const std::int16_t* table = sector_table::table_for(S).data();  // (the sectors: sector_table.hpp)
+  const double bins = sector_table::bins_for(S);
+  const double cr2 = params_.count_radius * params_.count_radius;
+  const double sr2 = params_.sector_radius * params_.sector_radius;
+  const double reach = std::max(params_.count_radius, params_.sector_radius);
+  const double *px = c.px, *py = c.py;
+  const std::int32_t* pt = c.pt;
+  const int counted = c.counted;
   // The agents committed to each target (entry 0: to none), unless the
   // step's census has them.
   if (!counted_targets) {
@@ -377,7 +384,7 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   // out more points but was slower with five rows, twice it too. The
   // step's cells when it has them.)
   if (!reuse && !grid) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt, &team());
-  const Buckets& nb = reuse ? pair_cells_ : near_cells_;
+  const IndicatorBuckets& nb = reuse ? pair_cells_ : near_cells_;
   // Per target, row by row of the cells within reach, the cells of a row
   // that the disc of radius `reach` meets, as one run of the cell order
   // (a margin for the rounding of the cells' edges: a point closer than
@@ -448,11 +455,13 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   } else {
     for (int k = 0; k < targets_; ++k) count_target(k);
   }
-  bool all = targets_ > 0, any = false;
-  for (int k = 0; k < targets_; ++k) {
-    all = all && r.occupied[k] == S;
-    any = any || r.occupied[k] == S;
-  }
+}
+
+// Per agent: path lengths, velocity correlation and decision switches.
+void Indicators::Impl::follow_agents(const State& s, const Counted& c) {
+  StepIndicators& r = last_;
+  const bool all_work = c.all_work;
+  const int working = c.working;
   // Path lengths, velocity correlation and decision switches (from step 1);
   // the correlations are summed in id order afterwards (the same bits
   // whatever the threads).
@@ -537,20 +546,14 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
     corr_count_ += working;
     working_steps_ += working;
   }
-  steps_all_entrapped_ += all;
-  // Grouping imbalance: mean |agents near target k - agents / targets|.
-  if (targets_ > 0) {
-    double dev = 0.0;
-    for (int k = 0; k < targets_; ++k) dev += std::abs(r.near[k] - static_cast<double>(working) / targets_);
-    sum_imbalance_ += dev / targets_;
-  }
-  if (any && !first_one_) first_one_ = s.step;
-  if (all && !first_all_) {
-    first_all_ = s.step;
-    double travelled = 0.0;  // (summed in id order)
-    for (int i = 0; i < agents_; ++i) travelled += prev_[last_slot_[i]].travelled;
-    distance_to_entrap_ = agents_ > 0 ? travelled / agents_ : 0.0;
-  }
+}
+
+// The step's closest pair and collisions.
+void Indicators::Impl::closest_pairs_of(const Counted& c, const StepCensus* census) {
+  StepIndicators& r = last_;
+  const double touch = touch_distance();
+  const double *px = c.px, *py = c.py;
+  const int counted = c.counted;
   // Safety: the closest pair and collisions, from cells a little larger
   // than the last step's closest distance (the sweep when that misses).
   std::pair<double, int> pairs{std::numeric_limits<double>::infinity(), 0};
@@ -570,8 +573,66 @@ void Indicators::add_state(const State& s, const StepCensus* census, const StepC
   r.collisions = pairs.second;
   overall_min_distance_ = std::min(overall_min_distance_, pairs.first);
   total_collisions_ += pairs.second;
+}
+
+void Indicators::Impl::add_state(const State& s, const StepCensus* census, const StepCensus* grid, const StepCensus* counted_targets) {
+  StepIndicators& r = last_;
+  r.step = s.step;
+  const int S = params_.sectors;
+  const Counted c = count_agents(s);                            // the working agents
+  count_targets(s, c, census, grid, counted_targets);           // near, committed, sectors per target
+  bool all = targets_ > 0, any = false;
+  for (int k = 0; k < targets_; ++k) {
+    all = all && r.occupied[k] == S;
+    any = any || r.occupied[k] == S;
+  }
+  follow_agents(s, c);  // path lengths, velocity correlation, decision switches
+  const int working = c.working;
+  steps_all_entrapped_ += all;
+  // Grouping imbalance: mean |agents near target k - agents / targets|.
+  if (targets_ > 0) {
+    double dev = 0.0;
+    for (int k = 0; k < targets_; ++k) dev += std::abs(r.near[k] - static_cast<double>(working) / targets_);
+    sum_imbalance_ += dev / targets_;
+  }
+  if (any && !first_one_) first_one_ = s.step;
+  if (all && !first_all_) {
+    first_all_ = s.step;
+    double travelled = 0.0;  // (summed in id order)
+    for (int i = 0; i < agents_; ++i) travelled += prev_[last_slot_[i]].travelled;
+    distance_to_entrap_ = agents_ > 0 ? travelled / agents_ : 0.0;
+  }
+  closest_pairs_of(c, census);  // safety: the closest pair and collisions
   ++steps_seen_;
 }
+
+// ---- Indicators: the public side, each call handed to its Impl ----
+
+Indicators::Indicators(IndicatorParams params, int agents, int targets) : impl_(std::make_unique<Impl>(params, agents, targets)) {}
+Indicators::~Indicators() = default;
+Indicators::Indicators(Indicators&&) noexcept = default;
+Indicators& Indicators::operator=(Indicators&&) noexcept = default;
+void Indicators::add(const State& s) { impl_->add_state(s, nullptr, nullptr, nullptr); }
+void Indicators::add(const State& s, const StepCensus& census) { impl_->add(s, census); }
+double Indicators::touch_distance() const { return impl_->touch_distance(); }
+void Indicators::ask_target_census(Simulation& sim) const {
+  const IndicatorParams& p = impl_->params_;
+  sim.set_target_census(p.count_radius, p.sector_radius, p.sectors);
+}
+std::int64_t Indicators::states_added() const { return impl_->steps_seen_; }
+void Indicators::set_threads(int threads) { impl_->threads_ = threads < 1 ? 1 : threads; }
+int Indicators::threads() const { return impl_->threads_; }
+void Indicators::share_team(std::shared_ptr<ThreadTeam> team) { impl_->team_ = std::move(team); }
+const StepIndicators& Indicators::last() const { return impl_->last_; }
+const std::vector<double>& Indicators::velocity_correlation() const { return impl_->corr_; }
+std::optional<std::int64_t> Indicators::first_one() const { return impl_->first_one_; }
+std::optional<std::int64_t> Indicators::first_all() const { return impl_->first_all_; }
+const std::vector<std::optional<std::int64_t>>& Indicators::first_each() const { return impl_->first_each_; }
+std::optional<std::int64_t> Indicators::first_all_each() const { return impl_->first_all_each(); }
+std::optional<double> Indicators::distance_to_entrap() const { return impl_->distance_to_entrap_; }
+Json Indicators::summary() const { return impl_->summary(); }
+std::string Indicators::csv_header() const { return impl_->csv_header(); }
+std::string Indicators::csv_row() const { return impl_->csv_row(); }
 
 IndicatorFeed::IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64_t every)
     : sim_(sim),
@@ -584,7 +645,7 @@ IndicatorFeed::IndicatorFeed(Simulation& sim, Indicators& indicators, std::int64
   ind_.share_team(sim_.thread_team());
 }
 
-ThreadTeam& Indicators::team() {
+ThreadTeam& Indicators::Impl::team() {
   if (!team_ || team_->size() < threads_) team_ = std::make_shared<ThreadTeam>(threads_);
   return *team_;
 }
@@ -609,7 +670,7 @@ bool IndicatorFeed::finish() {
   return true;
 }
 
-std::optional<std::int64_t> Indicators::first_all_each() const {
+std::optional<std::int64_t> Indicators::Impl::first_all_each() const {
   std::int64_t latest = 0;
   for (const auto& f : first_each_) {
     if (!f) return std::nullopt;
@@ -622,7 +683,7 @@ namespace {
 Json step_or_never(const std::optional<std::int64_t>& s) { return s ? Json(*s) : Json("never"); }
 }  // namespace
 
-Json Indicators::summary() const {
+Json Indicators::Impl::summary() const {
   Json j;
   j["params"] = {{"count_radius", params_.count_radius},
                  {"sectors", params_.sectors},
@@ -681,7 +742,7 @@ Json Indicators::summary() const {
   return j;
 }
 
-std::string Indicators::csv_header() const {
+std::string Indicators::Impl::csv_header() const {
   std::string h = "step,min_distance,collisions,mean_velocity_correlation";
   if (params_.failures) h += ",working";
   for (int k = 0; k < targets_; ++k) {
@@ -692,7 +753,7 @@ std::string Indicators::csv_header() const {
   return h;
 }
 
-std::string Indicators::csv_row() const {
+std::string Indicators::Impl::csv_row() const {
   std::string row = std::to_string(last_.step);
   row += ',';
   append_number(row, last_.min_distance);
@@ -711,6 +772,12 @@ std::string Indicators::csv_row() const {
     }
   row += '\n';
   return row;
+}
+
+Json metrics_json(const Indicators& indicators, const State& final_state) {
+  Json m = indicators.summary();
+  m.update(contact_counters(final_state));
+  return m;
 }
 
 }  // namespace entrap

@@ -61,16 +61,14 @@ std::string TuneParameter::text(double v) const {
 
 TuneParameter parse_tune_parameter(const std::string& spec) {
   const auto bad = [&](const std::string& what) { return ScenarioError("--param " + spec, 0, 0, "", what); };
-  const size_t eq = spec.find('=');
-  if (eq == std::string::npos || eq == 0) throw bad("expected key.path=LO:HI[:log][:int] (for example controller.agent.v_f=0.5:2)");
+  const KeyAssignment a = parse_key_assignment("--param", spec, "LO:HI[:log][:int]", "controller.agent.v_f=0.5:2");
   TuneParameter p;
-  p.key = spec.substr(0, eq);
-  for (const std::string& k : split(p.key, '.')) {
-    if (k.empty()) throw bad("empty key in the path");
+  p.key = a.path;
+  for (const std::string& k : a.keys) {
     if (k.find_first_not_of("0123456789") == std::string::npos)
       throw bad("'" + k + "' is a list index; a tuned key must be a path of map keys (an overlay cannot replace one list item)");
   }
-  const std::vector<std::string> parts = split(spec.substr(eq + 1), ':');
+  const std::vector<std::string> parts = split(a.value, ':');
   if (parts.size() < 2) throw bad("expected LO:HI after '=' (for example 0.5:2)");
   if (!read_number(parts[0], p.lo)) throw bad("the lower bound '" + printable(parts[0]) + "' is not a finite number");
   if (!read_number(parts[1], p.hi)) throw bad("the upper bound '" + printable(parts[1]) + "' is not a finite number");

@@ -143,12 +143,12 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
     if (trail.size() > 1) c.polyline(trail, target_colour(s.target_of(i)), 1.2, 0.45, "trail");
   }
   // The agents' ways to their targets (geodesic navigation).
-  if (o.paths && scene.navigation)
+  if (o.paths && scene.controller && scene.controller->plans_paths(scene))
     for (int i = 0; i < s.agent_count(); ++i) {
       const int t = s.target_of(i);
       if (t < 0 || !s.working(i)) continue;
       std::vector<Vec2> way;
-      for (const Vec2 q : scene.navigation->path(scene, s.position_of(i), s.targets[t].position)) way.push_back(px(q));
+      for (const Vec2 q : scene.controller->path(scene, s.position_of(i), s.targets[t].position)) way.push_back(px(q));
       if (way.size() > 1) c.polyline(way, target_colour(t), 0.9, 0.8, "path");
     }
   // Agents drawn no smaller than 0.6 % of the arena (1.5 m in a 250 m arena) or 3 px.

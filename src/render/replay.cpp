@@ -10,6 +10,7 @@
 #include "entrap/params.hpp"
 
 #include "entrap/run_folder.hpp"
+#include "internal/format.hpp"
 
 namespace entrap {
 
@@ -306,7 +307,7 @@ std::string run_data(const RunRecord& run, const std::string& title) {
   });
   // Geodesic navigation: every agent's way to its target, each step (for
   // swarms small enough that the page stays light: up to 2 million agent-steps).
-  if (scene.navigation && static_cast<double>(n) * run.states.size() <= 2e6) {
+  if (scene.controller && scene.controller->plans_paths(scene) && static_cast<double>(n) * run.states.size() <= 2e6) {
     key("paths");
     d += '[';
     for (size_t k = 0; k < run.states.size(); ++k) {
@@ -317,7 +318,7 @@ std::string run_data(const RunRecord& run, const std::string& title) {
         const int t = s.target_of(i);
         if (t >= 0 && s.working(i)) {
           bool first = true;
-          for (const Vec2 q : scene.navigation->path(scene, s.position_of(i), s.targets[t].position)) {
+          for (const Vec2 q : scene.controller->path(scene, s.position_of(i), s.targets[t].position)) {
             if (!first) d += ',';
             first = false;
             append_rounded(d, q.x);

@@ -13,6 +13,7 @@
 
 #include "entrap/run_folder.hpp"
 #include "internal/param_front.hpp"
+#include "internal/format.hpp"
 
 namespace entrap {
 

@@ -1,4 +1,4 @@
-#include "entrap/large_pages.hpp"
+#include "internal/large_pages.hpp"
 
 #include <cstdlib>
 #include <new>

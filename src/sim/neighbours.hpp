@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-#include "entrap/large_pages.hpp"
+#include "internal/large_pages.hpp"
 #include "entrap/scene.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/state.hpp"

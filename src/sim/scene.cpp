@@ -62,9 +62,7 @@ void Scene::finalize() {
   double reach = std::max(agent_placement.clearance, target_motion.clearance);
   if (controller) reach = std::max(reach, controller->obstacle_range());
   obstacle_index.build(arena, obstacles, reach);
-  navigation.reset();
-  if (controller && controller->navigation_clearance() >= 0.0)
-    navigation = std::make_shared<const NavigationGraph>(*this, controller->navigation_clearance());
+  controller_data = controller ? controller->prepare_scene(*this) : nullptr;
 }
 
 bool Scene::segment_clear(Vec2 a, Vec2 b) const {

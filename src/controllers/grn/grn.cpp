@@ -392,4 +392,8 @@ GrnParams read_grn_params(ParamReader& r, double v_limit) {
   return P;
 }
 
+std::unique_ptr<Controller> make_grn_controller(ParamReader& r, const Scene& scene) {
+  return std::make_unique<GrnController>(read_grn_params(r, scene.agent.v_limit));
+}
+
 }  // namespace entrap

@@ -1,0 +1,89 @@
+// AGENT's parameters: read from the scenario's controller.agent block
+// (docs/scenarios.md lists the keys), and the controller built from them.
+#include <algorithm>
+
+#include "entrap/agent.hpp"
+#include "entrap/navigation.hpp"
+#include "entrap/params.hpp"
+#include "entrap/scene.hpp"
+
+namespace entrap {
+
+AgentController::AgentController(AgentParams params, int corner_bound)
+    : params_(params),
+      weights_(seq_weights(params)),
+      approach_curve_(params.a_t, params.p_t),
+      wall_curve_(params.wall.a, params.wall.p),
+      obstacle_curve_(params.obstacle.a, params.obstacle.p),
+      wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
+      obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {
+  corner_bound_ = params.navigation == Navigation::geodesic ? std::max(0, corner_bound) : 0;
+}
+
+namespace {
+
+VirtualAgentParams read_virtual(ParamReader r, const VirtualAgentParams& d) {
+  VirtualAgentParams v;
+  v.r_wall = r.number("r_wall", d.r_wall, Range::non_negative());
+  v.C = r.number("C_d", d.C, Range::non_negative());
+  v.a = r.number("a_d", d.a, Range::positive());
+  v.p = r.number("p_d", d.p, Range::positive());
+  v.v_shill = r.number("v_shill", d.v_shill, Range::non_negative());
+  r.finish();
+  return v;
+}
+
+}  // namespace
+
+std::unique_ptr<Controller> make_agent_controller(ParamReader& params, const Scene& scene) {
+  const AgentParams P = read_agent_params(params, scene.agent.v_limit);
+  // The graph is built once per scene, in O(nodes^3): keep it to scenes it suits.
+  const int bound = navigation_corner_bound(scene);
+  if (P.navigation == Navigation::geodesic && bound > max_navigation_corners)
+    params.fail("navigation", "geodesic navigation handles scenes of up to " + std::to_string(max_navigation_corners) +
+                                  " obstacle corners (polygon vertices + 8 per circle); this one has " + std::to_string(bound) +
+                                  " (use navigation: direct)");
+  return std::make_unique<AgentController>(P, bound);
+}
+
+AgentParams read_agent_params(ParamReader& r, double v_limit) {
+  AgentParams P;
+  P.v_limit = v_limit;
+  P.v_f = r.number("v_f", P.v_f, Range::non_negative());
+  P.C_t = r.number("C_t", P.C_t, Range::non_negative());
+  P.a_t = r.number("a_t", P.a_t, Range::positive());
+  P.p_t = r.number("p_t", P.p_t, Range::positive());
+  P.R_entrap = r.number("R_entrap", P.R_entrap, Range::non_negative());
+  P.clip_approach = r.boolean("clip_approach", P.clip_approach);
+  P.r_arep = r.number("r_arep", P.r_arep, Range::non_negative());
+  P.p_arep = r.number("p_arep", P.p_arep, Range::non_negative());
+  P.r_trep = r.number("r_trep", P.r_trep, Range::non_negative());
+  P.p_trep = r.number("p_trep", P.p_trep, Range::non_negative());
+  P.wall_form = r.choice("wall_form", P.wall_form == WallForm::literal ? "literal" : "vasarhelyi", {"vasarhelyi", "literal"}) == "literal"
+                    ? WallForm::literal
+                    : WallForm::vasarhelyi;
+  P.wall = read_virtual(r.child("wall"), P.wall);
+  P.obstacle = read_virtual(r.child("obstacle"), P.wall);
+  ParamReader d = r.child("decision");
+  ParamReader w = d.child("weights");
+  P.w_distance = w.number("distance", P.w_distance, Range::any());
+  P.w_count = w.number("count", P.w_count, Range::any());
+  P.w_priority = w.number("priority", P.w_priority, Range::any());
+  w.finish();
+  P.count_mode = d.choice("count_mode", P.count_mode == CountMode::radius ? "radius" : "committed", {"committed", "radius"}) == "radius"
+                     ? CountMode::radius
+                     : CountMode::committed;
+  P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
+  P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
+  d.finish();
+  P.navigation = r.choice("navigation", "direct", {"direct", "geodesic"}) == "geodesic" ? Navigation::geodesic : Navigation::direct;
+  if (P.navigation == Navigation::geodesic)
+    // (> 0: with 0 the nodes sit on the corners, touch the obstacles and are dropped.)
+    P.navigation_clearance = r.number("navigation_clearance", P.navigation_clearance, Range::positive());
+  else if (r.has("navigation_clearance"))
+    r.fail("navigation_clearance", "applies to navigation: geodesic only");
+  r.finish();
+  return P;
+}
+
+}  // namespace entrap
