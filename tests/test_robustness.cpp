@@ -16,6 +16,7 @@
 #include "entrap/simulation.hpp"
 #include "helpers.hpp"
 #include "invariants.hpp"
+#include "sim/events.hpp"
 
 using namespace entrap;
 using entrap::test::final_hash;

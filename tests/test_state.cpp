@@ -7,6 +7,7 @@
 #include "entrap/random.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
+#include "sim/events.hpp"
 
 using namespace entrap;
 

@@ -127,16 +127,6 @@ Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const Bounda
 // agents no faster than v_limit.
 double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit);
 
-// The decision's weights, flattened for the per-target loop.
-struct SeqWeights {
-  double distance;       // a, per metre
-  double count;          // b, per agent
-  double priority;       // c, per unit of priority
-  double count_radius2;  // m^2, radius counting
-  bool committed;        // CountMode::committed
-};
-SeqWeights seq_weights(const AgentParams& P);
-
 // One factor of the Seq decision for target n, as the agent sees it.
 struct SeqFactor {
   std::string name;
@@ -195,7 +185,6 @@ class AgentController final : public Controller {
   int corner_bound_ = 0;
   void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;
-  SeqWeights weights_;
   BrakingCurve approach_curve_, wall_curve_, obstacle_curve_;
   double wall_range_;
   double obstacle_range_;

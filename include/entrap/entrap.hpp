@@ -3,6 +3,8 @@
 // simulation, scenario files, the indicators and statistics, the runner of
 // many seeds and the run folder format. The render and robots libraries
 // have their own headers (entrap/render/..., entrap/robots/...).
+// entrap/detail/ holds what public types must show of their insides (not
+// for calling); docs/reference/cpp-api.md lists the public surface.
 #pragma once
 
 #include "entrap/agent.hpp"
@@ -10,8 +12,10 @@
 #include "entrap/diff_drive.hpp"
 #include "entrap/geometry.hpp"
 #include "entrap/grn.hpp"
+#include "entrap/indicator_params.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/json.hpp"
+#include "entrap/navigation.hpp"
 #include "entrap/params.hpp"
 #include "entrap/random.hpp"
 #include "entrap/run_folder.hpp"

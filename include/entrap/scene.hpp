@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "entrap/diff_drive.hpp"
+#include "entrap/detail/obstacle_index.hpp"
 #include "entrap/geometry.hpp"
 
 ENTRAP_PUBLIC_BEGIN
@@ -169,34 +170,6 @@ struct TargetPlacement {
 };
 
 enum class NeighbourSearch { grid, all_pairs };
-
-// Obstacles near a point, so that a query costs the same however many far
-// obstacles there are: a uniform grid whose cells list, in increasing id
-// order, every obstacle whose bounding box comes within `reach` metres of
-// the cell.
-class ObstacleIndex {
- public:
-  // Indexes `obstacles` for queries of up to `reach` metres (infinite: one cell with all).
-  void build(const Arena& arena, const std::vector<Obstacle>& obstacles, double reach);
-  // Ids of every obstacle that may lie within reach() of p (a superset), ascending.
-  std::span<const std::int32_t> near(Vec2 p) const {
-    const int cx = std::clamp(static_cast<int>(p.x * inv_cell_), 0, nx_ - 1);
-    const int cy = std::clamp(static_cast<int>(p.y * inv_cell_), 0, ny_ - 1);
-    const int c = cy * nx_ + cx;
-    return {ids_.data() + start_[c], ids_.data() + start_[c + 1]};
-  }
-  double reach() const { return reach_; }
-  // Number of obstacles indexed (0 before build).
-  std::size_t size() const { return count_; }
-
- private:
-  double reach_ = 0.0;
-  double inv_cell_ = 0.0;
-  int nx_ = 1, ny_ = 1;
-  std::size_t count_ = 0;
-  std::vector<std::int32_t> start_{0, 0};
-  std::vector<std::int32_t> ids_;
-};
 
 struct Scene {
   std::string name;

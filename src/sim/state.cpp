@@ -8,6 +8,7 @@
 #include "entrap/controller.hpp"
 #include "entrap/geometry.hpp"
 #include "internal/format.hpp"
+#include "sim/events.hpp"
 
 namespace entrap {
 

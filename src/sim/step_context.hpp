@@ -17,6 +17,7 @@
 #include "internal/lanes.hpp"
 #include "internal/team_governor.hpp"
 #include "sim/neighbours.hpp"
+#include "sim/events.hpp"
 #include "sim/parallel.hpp"
 
 namespace entrap::stage {

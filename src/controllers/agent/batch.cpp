@@ -18,7 +18,7 @@ using namespace agent_detail;
 
 void AgentController::geodesic_choice(const Observation& obs, int& chosen, Vec2& approach) const {
   const AgentParams& P = params_;
-  const SeqWeights& W = weights_;
+  const SeqWeights W = seq_weights(params_);
   const Scene& scene = *obs.scene;
   const NavigationGraph& g = *agent_navigation(scene);
   const int nt = static_cast<int>(obs.targets.size());
@@ -308,7 +308,8 @@ inline void clip_all(const AgentParams& P, Command* out, int count) {
 }  // namespace
 
 ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Observation> batch, std::span<Command> out) const {
-  const BatchTerms T{params_,         weights_,      approach_curve_, wall_curve_, obstacle_curve_, wall_range_, obstacle_range_,
+  const SeqWeights W = seq_weights(params_);
+  const BatchTerms T{params_,         W,      approach_curve_, wall_curve_, obstacle_curve_, wall_range_, obstacle_range_,
                      corner_bound_, target_index::disc_most().load(std::memory_order_relaxed)};
   Vec2 approach[chunk];
   Reach reach[chunk];

@@ -11,7 +11,6 @@ namespace entrap {
 
 AgentController::AgentController(AgentParams params, int corner_bound)
     : params_(params),
-      weights_(seq_weights(params)),
       approach_curve_(params.a_t, params.p_t),
       wall_curve_(params.wall.a, params.wall.p),
       obstacle_curve_(params.obstacle.a, params.obstacle.p),

@@ -21,10 +21,6 @@ double factor_priority(const AgentParams&, const Observation&, const TargetView&
 
 }  // namespace
 
-SeqWeights seq_weights(const AgentParams& P) {
-  return {P.w_distance, P.w_count, P.w_priority, P.count_radius * P.count_radius, P.count_mode == CountMode::committed};
-}
-
 namespace {
 
 double factor_count(const AgentParams& P, const Observation& obs, const TargetView& t) {
@@ -63,6 +59,7 @@ std::size_t AgentController::step_values_size(int targets) const {
 // counted.
 void AgentController::prepare_step(const Scene& scene, std::span<const TargetView> targets, std::span<double> values) const {
   const size_t stride = static_cast<size_t>(padded_targets(targets.size()));
+  const SeqWeights W = seq_weights(params_);
   // (Infinity in the arrays' padding and the fields; the arrays' targets
   // and the grids are written whole below, so they are not filled first.)
   const int nt = static_cast<int>(targets.size());
@@ -71,11 +68,11 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   std::fill(values.begin() + 4 * stride, values.begin() + std::min(values.size(), index_offset(nt, corner_bound_)), inf);
   for (size_t i = 0; i < targets.size(); ++i) {
     const TargetView& t = targets[i];
-    const double n = seq_count(weights_, t);
+    const double n = seq_count(W, t);
     values[i] = t.position.x;
     values[stride + i] = t.position.y;
-    values[2 * stride + i] = seq_base(weights_, n, t.priority);
-    values[3 * stride + i] = seq_base(weights_, n - 1, t.priority);
+    values[2 * stride + i] = seq_base(W, n, t.priority);
+    values[3 * stride + i] = seq_base(W, n - 1, t.priority);
   }
   const NavigationGraph* graph = params_.navigation == Navigation::geodesic ? agent_navigation(scene) : nullptr;
   if (graph) {

@@ -17,6 +17,18 @@
 
 namespace entrap::agent_detail {
 
+// The decision's weights, flattened for the per-target loop.
+struct SeqWeights {
+  double distance;       // a, per metre
+  double count;          // b, per agent
+  double priority;       // c, per unit of priority
+  double count_radius2;  // m^2, radius counting
+  bool committed;        // CountMode::committed
+};
+inline SeqWeights seq_weights(const AgentParams& P) {
+  return {P.w_distance, P.w_count, P.w_priority, P.count_radius * P.count_radius, P.count_mode == CountMode::committed};
+}
+
 // The part of Seq_n (Eq. 10) that does not depend on the agent's distance:
 // b N_itn + c (-P_n), with N_itn the other agents around the target.
 inline double seq_base(const SeqWeights& W, double others, double priority) {
