@@ -196,7 +196,7 @@ if(ENTRAP_INSTALL)
     set(ENTRAP_PC_LIBS_PRIVATE "${OpenMP_CXX_FLAGS}")
   endif()
   configure_package_config_file(cmake/entrapConfig.cmake.in ${PROJECT_BINARY_DIR}/entrapConfig.cmake INSTALL_DESTINATION ${ENTRAP_CMAKE_DIR})
-  # 0.x: a new minor version may change the interface (docs/design.md, "Versions").
+  # 0.x: a new minor version may change the interface (docs/reference/design.md, "Versions").
   write_basic_package_version_file(${PROJECT_BINARY_DIR}/entrapConfigVersion.cmake COMPATIBILITY SameMinorVersion)
   install(FILES ${PROJECT_BINARY_DIR}/entrapConfig.cmake ${PROJECT_BINARY_DIR}/entrapConfigVersion.cmake DESTINATION ${ENTRAP_CMAKE_DIR})
   configure_file(cmake/entrap.pc.in ${PROJECT_BINARY_DIR}/entrap.pc @ONLY)

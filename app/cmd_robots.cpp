@@ -3,10 +3,10 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "options.hpp"
 #include "entrap/robots/bridge.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/scenario.hpp"
+#include "options.hpp"
 
 namespace entrap::app {
 
@@ -24,7 +24,7 @@ struct RobotsOptions : SceneOptions {
 
 std::function<int()> add_robots(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
-      "robots", "Drive real E-puck2 robots with a controller: poses in over UDP, wheel commands out over Wi-Fi (docs/robots.md)");
+      "robots", "Drive real E-puck2 robots with a controller: poses in over UDP, wheel commands out over Wi-Fi (docs/guides/robots.md)");
   auto o = std::make_shared<RobotsOptions>();
   add_scene_options(cmd, *o, set_help, "Scenario (arena, controller, drive, metrics) - file or built-in name");
   cmd->add_option("--robots", o->robots, "Robots file: robots (id, address, marker), targets (marker), mocap, safety")->required();

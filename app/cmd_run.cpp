@@ -5,7 +5,6 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "options.hpp"
 #include "entrap/indicators.hpp"
 #include "entrap/render/render.hpp"
 #include "entrap/render/replay.hpp"
@@ -13,6 +12,7 @@
 #include "entrap/scenario.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/version.hpp"
+#include "options.hpp"
 #include "progress.hpp"
 #include "util.hpp"
 
@@ -32,6 +32,51 @@ struct RunOptions : SceneOptions {
   bool force = false;
   std::int64_t indicators_every = 1;  // steps between the states the indicators see
 };
+
+// The run's summary on stdout: the final grouping, the entrapment times,
+// safety and the contacts.
+void print_summary(const LoadedScenario& l, const State& s, const Indicators& indicators, const Json& metrics, const RunFolder& folder,
+                   const RunOptions& o, bool snapshot, double seconds) {
+  const Scene& scene = *l.scene;
+  const std::uint64_t seed = scene.seed;
+  std::printf("entrap %s: %s, seed %llu, %lld steps, %d agents, %zu targets, controller %s\n", version, scene.name.c_str(),
+              static_cast<unsigned long long>(seed), static_cast<long long>(scene.steps), s.agent_count(), s.targets.size(),
+              l.resolved["controller"]["name"].get<std::string>().c_str());
+  // Final grouping, from the indicators of the last step.
+  for (size_t k = 0; k < s.targets.size(); ++k)
+    std::printf("  target %zu: %d agents committed, %d within %g m at the last step\n", k, indicators.last().committed[k],
+                indicators.last().near[k], l.indicators.count_radius);
+  auto shown = [&](const char* key) { return metrics[key].is_string() ? metrics[key].get<std::string>() : metrics[key].dump(); };
+  std::printf("  entrapped (all %d sectors of %g m occupied): one target first at step %s, all at once first at step %s\n",
+              l.indicators.sectors, l.indicators.sector_radius, shown("first_step_one_target_entrapped").c_str(),
+              shown("first_step_all_targets_entrapped_at_once").c_str());
+  if (metrics.contains("first_time_one_target_entrapped_s"))
+    std::printf("  at %g s per step: one target first at %s s, all at once first at %s s\n", scene.control_period,
+                shown("first_time_one_target_entrapped_s").c_str(), shown("first_time_all_targets_entrapped_at_once_s").c_str());
+  // (null: fewer than two agents, or no working agent, to measure.)
+  auto metre_text = [&](const char* key) {
+    char b[32];
+    if (!metrics[key].is_number()) return std::string("none");
+    std::snprintf(b, sizeof b, "%.2f m", metrics[key].get<double>());
+    return std::string(b);
+  };
+  auto plain_text = [&](const char* key) {
+    char b[32];
+    if (!metrics[key].is_number()) return std::string("none");
+    std::snprintf(b, sizeof b, "%.3f", metrics[key].get<double>());
+    return std::string(b);
+  };
+  std::printf("  smallest inter-agent distance %s, mean velocity correlation %s\n", metre_text("min_inter_agent_distance_m").c_str(),
+              plain_text("mean_velocity_correlation").c_str());
+  if (metrics.contains("agents_failed"))
+    std::printf("  agents failed: %lld, %.1f working on average\n", static_cast<long long>(metrics["agents_failed"].get<std::int64_t>()),
+                metrics["mean_working_agents"].get<double>());
+  std::printf("  moves stopped at a wall or obstacle: %lld (%lld held, %lld shortened), deepest avoided %.3g m\n",
+              static_cast<long long>(s.contacts), static_cast<long long>(s.held_moves), static_cast<long long>(s.shortened_moves),
+              s.max_penetration);
+  std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv%s) in %.3f s\n", folder.final_dir().string().c_str(),
+              o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg, replay.html" : "", seconds);
+}
 
 int run(const RunOptions& o) {
   std::vector<std::string> overrides = o.sets;
@@ -60,10 +105,9 @@ int run(const RunOptions& o) {
   bool named = false;
   for (const char* k : {"controller", "controller.name"})
     named = named || (l.where && (l.where->overridden.count(k) > 0 || l.where->overlaid.count(k) > 0));
-  const std::string out =
-      !o.out.empty() ? o.out
-                     : "runs/" + safe_folder_name(scene.name) + (named ? "-" + safe_folder_name(controller) : "") +
-                           "-seed" + std::to_string(seed);
+  const std::string out = !o.out.empty() ? o.out
+                                         : "runs/" + safe_folder_name(scene.name) + (named ? "-" + safe_folder_name(controller) : "") +
+                                               "-seed" + std::to_string(seed);
   std::unique_ptr<RunFolder> folder;
   try {
     folder = std::make_unique<RunFolder>(out);
@@ -138,45 +182,7 @@ int run(const RunOptions& o) {
   }
   folder->commit();
 
-  if (!o.quiet) {
-    std::printf("entrap %s: %s, seed %llu, %lld steps, %d agents, %zu targets, controller %s\n", version, scene.name.c_str(),
-                static_cast<unsigned long long>(seed), static_cast<long long>(scene.steps), s.agent_count(), s.targets.size(),
-                l.resolved["controller"]["name"].get<std::string>().c_str());
-    // Final grouping, from the indicators of the last step.
-    for (size_t k = 0; k < s.targets.size(); ++k)
-      std::printf("  target %zu: %d agents committed, %d within %g m at the last step\n", k, indicators.last().committed[k],
-                  indicators.last().near[k], l.indicators.count_radius);
-    auto shown = [&](const char* key) { return metrics[key].is_string() ? metrics[key].get<std::string>() : metrics[key].dump(); };
-    std::printf("  entrapped (all %d sectors of %g m occupied): one target first at step %s, all at once first at step %s\n",
-                l.indicators.sectors, l.indicators.sector_radius, shown("first_step_one_target_entrapped").c_str(),
-                shown("first_step_all_targets_entrapped_at_once").c_str());
-    if (metrics.contains("first_time_one_target_entrapped_s"))
-      std::printf("  at %g s per step: one target first at %s s, all at once first at %s s\n", scene.control_period,
-                  shown("first_time_one_target_entrapped_s").c_str(), shown("first_time_all_targets_entrapped_at_once_s").c_str());
-    // (null: fewer than two agents, or no working agent, to measure.)
-    auto metre_text = [&](const char* key) {
-      char b[32];
-      if (!metrics[key].is_number()) return std::string("none");
-      std::snprintf(b, sizeof b, "%.2f m", metrics[key].get<double>());
-      return std::string(b);
-    };
-    auto plain_text = [&](const char* key) {
-      char b[32];
-      if (!metrics[key].is_number()) return std::string("none");
-      std::snprintf(b, sizeof b, "%.3f", metrics[key].get<double>());
-      return std::string(b);
-    };
-    std::printf("  smallest inter-agent distance %s, mean velocity correlation %s\n", metre_text("min_inter_agent_distance_m").c_str(),
-                plain_text("mean_velocity_correlation").c_str());
-    if (metrics.contains("agents_failed"))
-      std::printf("  agents failed: %lld, %.1f working on average\n", static_cast<long long>(metrics["agents_failed"].get<std::int64_t>()),
-                  metrics["mean_working_agents"].get<double>());
-    std::printf("  moves stopped at a wall or obstacle: %lld (%lld held, %lld shortened), deepest avoided %.3g m\n",
-                static_cast<long long>(s.contacts), static_cast<long long>(s.held_moves), static_cast<long long>(s.shortened_moves),
-                s.max_penetration);
-    std::printf("wrote %s/ (%srun.json, metrics.json, metrics.csv%s) in %.3f s\n", folder->final_dir().string().c_str(),
-                o.no_trace ? "" : "trace.csv, ", snapshot ? ", snapshot.png, snapshot.svg, replay.html" : "", seconds);
-  }
+  if (!o.quiet) print_summary(l, s, indicators, metrics, *folder, o, snapshot, seconds);
   if (s.numeric_warnings > 0) {
     // Never silent: the results of such a run are not to be trusted.
     std::fprintf(
@@ -199,7 +205,7 @@ std::function<int()> add_run(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output folder (default: runs/NAME-seedS)");
   cmd->add_option("--indicators-every", o->indicators_every,
                   "Compute the indicators every K steps (and at the last): faster for large swarms; first-entrapment steps "
-                  "then come in multiples of K (docs/indicators.md)")
+                  "then come in multiples of K (docs/reference/indicators.md)")
       ->capture_default_str()
       ->check(whole_number(1));
   cmd->add_option("--threads", o->threads,

@@ -12,11 +12,11 @@
 
 #include "cluster.hpp"
 #include "commands.hpp"
-#include "options.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/runner.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/version.hpp"
+#include "options.hpp"
 #include "progress.hpp"
 #include "util.hpp"
 
@@ -104,31 +104,33 @@ std::string cell(const std::string& v) {
   return q + "\"";
 }
 
-int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) {
-  const bool resume = !o.resume.empty();
+// --resume: the sweep is the folder's (its sweep.json); only how it runs
+// may change. Returns the folder.
+fs::path resumed_options(SweepOptions& o, const std::function<bool(const std::string&)>& given) {
   fs::path dir;
-  if (resume) {
-    for (const char* opt :
-         {"scenario", "--vary", "--zip", "--controllers", "--set", "--overlay", "--seeds", "--first-seed", "--steps", "--out"})
-      if (given(opt))
-        throw ScenarioError("--resume " + o.resume, 0, 0, "",
-                            std::string("the sweep is the folder's (sweep.json); ") + opt + " cannot be changed (only --threads, --quiet)");
-    dir = o.resume;
-    if (!fs::exists(dir / "sweep.json")) throw ScenarioError(o.resume, 0, 0, "", "not a sweep folder (no sweep.json)");
-    try {
-      std::ifstream in(dir / "sweep.json", std::ios::binary);
-      SweepOptions from = options_from_json(Json::parse(in).at("options"));
-      from.threads = o.threads;
-      from.quiet = o.quiet;
-      from.resume = o.resume;
-      o = from;
-    } catch (const Json::exception& e) {
-      throw ScenarioError((dir / "sweep.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
-    }
+  for (const char* opt :
+       {"scenario", "--vary", "--zip", "--controllers", "--set", "--overlay", "--seeds", "--first-seed", "--steps", "--out"})
+    if (given(opt))
+      throw ScenarioError("--resume " + o.resume, 0, 0, "",
+                          std::string("the sweep is the folder's (sweep.json); ") + opt + " cannot be changed (only --threads, --quiet)");
+  dir = o.resume;
+  if (!fs::exists(dir / "sweep.json")) throw ScenarioError(o.resume, 0, 0, "", "not a sweep folder (no sweep.json)");
+  try {
+    std::ifstream in(dir / "sweep.json", std::ios::binary);
+    SweepOptions from = options_from_json(Json::parse(in).at("options"));
+    from.threads = o.threads;
+    from.quiet = o.quiet;
+    from.resume = o.resume;
+    o = from;
+  } catch (const Json::exception& e) {
+    throw ScenarioError((dir / "sweep.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
   }
-  if (o.threads > 0) o.threads = usable_threads(o.threads);
-  // Everything is checked before any run: the lists, the controllers, and
-  // the scenario at every point for every controller.
+  return dir;
+}
+
+// The varied keys and their lists, checked (each key once; zipped lists as
+// long as each other).
+std::vector<Varied> varied_keys(const SweepOptions& o) {
   if (o.vary.empty()) throw ScenarioError("entrap sweep", 0, 0, "", "give at least one --vary key.path=V1,V2,...");
   std::vector<Varied> varied;
   for (const auto& v : o.vary) {
@@ -142,11 +144,11 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
         throw ScenarioError("--zip", 0, 0, "",
                             "--vary " + v.key + " has " + std::to_string(v.values.size()) + " values and " + varied[0].key + " has " +
                                 std::to_string(varied[0].values.size()) + "; zipped lists must be as long");
-  const std::vector<std::string> names = split(o.controllers, ',');
-  if (names.empty()) throw ScenarioError("--controllers", 0, 0, "", "name at least one controller (see `entrap list`)");
-  for (const auto& n : names) check_controller(n, "--controllers");
-  check_distinct(names, "--controllers");
-  // The points: the first --vary slowest.
+  return varied;
+}
+
+// The points of the grid, the first --vary slowest (or the lists zipped).
+std::vector<std::vector<std::string>> grid_points(const SweepOptions& o, const std::vector<Varied>& varied) {
   std::vector<std::vector<std::string>> points;
   if (o.zip) {
     for (size_t i = 0; i < varied[0].values.size(); ++i) {
@@ -166,7 +168,13 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
       points = std::move(next);
     }
   }
-  const int nc = static_cast<int>(names.size());
+  return points;
+}
+
+// The scenario at every point for every controller, each checked with its
+// placement; an error at a varied key names its --vary and the value.
+std::vector<LoadedScenario> load_scenes(const SweepOptions& o, const std::vector<std::string>& names, const std::vector<Varied>& varied,
+                                        const std::vector<std::vector<std::string>>& points) {
   std::vector<LoadedScenario> scenes;
   for (const auto& p : points)
     for (const auto& n : names) {
@@ -182,41 +190,17 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
         throw;
       }
     }
-  const std::string name = scenes[0].scene->name;
-  if (!resume) {
-    dir = o.out.empty() ? "runs/sweep-" + safe_folder_name(name) : o.out;
-    new_output_folder(dir, "entrap sweep --resume");
-    Json j;
-    j["entrap_version"] = version;
-    j["options"] = options_json(o);
-    write_file(dir / "sweep.json", j.dump(2) + "\n");
-  }
+  return scenes;
+}
 
-  // The runs done so far (resume): the journal (RunJournal).
-  const std::int64_t total = static_cast<std::int64_t>(scenes.size()) * o.seeds;
-  RunJournal log(dir / "runs.journal", total, resume);
-
-  catch_interrupts();
-  Progress progress("sweep " + name + " (" + std::to_string(points.size()) + " points)", total, "run");
-  ManyRunsOptions mo;
-  mo.threads = o.threads;
-  mo.progress = [&](std::int64_t f, std::int64_t) {
-    if (!o.quiet) progress.update(f);
-  };
-  mo.stop = [] { return interrupted(); };
-  mo.cached = [&](std::int64_t j) { return log.cached(j); };
-  mo.finished = [&](std::int64_t j, const Json& s) { log.add(j, s); };
-  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
-  progress.finish();
-  log.close();
-  if (!runs) {
-    std::cerr << "entrap: interrupted; " << dir.string() << " keeps the finished runs; `entrap sweep --resume " << dir.string()
-              << "` continues\n";
-    return 130;
-  }
-
-  // The tables, in point, controller, seed order.
-  const std::vector<IndicatorColumn> columns = compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
+// The tables, in point, controller, seed order: runs.csv, aggregate.csv, tests.csv.
+void write_tables(const fs::path& dir, const SweepOptions& o, const std::vector<std::string>& names, const std::vector<Varied>& varied,
+                  const std::vector<std::vector<std::string>>& points, const std::vector<LoadedScenario>& scenes,
+                  const std::vector<Json>& results) {
+  const int nc = static_cast<int>(names.size());
+  const std::vector<Json>* runs = &results;
+  const std::vector<IndicatorColumn> columns =
+      compared_indicators(scenes[0].scene->control_period > 0.0, scenes[0].scene->failures.active());
   std::string keys;
   for (const auto& v : varied) keys += cell(v.key) + ",";
   std::string runs_csv = keys + "controller,seed";
@@ -260,6 +244,56 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
   write_file(dir / "runs.csv", runs_csv);
   write_file(dir / "aggregate.csv", agg);
   write_file(dir / "tests.csv", tests);
+}
+
+int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) {
+  const bool resume = !o.resume.empty();
+  fs::path dir = resume ? resumed_options(o, given) : fs::path();
+  if (o.threads > 0) o.threads = usable_threads(o.threads);
+  // Everything is checked before any run: the lists, the controllers, and
+  // the scenario at every point for every controller.
+  const std::vector<Varied> varied = varied_keys(o);
+  const std::vector<std::string> names = split(o.controllers, ',');
+  if (names.empty()) throw ScenarioError("--controllers", 0, 0, "", "name at least one controller (see `entrap list`)");
+  for (const auto& n : names) check_controller(n, "--controllers");
+  check_distinct(names, "--controllers");
+  const std::vector<std::vector<std::string>> points = grid_points(o, varied);
+  const std::vector<LoadedScenario> scenes = load_scenes(o, names, varied, points);
+  const int nc = static_cast<int>(names.size());
+  const std::string name = scenes[0].scene->name;
+  if (!resume) {
+    dir = o.out.empty() ? "runs/sweep-" + safe_folder_name(name) : o.out;
+    new_output_folder(dir, "entrap sweep --resume");
+    Json j;
+    j["entrap_version"] = version;
+    j["options"] = options_json(o);
+    write_file(dir / "sweep.json", j.dump(2) + "\n");
+  }
+
+  // The runs done so far (resume): the journal (RunJournal).
+  const std::int64_t total = static_cast<std::int64_t>(scenes.size()) * o.seeds;
+  RunJournal log(dir / "runs.journal", total, resume);
+
+  catch_interrupts();
+  Progress progress("sweep " + name + " (" + std::to_string(points.size()) + " points)", total, "run");
+  ManyRunsOptions mo;
+  mo.threads = o.threads;
+  mo.progress = [&](std::int64_t f, std::int64_t) {
+    if (!o.quiet) progress.update(f);
+  };
+  mo.stop = [] { return interrupted(); };
+  mo.cached = [&](std::int64_t j) { return log.cached(j); };
+  mo.finished = [&](std::int64_t j, const Json& s) { log.add(j, s); };
+  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
+  progress.finish();
+  log.close();
+  if (!runs) {
+    std::cerr << "entrap: interrupted; " << dir.string() << " keeps the finished runs; `entrap sweep --resume " << dir.string()
+              << "` continues\n";
+    return 130;
+  }
+
+  write_tables(dir, o, names, varied, points, scenes, *runs);
   // The journal served its purpose; the folder is now the same whoever ran it.
   fs::remove(dir / "runs.journal");
   if (!o.quiet)

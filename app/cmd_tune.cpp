@@ -28,10 +28,10 @@
 
 #include "cluster.hpp"
 #include "commands.hpp"
-#include "options.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/tuning.hpp"
 #include "entrap/version.hpp"
+#include "options.hpp"
 #include "progress.hpp"
 #include "util.hpp"
 
@@ -425,55 +425,66 @@ std::string overlay_text(const std::vector<std::pair<std::string, std::string>>&
   return out;
 }
 
-int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
-  // --resume: the tuning is the folder's; only the budget and threads may change.
-  const bool resume = !o.resume.empty();
+// What the steps of one tuning share.
+struct TuneRun {
+  TuneOptions o;
+  TuneSpec spec;
+  std::string algorithm;
+  std::int64_t population = 0;
   fs::path dir;
-  if (resume) {
-    for (const char* opt : {"scenario",
-                            "--controller",
-                            "--param",
-                            "--minimize",
-                            "--maximize",
-                            "--constraint",
-                            "--never",
-                            "--set",
-                            "--overlay",
-                            "--seeds",
-                            "--first-seed",
-                            "--steps",
-                            "--algorithm",
-                            "--population",
-                            "--seed",
-                            "--holdout",
-                            "--holdout-first-seed",
-                            "--out",
-                            "--constraint-method",
-                            "--penalty-weight"})
-      if (given(opt))
-        throw ScenarioError(
-            std::string("--resume ") + o.resume, 0, 0, "",
-            std::string("the tuning is the folder's (tune.json); ") + opt + " cannot be changed (only --budget, --threads, --quiet)");
-    dir = o.resume;
-    if (!fs::exists(dir / "tune.json")) throw ScenarioError(o.resume, 0, 0, "", "not a tuning folder (no tune.json)");
-    Json saved;
-    try {
-      std::ifstream in(dir / "tune.json", std::ios::binary);
-      saved = Json::parse(in);
-      TuneOptions from = options_from_json(saved.at("options"));
-      from.threads = o.threads;
-      from.quiet = o.quiet;
-      if (given("--budget")) from.budget = o.budget;
-      from.resume = o.resume;
-      o = from;
-    } catch (const Json::exception& e) {
-      throw ScenarioError((dir / "tune.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
-    }
+  std::string name, controller;
+};
+
+// --resume: the tuning is the folder's (its tune.json); only the budget,
+// threads and quiet may change. Returns the folder.
+fs::path resumed_options(TuneOptions& o, const std::function<bool(const std::string&)>& given) {
+  fs::path dir;
+  for (const char* opt : {"scenario",
+                          "--controller",
+                          "--param",
+                          "--minimize",
+                          "--maximize",
+                          "--constraint",
+                          "--never",
+                          "--set",
+                          "--overlay",
+                          "--seeds",
+                          "--first-seed",
+                          "--steps",
+                          "--algorithm",
+                          "--population",
+                          "--seed",
+                          "--holdout",
+                          "--holdout-first-seed",
+                          "--out",
+                          "--constraint-method",
+                          "--penalty-weight"})
+    if (given(opt))
+      throw ScenarioError(
+          std::string("--resume ") + o.resume, 0, 0, "",
+          std::string("the tuning is the folder's (tune.json); ") + opt + " cannot be changed (only --budget, --threads, --quiet)");
+  dir = o.resume;
+  if (!fs::exists(dir / "tune.json")) throw ScenarioError(o.resume, 0, 0, "", "not a tuning folder (no tune.json)");
+  Json saved;
+  try {
+    std::ifstream in(dir / "tune.json", std::ios::binary);
+    saved = Json::parse(in);
+    TuneOptions from = options_from_json(saved.at("options"));
+    from.threads = o.threads;
+    from.quiet = o.quiet;
+    if (given("--budget")) from.budget = o.budget;
+    from.resume = o.resume;
+    o = from;
+  } catch (const Json::exception& e) {
+    throw ScenarioError((dir / "tune.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
   }
-  if (o.threads > 0) o.threads = usable_threads(o.threads);
-  const TuneSpec spec = make_spec(o);
-  const std::string algorithm = algorithm_of(o, spec.objectives.size());
-  const std::int64_t population = population_of(o, algorithm);
+  return dir;
+}
+
+// The options' checks that need the spec: the algorithm, the population
+// within the budget, held-out seeds apart from the tuning seeds, the
+// constraint method.
+void check_options(const TuneOptions& o, std::int64_t population) {
   if (o.budget < population)
     throw ScenarioError("--budget", 0, 0, "", "must be at least the population (" + std::to_string(population) + ")");
   if (o.holdout > 0 && o.holdout_first_seed < o.first_seed + o.seeds && o.first_seed < o.holdout_first_seed + o.holdout)
@@ -485,35 +496,37 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
     throw ScenarioError("--constraint-method " + o.constraint_method, 0, 0, "", "unknown method (allowed: weighted, kuri, death)");
   if (!(o.penalty_weight > 0) || !std::isfinite(o.penalty_weight))
     throw ScenarioError("--penalty-weight", 0, 0, "", "must be a finite number above zero");
-  const TuneProblem problem(spec);
-  const LoadedScenario base = problem.scenario({});
-  const std::string name = base.scene->name;
-  const std::string controller = base.resolved["controller"]["name"].get<std::string>();
+}
 
-  if (!resume) {
-    dir = o.out.empty() ? "runs/tune-" + safe_folder_name(name) + "-" + safe_folder_name(controller) : o.out;
-    if (fs::exists(dir) && !fs::is_empty(dir))
-      throw ScenarioError(
-          dir.string(), 0, 0, "",
-          "exists and is not empty; `entrap tune --resume " + dir.string() + "` continues a tuning there, or choose another --out");
-    fs::create_directories(dir);
-    Json j;
-    j["entrap_version"] = version;
-    j["options"] = options_json(o);
-    j["resolved_defaults"] = base.resolved;
-    write_file(dir / "tune.json", j.dump(2) + "\n");
-  }
+// A new tuning's folder and its tune.json (what --resume reads back).
+void open_folder(TuneRun& t, const LoadedScenario& base) {
+  const TuneOptions& o = t.o;
+  fs::path& dir = t.dir;
+  dir = o.out.empty() ? "runs/tune-" + safe_folder_name(t.name) + "-" + safe_folder_name(t.controller) : o.out;
+  if (fs::exists(dir) && !fs::is_empty(dir))
+    throw ScenarioError(
+        dir.string(), 0, 0, "",
+        "exists and is not empty; `entrap tune --resume " + dir.string() + "` continues a tuning there, or choose another --out");
+  fs::create_directories(dir);
+  Json j;
+  j["entrap_version"] = version;
+  j["options"] = options_json(o);
+  j["resolved_defaults"] = base.resolved;
+  write_file(dir / "tune.json", j.dump(2) + "\n");
+}
 
-  catch_interrupts();
-  Progress progress("tune " + name + " (" + controller + ", " + algorithm + ")", o.budget, "evaluation");
-  auto evaluator = std::make_shared<Evaluator>(problem, o, dir, o.quiet ? nullptr : &progress);
-  evaluator->open(resume);
-  const auto started = std::chrono::steady_clock::now();
-
-  // The optimiser: pagmo's algorithm on the unit box, one generation at a
-  // time until the budget is spent (or it converges). Algorithms without
-  // constraint handling (all but gaco) see the constraints through pagmo's
-  // unconstrain meta-problem (docs/tuning.md); the best and the front are
+// The optimiser: pagmo's algorithm on the unit box, one generation at a
+// time until the budget is spent (or it converges). Returns the exit status
+// when it stopped early (an optimiser's error, an interrupt), else nothing;
+// `converged` when a generation asked for no new evaluation.
+std::optional<int> optimise(const TuneRun& t, const std::shared_ptr<Evaluator>& evaluator, Progress& progress, bool& converged) {
+  const TuneOptions& o = t.o;
+  const TuneSpec& spec = t.spec;
+  const std::string& algorithm = t.algorithm;
+  const std::int64_t population = t.population;
+  const fs::path& dir = t.dir;
+  // Algorithms without constraint handling (all but gaco) see the constraints through pagmo's
+  // unconstrain meta-problem (docs/guides/tuning.md); the best and the front are
   // chosen among the evaluations that meet them, whatever the method.
   TuneUdp udp{evaluator, spec.parameters.size(), spec.objectives.size(), spec.constraints.size()};
   const bool native_constraints = algorithm == "gaco";
@@ -524,7 +537,6 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
         method == "weighted" ? pagmo::vector_double(spec.constraints.size(), o.penalty_weight) : pagmo::vector_double{};
     prob = pagmo::problem{pagmo::unconstrain{udp, method, weights}};
   }
-  bool converged = false;
   try {
     pagmo::population pop{prob, static_cast<pagmo::population::size_type>(population), static_cast<unsigned>(o.seed)};
     pagmo::algorithm algo = make_algorithm(algorithm, population, static_cast<unsigned>(o.seed) + 1u);
@@ -552,22 +564,21 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
               << dir.string() << "` continues\n";
     return 130;
   }
-  progress.finish();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const auto& records = evaluator->records();
+  return std::nullopt;
+}
 
-  // The result: the best feasible evaluation, and for several objectives the front.
-  Json result;
-  result["entrap_version"] = version;
-  result["algorithm"] = algorithm;
-  result["population"] = population;
-  result["evaluations"] = records.size();
-  result["converged"] = converged;
-  result["tuning_seeds"] = {o.first_seed, o.first_seed + o.seeds - 1};
-  const std::int64_t best = evaluator->best();
+// The result's best feasible evaluation, written as best.yaml; its values
+// (empty when no evaluation met the constraints).
+std::vector<double> record_best(const TuneRun& t, const Evaluator& evaluator, Json& result) {
+  const TuneOptions& o = t.o;
+  const TuneSpec& spec = t.spec;
+  const std::string &name = t.name, &controller = t.controller, &algorithm = t.algorithm;
+  const fs::path& dir = t.dir;
+  const auto& records = evaluator.records();
+  const std::int64_t best = evaluator.best();
   std::vector<double> best_values;
   if (best >= 0) {
-    best_values = evaluator->values_of(records[best].x);
+    best_values = evaluator.values_of(records[best].x);
     Json b;
     b["evaluation"] = best;
     for (size_t i = 0; i < best_values.size(); ++i) b["parameters"][spec.parameters[i].key] = best_values[i];
@@ -586,156 +597,214 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   } else {
     result["best"] = nullptr;
   }
-  if (spec.objectives.size() > 1) {
-    // Non-dominated feasible evaluations (pagmo's non-dominated sorting), in evaluation order.
-    std::vector<std::int64_t> feasible;
-    std::vector<pagmo::vector_double> points;
-    for (std::int64_t i = 0; i < static_cast<std::int64_t>(records.size()); ++i) {
-      if (!records[i].feasible) continue;
-      feasible.push_back(i);
-      pagmo::vector_double f;
-      for (size_t k = 0; k < spec.objectives.size(); ++k)
-        f.push_back(spec.objectives[k].maximize ? -records[i].objectives[k] : records[i].objectives[k]);
-      points.push_back(f);
-    }
-    std::vector<std::int64_t> front;
-    if (!points.empty()) {
-      const auto fronts = std::get<0>(pagmo::fast_non_dominated_sorting(points));
-      for (const auto idx : fronts[0]) front.push_back(feasible[idx]);
-      std::sort(front.begin(), front.end());
-    }
-    std::string csv = "evaluation";
-    for (const auto& p : spec.parameters) csv.append(",").append(p.key);
-    for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
-    csv += "\n";
-    for (const std::int64_t i : front) {
-      csv += std::to_string(i);
-      for (const double v : evaluator->values_of(records[i].x)) {
-        csv += ",";
-        csv += csv_number(v);
-      }
-      for (const double v : records[i].objectives) {
-        csv += ",";
-        csv += csv_number(v);
-      }
-      csv += "\n";
-    }
-    write_file(dir / "pareto.csv", csv);
-    result["pareto_size"] = front.size();
-  }
+  return best_values;
+}
 
-  // Held out: the scenario's own values and the best, on seeds not tuned on.
-  if (o.holdout > 0) {
-    std::string csv = "which,first_seed,seeds,feasible";
-    for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
-    for (const auto& c : o.constraints) csv.append(",").append(c);
-    csv += "\n";
-    std::string runs_csv = "which,seed";
-    const auto columns = compared_indicators(false);
-    for (const auto& c : columns) runs_csv.append(",").append(c.key);
-    runs_csv += "\n";
-    Progress hp("held-out seeds", 2 * o.holdout, "run");
-    std::int64_t done = 0;
-    std::vector<std::pair<std::string, std::vector<double>>> which = {{"defaults", {}}};
-    if (best >= 0) which.emplace_back("best", best_values);
-    for (const auto& [label, values] : which) {
-      ManyRunsOptions mo;
-      mo.threads = o.threads;
-      mo.stop = [] { return interrupted(); };
-      mo.progress = [&, base_done = done](std::int64_t f, std::int64_t) {
-        if (!o.quiet) hp.update(base_done + f);
-      };
-      const auto e = problem.evaluate(values, o.holdout_first_seed, o.holdout, across_ranks(mo));
-      if (!e) {
-        hp.finish();
-        std::cerr << "entrap: interrupted during the held-out runs; the tuning's evaluations are in " << dir.string() << "\n";
-        return 130;
-      }
-      done += o.holdout;
-      csv += label + "," + std::to_string(o.holdout_first_seed) + "," + std::to_string(o.holdout) + "," + (e->feasible ? "1" : "0");
-      Json h;
-      for (size_t i = 0; i < e->objectives.size(); ++i) {
-        csv += ",";
-        csv += csv_number(e->objectives[i]);
-        h["objectives"][spec.objectives[i].of.text] = e->objectives[i];
-      }
-      for (size_t i = 0; i < e->constraints.size(); ++i) {
-        csv += ",";
-        csv += csv_number(e->constraints[i]);
-        h["constraints"][o.constraints[i]] = e->constraints[i];
-      }
-      h["feasible"] = e->feasible;
-      result["holdout"][label] = h;
-      csv += "\n";
-      for (size_t k = 0; k < e->runs.size(); ++k) {
-        runs_csv += label + "," + std::to_string(o.holdout_first_seed + static_cast<std::int64_t>(k));
-        for (const auto& c : columns) {
-          const Json& v = e->runs[k].contains(c.key) ? e->runs[k][c.key] : Json();
-          runs_csv += ",";
-          runs_csv += (v.is_number() ? csv_number(v.get<double>()) : std::string());
-        }
-        runs_csv += "\n";
-      }
-    }
-    hp.finish();
-    result["holdout_seeds"] = {o.holdout_first_seed, o.holdout_first_seed + o.holdout - 1};
-    // Whether the best beats the scenario's own values on seeds it never saw:
-    // feasibility first, then every objective at least as good and one better.
-    if (result["holdout"].contains("best")) {
-      const Json& hb = result["holdout"]["best"];
-      const Json& hd = result["holdout"]["defaults"];
-      bool defaults_better = false;
-      if (hd["feasible"].get<bool>() != hb["feasible"].get<bool>()) {
-        defaults_better = hd["feasible"].get<bool>();
-      } else {
-        bool no_worse = true, better = false;
-        for (const auto& ob : spec.objectives) {
-          const double d = hd["objectives"][ob.of.text].get<double>(), b = hb["objectives"][ob.of.text].get<double>();
-          const double gain = ob.maximize ? d - b : b - d;  // > 0: the defaults are better
-          no_worse = no_worse && gain >= 0.0;
-          better = better || gain > 0.0;
-        }
-        defaults_better = no_worse && better;
-      }
-      result["holdout_better"] = defaults_better ? "defaults" : "best";
-    }
-    write_file(dir / "holdout.csv", csv);
-    write_file(dir / "holdout-runs.csv", runs_csv);
+// Several objectives: the non-dominated feasible evaluations, pareto.csv.
+void write_front(const TuneRun& t, const Evaluator& evaluator, Json& result) {
+  const TuneSpec& spec = t.spec;
+  const fs::path& dir = t.dir;
+  const auto& records = evaluator.records();
+  // Non-dominated feasible evaluations (pagmo's non-dominated sorting), in evaluation order.
+  std::vector<std::int64_t> feasible;
+  std::vector<pagmo::vector_double> points;
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(records.size()); ++i) {
+    if (!records[i].feasible) continue;
+    feasible.push_back(i);
+    pagmo::vector_double f;
+    for (size_t k = 0; k < spec.objectives.size(); ++k)
+      f.push_back(spec.objectives[k].maximize ? -records[i].objectives[k] : records[i].objectives[k]);
+    points.push_back(f);
   }
-  write_file(dir / "result.json", result.dump(2) + "\n");
+  std::vector<std::int64_t> front;
+  if (!points.empty()) {
+    const auto fronts = std::get<0>(pagmo::fast_non_dominated_sorting(points));
+    for (const auto idx : fronts[0]) front.push_back(feasible[idx]);
+    std::sort(front.begin(), front.end());
+  }
+  std::string csv = "evaluation";
+  for (const auto& p : spec.parameters) csv.append(",").append(p.key);
+  for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
+  csv += "\n";
+  for (const std::int64_t i : front) {
+    csv += std::to_string(i);
+    for (const double v : evaluator.values_of(records[i].x)) {
+      csv += ",";
+      csv += csv_number(v);
+    }
+    for (const double v : records[i].objectives) {
+      csv += ",";
+      csv += csv_number(v);
+    }
+    csv += "\n";
+  }
+  write_file(dir / "pareto.csv", csv);
+  result["pareto_size"] = front.size();
+}
 
-  if (!o.quiet) {
-    std::printf("entrap tune: %s, controller %s, %s, %zu evaluations of %lld seeds (%lld to %lld)%s in %.1f s\n", name.c_str(),
-                controller.c_str(), algorithm.c_str(), records.size(), static_cast<long long>(o.seeds),
-                static_cast<long long>(o.first_seed), static_cast<long long>(o.first_seed + o.seeds - 1), converged ? ", converged" : "",
-                seconds);
-    if (best < 0) {
-      std::printf("  no evaluation met the constraints: no best.yaml\n");
+// Held out: the scenario's own values and the best, on seeds not tuned on
+// (holdout.csv, holdout-runs.csv, and whether the best beats the defaults).
+// False when interrupted.
+bool hold_out(const TuneRun& t, const TuneProblem& problem, std::int64_t best, const std::vector<double>& best_values, Json& result) {
+  const TuneOptions& o = t.o;
+  const TuneSpec& spec = t.spec;
+  const fs::path& dir = t.dir;
+  std::string csv = "which,first_seed,seeds,feasible";
+  for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
+  for (const auto& c : o.constraints) csv.append(",").append(c);
+  csv += "\n";
+  std::string runs_csv = "which,seed";
+  const auto columns = compared_indicators(false);
+  for (const auto& c : columns) runs_csv.append(",").append(c.key);
+  runs_csv += "\n";
+  Progress hp("held-out seeds", 2 * o.holdout, "run");
+  std::int64_t done = 0;
+  std::vector<std::pair<std::string, std::vector<double>>> which = {{"defaults", {}}};
+  if (best >= 0) which.emplace_back("best", best_values);
+  for (const auto& [label, values] : which) {
+    ManyRunsOptions mo;
+    mo.threads = o.threads;
+    mo.stop = [] { return interrupted(); };
+    mo.progress = [&, base_done = done](std::int64_t f, std::int64_t) {
+      if (!o.quiet) hp.update(base_done + f);
+    };
+    const auto e = problem.evaluate(values, o.holdout_first_seed, o.holdout, across_ranks(mo));
+    if (!e) {
+      hp.finish();
+      std::cerr << "entrap: interrupted during the held-out runs; the tuning's evaluations are in " << dir.string() << "\n";
+      return 130;
+    }
+    done += o.holdout;
+    csv += label + "," + std::to_string(o.holdout_first_seed) + "," + std::to_string(o.holdout) + "," + (e->feasible ? "1" : "0");
+    Json h;
+    for (size_t i = 0; i < e->objectives.size(); ++i) {
+      csv += ",";
+      csv += csv_number(e->objectives[i]);
+      h["objectives"][spec.objectives[i].of.text] = e->objectives[i];
+    }
+    for (size_t i = 0; i < e->constraints.size(); ++i) {
+      csv += ",";
+      csv += csv_number(e->constraints[i]);
+      h["constraints"][o.constraints[i]] = e->constraints[i];
+    }
+    h["feasible"] = e->feasible;
+    result["holdout"][label] = h;
+    csv += "\n";
+    for (size_t k = 0; k < e->runs.size(); ++k) {
+      runs_csv += label + "," + std::to_string(o.holdout_first_seed + static_cast<std::int64_t>(k));
+      for (const auto& c : columns) {
+        const Json& v = e->runs[k].contains(c.key) ? e->runs[k][c.key] : Json();
+        runs_csv += ",";
+        runs_csv += (v.is_number() ? csv_number(v.get<double>()) : std::string());
+      }
+      runs_csv += "\n";
+    }
+  }
+  hp.finish();
+  result["holdout_seeds"] = {o.holdout_first_seed, o.holdout_first_seed + o.holdout - 1};
+  // Whether the best beats the scenario's own values on seeds it never saw:
+  // feasibility first, then every objective at least as good and one better.
+  if (result["holdout"].contains("best")) {
+    const Json& hb = result["holdout"]["best"];
+    const Json& hd = result["holdout"]["defaults"];
+    bool defaults_better = false;
+    if (hd["feasible"].get<bool>() != hb["feasible"].get<bool>()) {
+      defaults_better = hd["feasible"].get<bool>();
     } else {
-      std::printf("  best: evaluation %lld\n", static_cast<long long>(best));
-      for (size_t i = 0; i < best_values.size(); ++i)
-        std::printf("    %s = %s\n", spec.parameters[i].key.c_str(), spec.parameters[i].text(best_values[i]).c_str());
-      const auto show = [&](const char* label, const Json& h) {
-        std::printf("  %s:", label);
-        for (size_t i = 0; i < spec.objectives.size(); ++i)
-          std::printf(" %s %.4g;", spec.objectives[i].of.text.c_str(), h["objectives"][spec.objectives[i].of.text].get<double>());
-        for (const auto& c : o.constraints) std::printf(" %s: %.4g;", c.c_str(), h["constraints"][c].get<double>());
-        std::printf("\n");
-      };
-      show("on the tuning seeds", result["best"]);
-      if (result.contains("holdout")) {
-        char label[96];
-        std::snprintf(label, sizeof label, "held-out seeds %lld to %lld, best", static_cast<long long>(o.holdout_first_seed),
-                      static_cast<long long>(o.holdout_first_seed + o.holdout - 1));
-        show(label, result["holdout"]["best"]);
-        std::snprintf(label, sizeof label, "held-out seeds, the scenario's own values");
-        show(label, result["holdout"]["defaults"]);
+      bool no_worse = true, better = false;
+      for (const auto& ob : spec.objectives) {
+        const double d = hd["objectives"][ob.of.text].get<double>(), b = hb["objectives"][ob.of.text].get<double>();
+        const double gain = ob.maximize ? d - b : b - d;  // > 0: the defaults are better
+        no_worse = no_worse && gain >= 0.0;
+        better = better || gain > 0.0;
       }
+      defaults_better = no_worse && better;
     }
-    if (spec.objectives.size() > 1) std::printf("  front: %zu evaluations in pareto.csv\n", result["pareto_size"].get<size_t>());
-    std::printf("wrote %s/ (evaluations.csv, runs.csv%s%s%s, result.json)\n", dir.string().c_str(), best >= 0 ? ", best.yaml" : "",
-                spec.objectives.size() > 1 ? ", pareto.csv" : "", o.holdout > 0 ? ", holdout.csv" : "");
+    result["holdout_better"] = defaults_better ? "defaults" : "best";
   }
+  write_file(dir / "holdout.csv", csv);
+  write_file(dir / "holdout-runs.csv", runs_csv);
+  return true;
+}
+
+// The summary on stdout.
+void print_summary(const TuneRun& t, std::size_t evaluations, bool converged, double seconds, std::int64_t best,
+                   const std::vector<double>& best_values, const Json& result) {
+  const TuneOptions& o = t.o;
+  const TuneSpec& spec = t.spec;
+  const std::string &name = t.name, &controller = t.controller, &algorithm = t.algorithm;
+  const fs::path& dir = t.dir;
+  std::printf("entrap tune: %s, controller %s, %s, %zu evaluations of %lld seeds (%lld to %lld)%s in %.1f s\n", name.c_str(),
+              controller.c_str(), algorithm.c_str(), evaluations, static_cast<long long>(o.seeds), static_cast<long long>(o.first_seed),
+              static_cast<long long>(o.first_seed + o.seeds - 1), converged ? ", converged" : "", seconds);
+  if (best < 0) {
+    std::printf("  no evaluation met the constraints: no best.yaml\n");
+  } else {
+    std::printf("  best: evaluation %lld\n", static_cast<long long>(best));
+    for (size_t i = 0; i < best_values.size(); ++i)
+      std::printf("    %s = %s\n", spec.parameters[i].key.c_str(), spec.parameters[i].text(best_values[i]).c_str());
+    const auto show = [&](const char* label, const Json& h) {
+      std::printf("  %s:", label);
+      for (size_t i = 0; i < spec.objectives.size(); ++i)
+        std::printf(" %s %.4g;", spec.objectives[i].of.text.c_str(), h["objectives"][spec.objectives[i].of.text].get<double>());
+      for (const auto& c : o.constraints) std::printf(" %s: %.4g;", c.c_str(), h["constraints"][c].get<double>());
+      std::printf("\n");
+    };
+    show("on the tuning seeds", result["best"]);
+    if (result.contains("holdout")) {
+      char label[96];
+      std::snprintf(label, sizeof label, "held-out seeds %lld to %lld, best", static_cast<long long>(o.holdout_first_seed),
+                    static_cast<long long>(o.holdout_first_seed + o.holdout - 1));
+      show(label, result["holdout"]["best"]);
+      std::snprintf(label, sizeof label, "held-out seeds, the scenario's own values");
+      show(label, result["holdout"]["defaults"]);
+    }
+  }
+  if (spec.objectives.size() > 1) std::printf("  front: %zu evaluations in pareto.csv\n", result["pareto_size"].get<size_t>());
+  std::printf("wrote %s/ (evaluations.csv, runs.csv%s%s%s, result.json)\n", dir.string().c_str(), best >= 0 ? ", best.yaml" : "",
+              spec.objectives.size() > 1 ? ", pareto.csv" : "", o.holdout > 0 ? ", holdout.csv" : "");
+}
+
+int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
+  const bool resume = !o.resume.empty();
+  TuneRun t;
+  if (resume) t.dir = resumed_options(o, given);
+  if (o.threads > 0) o.threads = usable_threads(o.threads);
+  t.spec = make_spec(o);
+  t.algorithm = algorithm_of(o, t.spec.objectives.size());
+  t.population = population_of(o, t.algorithm);
+  check_options(o, t.population);
+  t.o = o;
+  const TuneProblem problem(t.spec);
+  const LoadedScenario base = problem.scenario({});
+  t.name = base.scene->name;
+  t.controller = base.resolved["controller"]["name"].get<std::string>();
+  if (!resume) open_folder(t, base);
+
+  catch_interrupts();
+  Progress progress("tune " + t.name + " (" + t.controller + ", " + t.algorithm + ")", o.budget, "evaluation");
+  auto evaluator = std::make_shared<Evaluator>(problem, o, t.dir, o.quiet ? nullptr : &progress);
+  evaluator->open(resume);
+  const auto started = std::chrono::steady_clock::now();
+  bool converged = false;
+  if (const auto stopped = optimise(t, evaluator, progress, converged)) return *stopped;
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+
+  // The result: the best feasible evaluation, the front, the held-out check.
+  Json result;
+  result["entrap_version"] = version;
+  result["algorithm"] = t.algorithm;
+  result["population"] = t.population;
+  result["evaluations"] = evaluator->records().size();
+  result["converged"] = converged;
+  result["tuning_seeds"] = {o.first_seed, o.first_seed + o.seeds - 1};
+  const std::int64_t best = evaluator->best();
+  const std::vector<double> best_values = record_best(t, *evaluator, result);
+  if (t.spec.objectives.size() > 1) write_front(t, *evaluator, result);
+  if (o.holdout > 0 && !hold_out(t, problem, best, best_values, result)) return 130;
+  write_file(t.dir / "result.json", result.dump(2) + "\n");
+  if (!o.quiet) print_summary(t, evaluator->records().size(), converged, seconds, best, best_values, result);
   if (result.value("holdout_better", "") == "defaults")
     std::fprintf(stderr,
                  "entrap: warning: on the held-out seeds the scenario's own values are better than the best found (result.json: "
@@ -749,10 +818,11 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
 std::function<int()> add_tune(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("tune", "Optimise scenario parameters (a controller's, or any key) over many seeds with pagmo2");
   auto o = std::make_shared<TuneOptions>();
-  add_batch_options(cmd, *o,
-                    {"Seeds per evaluation", "First tuning seed", "Output folder (default: runs/tune-NAME-CONTROLLER); it must be new or empty",
-                     "Continue the interrupted tuning in this folder (same result as uninterrupted)",
-                     BatchHelp{}.threads, "Override a scenario field before the tuned keys: key.path=value (repeatable)"});
+  add_batch_options(
+      cmd, *o,
+      {"Seeds per evaluation", "First tuning seed", "Output folder (default: runs/tune-NAME-CONTROLLER); it must be new or empty",
+       "Continue the interrupted tuning in this folder (same result as uninterrupted)", BatchHelp{}.threads,
+       "Override a scenario field before the tuned keys: key.path=value (repeatable)"});
   cmd->add_option("--controller", o->controller, "Controller to tune (default: the scenario's)");
   const auto many = [&](const char* name, std::vector<std::string>& v, const char* help) { add_repeatable(cmd, name, v, help); };
   many("--param", o->params, "A tuned key and its bounds: key.path=LO:HI[:log][:int] (repeatable)");
@@ -762,15 +832,14 @@ std::function<int()> add_tune(CLI::App& app) {
   many("--never", o->never, "What an indicator counts as in a run where it never happened: indicator=VALUE (repeatable)");
   cmd->add_option("--budget", o->budget, "Evaluations at most")->capture_default_str()->check(whole_number(1, 1000000000));
   cmd->add_option("--algorithm", o->algorithm, "cmaes (default), xnes, pso, sade, gaco; several objectives: nsga2 (default), moead");
-  cmd->add_option("--population", o->population, "Population size (default: 16, or 32 for nsga2 and moead)")->check(whole_number(0, 1000000));
+  cmd->add_option("--population", o->population, "Population size (default: 16, or 32 for nsga2 and moead)")
+      ->check(whole_number(0, 1000000));
   cmd->add_option("--seed", o->seed, "The optimiser's seed")->capture_default_str()->check(whole_number(0, 2000000000));
   cmd->add_option("--holdout", o->holdout,
                   "Held-out seeds on which the best and the scenario's own values are measured at the end (0: none)")
       ->capture_default_str()
       ->check(whole_number(0, 100000000));
-  cmd->add_option("--holdout-first-seed", o->holdout_first_seed, "First held-out seed")
-      ->capture_default_str()
-      ->check(whole_number(0));
+  cmd->add_option("--holdout-first-seed", o->holdout_first_seed, "First held-out seed")->capture_default_str()->check(whole_number(0));
   cmd->add_option("--constraint-method", o->constraint_method,
                   "How an optimiser without constraint handling sees them: weighted (each objective plus weight x violation), kuri, death")
       ->capture_default_str();

@@ -2,9 +2,9 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "options.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/state.hpp"
+#include "options.hpp"
 
 namespace entrap::app {
 

@@ -30,9 +30,7 @@ void add_batch_options(CLI::App* cmd, BatchOptions& o, const BatchHelp& help) {
   cmd->add_option("--seeds", o.seeds, help.seeds)->capture_default_str()->check(whole_number(1, 100000000));
   cmd->add_option("--first-seed", o.first_seed, help.first_seed)->capture_default_str()->check(whole_number(0));
   add_steps_option(cmd, o.steps);
-  cmd->add_option("--threads", o.threads, help.threads)
-      ->capture_default_str()
-      ->check(whole_number(0, 100000));
+  cmd->add_option("--threads", o.threads, help.threads)->capture_default_str()->check(whole_number(0, 100000));
   cmd->add_option("--out", o.out, help.out);
   cmd->add_option("--resume", o.resume, help.resume);
   add_quiet_option(cmd, o.quiet);

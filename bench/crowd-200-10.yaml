@@ -1,4 +1,4 @@
-# The crowd scene of issue 40 (entrap_bench --busy, docs/performance.md): 200 agents, 10 Levy targets.
+# The crowd scene of issue 40 (entrap_bench --busy, docs/journal/performance.md): 200 agents, 10 Levy targets.
 name: crowd-200-10
 steps: 1000
 seed: 1

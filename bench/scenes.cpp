@@ -46,7 +46,7 @@ const std::vector<BenchScene>& bench_scenes() {
       {"swarm_100k", "100,000 agents, 10 targets, 1,000 obstacles", false},
       {"swarm_1m", "1,000,000 agents, 10 targets, 10,000 obstacles", false},
       {"obstacles_1k", "1,000 agents, 10 targets, 1,000 obstacles (10x denser)", true},
-      // Geodesic navigation (docs/navigation.md): its cost on the open scene
+      // Geodesic navigation (docs/guides/navigation.md): its cost on the open scene
       // and on a maze, against the direct mode.
       {"paper_geodesic", "paper-two-targets, AGENT geodesic navigation", false},
       {"maze_direct", "maze-serpentine: 12 agents, 2 Levy targets, AGENT direct", false},

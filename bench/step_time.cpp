@@ -2,7 +2,7 @@
 // scene, over many short samples. On a shared machine the minimum of many
 // short samples is the steadiest measure for comparing two builds of the
 // code (run both, interleaved); the benchmark program's table is what
-// docs/performance.md quotes.
+// docs/journal/performance.md quotes.
 //
 // Usage: entrap_step_time [SCENE [SAMPLES [THREADS [ADAPT]]]]
 //   (defaults swarm_10k 200 1 1; ADAPT 0 turns the team governor off). Prints "min median" in ns per agent-step.

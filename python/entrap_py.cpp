@@ -167,7 +167,8 @@ class PyController : public Controller {
         py::arg("ids") = ids, py::arg("positions") = pos, py::arg("velocities") = vel, py::arg("committed") = committed,
         py::arg("nb_start") = nb_start, py::arg("nb_ids") = nb_ids, py::arg("nb_positions") = nb_pos, py::arg("nb_velocities") = nb_vel,
         py::arg("nb_committed") = nb_committed, py::arg("target_positions") = t_pos, py::arg("target_velocities") = t_vel,
-        py::arg("target_committed") = t_committed, py::arg("target_nearby") = t_nearby, py::arg("target_priority") = t_priority, py::arg("target_ids") = t_ids,
+        py::arg("target_committed") = t_committed, py::arg("target_nearby") = t_nearby, py::arg("target_priority") = t_priority,
+        py::arg("target_ids") = t_ids,
         py::arg("arena") = scene ? py::make_tuple(scene->arena.width, scene->arena.height) : py::make_tuple(0.0, 0.0),
         py::arg("v_limit") = scene ? scene->agent.v_limit : 0.0);
   }
@@ -348,6 +349,135 @@ py::dict step_indicators(const PySimulation& ps) {
 
 }  // namespace
 
+// entrap.run: one whole run, its metrics and (trace) its states as numpy arrays.
+py::dict py_run(const py::object& scenario, py::object seed, py::object set, bool trace) {
+  LoadedScenario l = load_any(scenario, overrides_of(set));
+  const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
+  PySimulation ps(std::move(l), s, 1);
+  const std::int64_t steps = ps.scenario.scene->steps;
+  const int n = ps.sim->state().agent_count(), nt = ps.scenario.scene->target_count();
+  std::vector<double> xs, vs, ts;
+  std::vector<long long> cs;
+  auto record = [&](const State& st) {
+    for (int i = 0; i < n; ++i) {
+      const Vec2 p = st.position_of(i), v = st.velocity_of(i);
+      xs.insert(xs.end(), {p.x, p.y});
+      vs.insert(vs.end(), {v.x, v.y});
+      cs.push_back(st.target_of(i));
+    }
+    for (const auto& t : st.targets) ts.insert(ts.end(), {t.position.x, t.position.y});
+  };
+  {
+    py::gil_scoped_release free;
+    if (trace) record(ps.sim->state());
+    for (std::int64_t k = 0; k < steps; ++k) {
+      try {
+        ps.feed->step();
+      } catch (const std::exception& e) {
+        throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
+      }
+      if (trace) record(ps.sim->state());
+    }
+    ps.feed->finish();
+  }
+  py::dict out;
+  out["metrics"] = metrics_of(ps);
+  out["hash"] = state_hash(ps.sim->state());
+  out["seed"] = s;
+  out["scenario"] = to_python(ps.scenario.resolved);
+  if (trace) {
+    const auto rows = static_cast<py::ssize_t>(steps + 1);
+    py::array_t<double> X({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}), V({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}),
+        T({rows, static_cast<py::ssize_t>(nt), py::ssize_t{2}});
+    py::array_t<long long> C({rows, static_cast<py::ssize_t>(n)});
+    std::copy(xs.begin(), xs.end(), X.mutable_data());
+    std::copy(vs.begin(), vs.end(), V.mutable_data());
+    std::copy(ts.begin(), ts.end(), T.mutable_data());
+    std::copy(cs.begin(), cs.end(), C.mutable_data());
+    out["trace"] = py::dict(py::arg("positions") = X, py::arg("velocities") = V, py::arg("committed") = C, py::arg("targets") = T);
+  }
+  return out;
+}
+
+// entrap.compare: controllers over seeds, the runs and their statistics as dicts.
+py::object py_compare(const py::object& scenario, std::vector<std::string> controllers, std::int64_t seeds, std::int64_t first_seed,
+                      py::object set, int threads) {
+  if (controllers.empty()) throw std::invalid_argument("controllers: name at least one controller");
+  if (seeds < 1) throw std::invalid_argument("seeds: must be a whole number of at least 1, got " + std::to_string(seeds));
+  if (first_seed < 0) throw std::invalid_argument("first_seed: must be zero or more, got " + std::to_string(first_seed));
+  if (threads < 0) throw std::invalid_argument("threads: must be zero (every core) or more, got " + std::to_string(threads));
+  for (size_t i = 0; i < controllers.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (controllers[i] == controllers[j])
+        throw std::invalid_argument("controllers: names '" + controllers[i] + "' twice; give each controller once");
+  // "grn:agents.a_max" keys apply to one controller, as with the CLI's --set.
+  std::vector<LoadedScenario> scenes;
+  for (const auto& name : controllers) {
+    py::dict mine;
+    if (!set.is_none())
+      for (const auto& item : py::dict(set)) {
+        const std::string key = py::str(item.first);
+        const size_t colon = key.find(':');
+        if (colon == std::string::npos)
+          mine[py::str(key)] = item.second;
+        else if (key.substr(0, colon) == name)
+          mine[py::str(key.substr(colon + 1))] = item.second;
+      }
+    mine["controller.name"] = py::str(name);
+    scenes.push_back(load_any(scenario, overrides_of(mine)));
+  }
+  bool python = false;
+  for (const auto& l : scenes) python = python || l.scene->controller->whole_step();
+  std::vector<Json> runs;
+  {
+    py::gil_scoped_release free;
+    ManyRunsOptions o;
+    o.threads = python ? 1 : threads;
+    runs = *run_many(scenes, first_seed, seeds, o);
+  }
+  const auto columns = compared_indicators(scenes[0].scene->control_period > 0.0);
+  Json out;
+  out["controllers"] = controllers;
+  out["seeds"] = {first_seed, first_seed + seeds - 1};
+  out["runs"] = Json::array();
+  for (std::size_t j = 0; j < runs.size(); ++j) {
+    Json r = runs[j];
+    r["controller"] = controllers[j / seeds];
+    r["seed"] = first_seed + static_cast<std::int64_t>(j) % seeds;
+    out["runs"].push_back(r);
+  }
+  for (const auto& ic : compare_runs(runs, static_cast<int>(controllers.size()), seeds, columns)) {
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      Json a = {{"runs_with_value", ic.values[c].size()}};
+      if (ic.aggregate[c]) {
+        a["mean"] = ic.aggregate[c]->mean;
+        a["median"] = ic.aggregate[c]->median;
+        a["ci95"] = {ic.aggregate[c]->ci95.lo, ic.aggregate[c]->ci95.hi};
+      }
+      out["aggregate"][ic.column.key][controllers[c]] = a;
+    }
+    for (const auto& t : ic.tests)
+      out["tests"][ic.column.key][controllers[t.a] + " vs " + controllers[t.b]] = {{"u", t.result.u}, {"z", t.result.z}, {"p", t.result.p}};
+  }
+  return to_python(out);
+}
+
+// entrap.write_replay: a run kept in memory, written as a replay page.
+void py_write_replay(const py::object& scenario, py::object seed, py::object set, const std::string& path) {
+  LoadedScenario l = load_any(scenario, overrides_of(set));
+  const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
+  PySimulation ps(l, s, 1);
+  RunRecord record{l.scene, l.indicators, {ps.sim->state()}};
+  {
+    py::gil_scoped_release free;
+    for (std::int64_t k = 0; k < l.scene->steps; ++k) {
+      ps.sim->step();
+      record.states.push_back(ps.sim->state());
+    }
+    write_replay(record, path);
+  }
+}
+
 PYBIND11_MODULE(_entrap, m) {
   m.doc() = "entrap: adaptive grouping entrapping of multiple targets by swarms (C++ core)";
   m.attr("__version__") = entrap::version;
@@ -390,142 +520,12 @@ PYBIND11_MODULE(_entrap, m) {
           },
           py::arg("actions"), "The next step's desired velocities by agent id (the external controller)");
 
-  m.def(
-      "_run",
-      [](const py::object& scenario, py::object seed, py::object set, bool trace) {
-        LoadedScenario l = load_any(scenario, overrides_of(set));
-        const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
-        PySimulation ps(std::move(l), s, 1);
-        const std::int64_t steps = ps.scenario.scene->steps;
-        const int n = ps.sim->state().agent_count(), nt = ps.scenario.scene->target_count();
-        std::vector<double> xs, vs, ts;
-        std::vector<long long> cs;
-        auto record = [&](const State& st) {
-          for (int i = 0; i < n; ++i) {
-            const Vec2 p = st.position_of(i), v = st.velocity_of(i);
-            xs.insert(xs.end(), {p.x, p.y});
-            vs.insert(vs.end(), {v.x, v.y});
-            cs.push_back(st.target_of(i));
-          }
-          for (const auto& t : st.targets) ts.insert(ts.end(), {t.position.x, t.position.y});
-        };
-        {
-          py::gil_scoped_release free;
-          if (trace) record(ps.sim->state());
-          for (std::int64_t k = 0; k < steps; ++k) {
-            try {
-              ps.feed->step();
-            } catch (const std::exception& e) {
-              throw std::runtime_error("step " + std::to_string(k) + ": " + e.what());
-            }
-            if (trace) record(ps.sim->state());
-          }
-          ps.feed->finish();
-        }
-        py::dict out;
-        out["metrics"] = metrics_of(ps);
-        out["hash"] = state_hash(ps.sim->state());
-        out["seed"] = s;
-        out["scenario"] = to_python(ps.scenario.resolved);
-        if (trace) {
-          const auto rows = static_cast<py::ssize_t>(steps + 1);
-          py::array_t<double> X({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}),
-              V({rows, static_cast<py::ssize_t>(n), py::ssize_t{2}}), T({rows, static_cast<py::ssize_t>(nt), py::ssize_t{2}});
-          py::array_t<long long> C({rows, static_cast<py::ssize_t>(n)});
-          std::copy(xs.begin(), xs.end(), X.mutable_data());
-          std::copy(vs.begin(), vs.end(), V.mutable_data());
-          std::copy(ts.begin(), ts.end(), T.mutable_data());
-          std::copy(cs.begin(), cs.end(), C.mutable_data());
-          out["trace"] = py::dict(py::arg("positions") = X, py::arg("velocities") = V, py::arg("committed") = C, py::arg("targets") = T);
-        }
-        return out;
-      },
-      py::arg("scenario"), py::arg("seed") = py::none(), py::arg("set") = py::none(), py::arg("trace") = false);
+  m.def("_run", &py_run, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("set") = py::none(), py::arg("trace") = false);
 
-  m.def(
-      "_compare",
-      [](const py::object& scenario, std::vector<std::string> controllers, std::int64_t seeds, std::int64_t first_seed, py::object set,
-         int threads) {
-        if (controllers.empty()) throw std::invalid_argument("controllers: name at least one controller");
-        if (seeds < 1) throw std::invalid_argument("seeds: must be a whole number of at least 1, got " + std::to_string(seeds));
-        if (first_seed < 0) throw std::invalid_argument("first_seed: must be zero or more, got " + std::to_string(first_seed));
-        if (threads < 0) throw std::invalid_argument("threads: must be zero (every core) or more, got " + std::to_string(threads));
-        for (size_t i = 0; i < controllers.size(); ++i)
-          for (size_t j = 0; j < i; ++j)
-            if (controllers[i] == controllers[j])
-              throw std::invalid_argument("controllers: names '" + controllers[i] + "' twice; give each controller once");
-        // "grn:agents.a_max" keys apply to one controller, as with the CLI's --set.
-        std::vector<LoadedScenario> scenes;
-        for (const auto& name : controllers) {
-          py::dict mine;
-          if (!set.is_none())
-            for (const auto& item : py::dict(set)) {
-              const std::string key = py::str(item.first);
-              const size_t colon = key.find(':');
-              if (colon == std::string::npos)
-                mine[py::str(key)] = item.second;
-              else if (key.substr(0, colon) == name)
-                mine[py::str(key.substr(colon + 1))] = item.second;
-            }
-          mine["controller.name"] = py::str(name);
-          scenes.push_back(load_any(scenario, overrides_of(mine)));
-        }
-        bool python = false;
-        for (const auto& l : scenes) python = python || l.scene->controller->whole_step();
-        std::vector<Json> runs;
-        {
-          py::gil_scoped_release free;
-          ManyRunsOptions o;
-          o.threads = python ? 1 : threads;
-          runs = *run_many(scenes, first_seed, seeds, o);
-        }
-        const auto columns = compared_indicators(scenes[0].scene->control_period > 0.0);
-        Json out;
-        out["controllers"] = controllers;
-        out["seeds"] = {first_seed, first_seed + seeds - 1};
-        out["runs"] = Json::array();
-        for (std::size_t j = 0; j < runs.size(); ++j) {
-          Json r = runs[j];
-          r["controller"] = controllers[j / seeds];
-          r["seed"] = first_seed + static_cast<std::int64_t>(j) % seeds;
-          out["runs"].push_back(r);
-        }
-        for (const auto& ic : compare_runs(runs, static_cast<int>(controllers.size()), seeds, columns)) {
-          for (std::size_t c = 0; c < controllers.size(); ++c) {
-            Json a = {{"runs_with_value", ic.values[c].size()}};
-            if (ic.aggregate[c]) {
-              a["mean"] = ic.aggregate[c]->mean;
-              a["median"] = ic.aggregate[c]->median;
-              a["ci95"] = {ic.aggregate[c]->ci95.lo, ic.aggregate[c]->ci95.hi};
-            }
-            out["aggregate"][ic.column.key][controllers[c]] = a;
-          }
-          for (const auto& t : ic.tests)
-            out["tests"][ic.column.key][controllers[t.a] + " vs " + controllers[t.b]] = {
-                {"u", t.result.u}, {"z", t.result.z}, {"p", t.result.p}};
-        }
-        return to_python(out);
-      },
-      py::arg("scenario"), py::arg("controllers"), py::arg("seeds") = 20, py::arg("first_seed") = 1, py::arg("set") = py::none(),
-      py::arg("threads") = 0);
+  m.def("_compare", &py_compare, py::arg("scenario"), py::arg("controllers"), py::arg("seeds") = 20, py::arg("first_seed") = 1,
+        py::arg("set") = py::none(), py::arg("threads") = 0);
 
-  m.def(
-      "_write_replay",
-      [](const py::object& scenario, py::object seed, py::object set, const std::string& path) {
-        LoadedScenario l = load_any(scenario, overrides_of(set));
-        const std::uint64_t s = seed.is_none() ? l.scene->seed : seed.cast<std::uint64_t>();
-        PySimulation ps(l, s, 1);
-        RunRecord record{l.scene, l.indicators, {ps.sim->state()}};
-        {
-          py::gil_scoped_release free;
-          for (std::int64_t k = 0; k < l.scene->steps; ++k) {
-            ps.sim->step();
-            record.states.push_back(ps.sim->state());
-          }
-          write_replay(record, path);
-        }
-      },
-      py::arg("scenario"), py::arg("seed"), py::arg("set"), py::arg("path"));
+  m.def("_write_replay", &py_write_replay, py::arg("scenario"), py::arg("seed"), py::arg("set"), py::arg("path"));
   m.def("_register", &register_python_controller, py::arg("name"), py::arg("cls"), py::arg("summary") = "a controller written in Python");
   m.def("controllers", [] {
     std::vector<std::pair<std::string, std::string>> out;

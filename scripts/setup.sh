@@ -13,8 +13,8 @@ packages=(
   libcairo2-dev                      # snapshots (PNG)
   libgtest-dev                       # tests
   libbenchmark-dev                   # the benchmark program
-  python3                            # tools/ scripts
-  python3-matplotlib                 # figures and report (tools/report.py)
+  python3                            # experiments/ and scripts/
+  python3-matplotlib                 # figures and report (experiments/report.py)
   pybind11-dev python3-dev           # the Python module (python/)
   python3-numpy                      # its arrays
   python3-pytest                     # its tests

@@ -3,7 +3,7 @@
 // run checked step by step against the invariants of the property tests
 // (tests/invariants.hpp) and its indicators computed twice, online and from
 // its trace, which must agree. Not a test of the suite (it takes minutes):
-// scripts/soak.sh N runs it and prints the tally; docs/reliability.md keeps
+// scripts/soak.sh N runs it and prints the tally; docs/journal/reliability.md keeps
 // the last result.
 // Usage: entrap_soak SEEDS [STEPS] [THREADS]
 #include <unistd.h>
@@ -160,7 +160,7 @@ int main(int argc, char** argv) {
   for (const auto& b : builtin_scenarios())
     for (const auto& c : controller_registry()) {
       std::vector<std::string> sets = {"controller.name=" + c.name, "steps=" + std::to_string(steps)};
-      // GRN runs at a_max 8 everywhere here (docs/experiments.md), except on the robots.
+      // GRN runs at a_max 8 everywhere here (docs/results/experiments.md), except on the robots.
       if (c.name == "grn" && b.name != "epuck-arena") sets.push_back("agents.a_max=8");
       // On the robots GRN's constant speed must stay under their top speed (12.9 mm per period).
       if (c.name == "grn" && b.name == "epuck-arena") sets.push_back("controller.grn.speed=0.0115");

@@ -233,7 +233,7 @@ TEST(Report, FiguresAndReportFromACompareAndTwoRuns) {
   ASSERT_EQ(run_cli("compare --seeds 3 --steps 150 -q --set grn:agents.a_max=8 --out " + (dir / "cmp").string()).status, 0);
   ASSERT_EQ(run_cli("run --steps 150 -q --out " + (dir / "a").string()).status, 0);
   ASSERT_EQ(run_cli("run --steps 150 -q --set controller.name=grn --set agents.a_max=8 --out " + (dir / "g").string()).status, 0);
-  const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "cmp").string() + " " +
+  const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/experiments/report.py " + (dir / "cmp").string() + " " +
                           (dir / "a").string() + " " + (dir / "g").string() + " --out " + (dir / "rep").string() + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   for (const char* f : {"fig4_agents_per_target.png", "fig5_sector_occupancy.png", "fig6_7_time_distance.png", "fig8_min_distance.png",
@@ -364,7 +364,7 @@ TEST(Cli, CorruptedRunFoldersGetOneLineFromRenderAndReport) {
     entrap::test::expect_bad_input(run_cli("render " + d.string() + " --name pic"), c.render_says, c.name);
     EXPECT_FALSE(fs::exists(d / "pic.png")) << c.name;
     if (c.report_says.empty() || std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") != 0) continue;
-    const Result rep = entrap::test::shell("/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " +
+    const Result rep = entrap::test::shell("/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/experiments/report.py " +
                                            (dir / "cmp").string() + " " + d.string() + " --out " + (d / "rep").string());
     entrap::test::expect_bad_input(rep, c.report_says, c.name);
   }
@@ -408,4 +408,50 @@ TEST(Cli, ThreadsFollowTheCoresTheProcessMayUse) {
   EXPECT_EQ(all.output.find("warning"), std::string::npos) << all.output;
   EXPECT_EQ(entrap::test::read_json(dir / "b" / "run.json")["execution"]["threads"], 1);
   EXPECT_EQ(read(dir / "a" / "trace.csv"), read(dir / "b" / "trace.csv"));
+}
+
+// The options compare, sweep and tune share are declared once
+// (app/options.hpp): the same option gives the same check and the same line
+// in each, and robots and validate take the scene options too.
+TEST(Cli, SharedOptionsBehaveAlikeInEveryCommand) {
+  for (const char* cmd : {"compare", "sweep --vary agents.count=6,12", "tune --param controller.agent.v_f=0.5:2 --minimize 'mean(first_step_all_targets_entrapped_at_once)'"}) {
+    const Result r = run_cli(std::string(cmd) + " --seeds 0");
+    EXPECT_EQ(r.status, 2) << cmd;
+    EXPECT_NE(r.output.find("--seeds: '0' is out of range: it must be a whole number from 1 to 100000000"), std::string::npos)
+        << cmd << ": " << r.output;
+    const Result s = run_cli(std::string(cmd) + " --steps 2.5");
+    EXPECT_EQ(s.status, 2) << cmd;
+    EXPECT_NE(s.output.find("--steps"), std::string::npos) << cmd << ": " << s.output;
+    const Result h = run_cli(std::string(cmd) + " --help");
+    for (const char* opt : {"--overlay", "--set", "--seeds", "--first-seed", "--steps", "--threads", "--out", "--resume", "--quiet"})
+      EXPECT_NE(h.output.find(opt), std::string::npos) << cmd << " lacks " << opt;
+  }
+  // A missing overlay is one line in validate and robots alike.
+  for (const char* cmd : {"validate paper-two-targets", "robots --robots /nonexistent/robots.yaml"}) {
+    const Result r = run_cli(std::string(cmd) + " --overlay /nonexistent/over.yaml");
+    EXPECT_EQ(r.status, 2) << cmd;
+    EXPECT_NE(r.output.find("/nonexistent/over.yaml"), std::string::npos) << cmd << ": " << r.output;
+  }
+  // validate has no default scenario.
+  const Result v = run_cli("validate");
+  EXPECT_EQ(v.status, 2);
+  EXPECT_NE(v.output.find("scenario is required"), std::string::npos) << v.output;
+}
+
+// --set, --vary and --param read key.path=value with one parser.
+TEST(Cli, KeyPathsAreReadAlikeBySetVaryAndParam) {
+  const struct {
+    std::string cmd, expected;
+  } cases[] = {
+      {"run --set agents..count=3", "--set agents..count: agents..count: empty key in the path"},
+      {"sweep --vary agents..count=3,4", "--vary agents..count: agents..count: empty key in the path"},
+      {"tune --param controller..v_f=0.5:2 --minimize 'mean(first_step_all_targets_entrapped_at_once)'", "--param controller..v_f: controller..v_f: empty key in the path"},
+      {"run --set agents.=3", "--set agents.: agents.: empty key in the path"},
+      {"sweep --vary =1,2", "--vary =1,2: expected key.path=V1,V2,... (for example agents.count=6,12,24)"},
+  };
+  for (const auto& c : cases) {
+    const Result r = run_cli(c.cmd);
+    EXPECT_EQ(r.status, 2) << c.cmd;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.cmd << ": " << r.output;
+  }
 }

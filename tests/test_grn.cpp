@@ -184,7 +184,7 @@ TEST(GrnBehaviour, TwoFarTargetsGetTwoGroups) {
     sim.run(400);
     const RingStats a = ring(sim.state(), {60, 180}), b = ring(sim.state(), {190, 70});
     // Separate groups at both, all agents placed; GRN does not balance the
-    // split (docs/grn.md gives the measured counts).
+    // split (docs/reference/grn.md gives the measured counts).
     EXPECT_GE(a.within, 2) << seed;
     EXPECT_GE(b.within, 2) << seed;
     EXPECT_EQ(a.within + b.within, 12) << seed;

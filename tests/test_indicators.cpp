@@ -859,3 +859,25 @@ TEST(Indicators, TheStepsTargetCensusEqualsTheirOwnCounts) {
   Simulation b(big.scene, 1);
   b.step([&](const State&, const StepCensus& census) { EXPECT_EQ(census.near, nullptr); });
 }
+
+// Indicators hold their state behind a pointer (the public header shows
+// only what users call): moved, they go on from where they were.
+TEST(Indicators, MovedIndicatorsGoOnFromWhereTheyWere) {
+  const auto l = load_scenario("paper-two-targets");
+  Simulation sim(l.scene, 2);
+  Indicators straight(l.indicators, sim.state().agent_count(), l.scene->target_count());
+  Indicators first(l.indicators, sim.state().agent_count(), l.scene->target_count());
+  for (int k = 0; k < 300; ++k) {
+    straight.add(sim.state());
+    if (k < 150) first.add(sim.state());
+    if (k == 150) {
+      Indicators moved(std::move(first));
+      first = std::move(moved);
+    }
+    if (k >= 150) first.add(sim.state());
+    sim.step();
+  }
+  EXPECT_EQ(first.states_added(), 300);
+  EXPECT_EQ(first.summary().dump(), straight.summary().dump());
+  EXPECT_EQ(first.csv_row(), straight.csv_row());
+}

@@ -77,3 +77,29 @@ TEST(ClosestWord, FindsNearAndRejectsFar) {
   EXPECT_EQ(closest_word("raduis", {"radius", "count"}), "radius");
   EXPECT_EQ(closest_word("zzzzzz", {"radius", "count"}), "");
 }
+
+// One key.path=value, as --set, --vary and --param read it.
+TEST(KeyAssignment, PathKeysAndValue) {
+  const KeyAssignment a = parse_key_assignment("--set", "controller.agent.r_arep=25", "value", "agents.count=20");
+  EXPECT_EQ(a.path, "controller.agent.r_arep");
+  EXPECT_EQ(a.keys, (std::vector<std::string>{"controller", "agent", "r_arep"}));
+  EXPECT_EQ(a.value, "25");
+  // The value is everything after the first '=' (a YAML map may hold more).
+  const KeyAssignment b = parse_key_assignment("--set", "agents.failures={mode: stop, at_step: 5}", "value", "x=1");
+  EXPECT_EQ(b.keys, (std::vector<std::string>{"agents", "failures"}));
+  EXPECT_EQ(b.value, "{mode: stop, at_step: 5}");
+  EXPECT_EQ(parse_key_assignment("--vary", "seed=", "V1,V2,...", "x=1").value, "");
+  auto message = [](const std::string& spec) {
+    try {
+      parse_key_assignment("--set", spec, "value", "agents.count=20");
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("novalue"), "--set novalue: expected key.path=value (for example agents.count=20)");
+  EXPECT_EQ(message("=3"), "--set =3: expected key.path=value (for example agents.count=20)");
+  EXPECT_EQ(message("a..b=3"), "--set a..b: a..b: empty key in the path");
+  EXPECT_EQ(message(".a=3"), "--set .a: .a: empty key in the path");
+  EXPECT_EQ(message("a.=3"), "--set a.: a.: empty key in the path");
+}

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <cmath>
 
+#include "entrap/agent.hpp"
 #include "entrap/controller.hpp"
 #include "entrap/scenario.hpp"
 #include "internal/format.hpp"
@@ -40,7 +41,7 @@ TEST(Properties, GridSizedSwarmsAmongObstacles) {
   // The built-in scenes are small enough for the pair-by-pair path; these
   // swarms go through the grid and the slot re-sorting. A hundred agents
   // crowding one target among obstacles do press on them (the safety net
-  // acts, see docs/agent.md), so only the hard invariants are checked.
+  // acts, see docs/reference/agent.md), so only the hard invariants are checked.
   for (const char* name : {"scene1-obstacles", "scene2-passages"}) {
     const LoadedScenario l = load_scenario(name, {"agents.count=100", "agents.region={min: [5, 5], max: [245, 245]}"});
     for (std::uint64_t seed = 1; seed <= 3; ++seed) check_invariants(l.scene, seed, 400, false);
@@ -437,4 +438,68 @@ TEST(EvasiveTargets, EveryInvariantHoldsOnEveryBuiltin) {
       for (std::uint64_t seed = 1; seed <= 20; ++seed) check_invariants(l.scene, seed, 200, false);
     }
   }
+}
+
+namespace {
+// A controller that keeps per-scene data (its prepare_scene) and reads it
+// back in every command: the obstacle count of the scene it was prepared for.
+struct ObstacleCount final : ControllerSceneData {
+  explicit ObstacleCount(double n) : count(n) {}
+  double count;
+};
+class SceneKeeper final : public Controller {
+ public:
+  std::string_view name() const override { return "keeper"; }
+  double sensing_range() const override { return 10.0; }
+  int memory_per_agent() const override { return 1; }
+  std::shared_ptr<const ControllerSceneData> prepare_scene(const Scene& scene) const override {
+    ++prepared;
+    return std::make_shared<const ObstacleCount>(static_cast<double>(scene.obstacles.size()));
+  }
+  Command command(const Observation& obs, std::span<double> next) const override {
+    const auto* data = dynamic_cast<const ObstacleCount*>(obs.scene->controller_data.get());
+    next[0] = data ? data->count : -1.0;
+    return {{0.0, 0.0}, -1};
+  }
+  mutable int prepared = 0;
+};
+}  // namespace
+
+// A controller's per-scene data is built once, when the scene is complete,
+// and every command sees it through the observation's scene.
+TEST(Controllers, PrepareSceneDataReachesEveryCommand) {
+  const auto l = load_scenario("scene1-obstacles", {"agents.count=6"});
+  auto scene = std::make_shared<Scene>(*l.scene);
+  auto keeper = std::make_shared<SceneKeeper>();
+  scene->controller = keeper;
+  scene->finalize();
+  EXPECT_EQ(keeper->prepared, 1);
+  Simulation sim(scene, 3);
+  sim.run(2);
+  EXPECT_EQ(keeper->prepared, 1);
+  for (int k = 0; k < sim.state().agent_count(); ++k) EXPECT_EQ(sim.state().memory[k], 7.0);  // scene1's 7 obstacles
+  EXPECT_FALSE(keeper->plans_paths(*scene));
+  EXPECT_TRUE(keeper->path(*scene, {1, 1}, {2, 2}).empty());
+}
+
+// AGENT keeps its navigation graph only with geodesic navigation, and then
+// shows the paths it plans; GRN plans none.
+TEST(Controllers, OnlyGeodesicAgentPlansPaths) {
+  const auto direct = load_scenario("maze-serpentine", {"controller.agent.navigation=direct"});
+  const auto geodesic = load_scenario("maze-serpentine", {"controller.agent.navigation=geodesic"});
+  const auto grn = load_scenario("maze-serpentine", {"controller.name=grn"});
+  EXPECT_EQ(agent_navigation(*direct.scene), nullptr);
+  EXPECT_FALSE(direct.scene->controller->plans_paths(*direct.scene));
+  EXPECT_FALSE(grn.scene->controller->plans_paths(*grn.scene));
+  ASSERT_NE(agent_navigation(*geodesic.scene), nullptr);
+  ASSERT_TRUE(geodesic.scene->controller->plans_paths(*geodesic.scene));
+  const Scene& g = *geodesic.scene;
+  // Two points on either side of a wall of the maze: the path bends.
+  const State s = initial_state(g, 1);
+  const Vec2 from = s.position_of(0), to = s.targets[0].position;
+  const std::vector<Vec2> way = g.controller->path(g, from, to);
+  ASSERT_FALSE(way.empty());
+  EXPECT_EQ(way.back().x, to.x);
+  EXPECT_EQ(way.back().y, to.y);
+  EXPECT_EQ(way, agent_navigation(g)->path(g, from, to));
 }

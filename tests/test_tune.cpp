@@ -93,7 +93,7 @@ TEST(Tune, ReportDrawsConvergenceAndFronts) {
       "--maximize 'mean(mean_sector_occupancy)' --seeds 2 --steps 100 --budget 32 --population 8 --holdout 2 -q --out ";
   ASSERT_EQ(run_cli(args + (dir / "a").string()).status, 0);
   ASSERT_EQ(run_cli(args + (dir / "b").string() + " --seed 7").status, 0);
-  const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/tools/report.py " + (dir / "a").string() + " " +
+  const std::string cmd = "/usr/bin/python3 " + std::string(ENTRAP_SOURCE_DIR) + "/experiments/report.py " + (dir / "a").string() + " " +
                           (dir / "b").string() + " --out " + (dir / "rep").string() + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   for (const char* f : {"tune_convergence.png", "tune_front.png"}) {

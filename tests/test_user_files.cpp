@@ -1,4 +1,4 @@
-// Nothing a user has is lost (issue 38, docs/reliability.md): entrap never
+// Nothing a user has is lost (issue 38, docs/journal/reliability.md): entrap never
 // deletes or overwrites a file it did not write, takes any spelling of an
 // output folder, makes default folder names safe, refuses odd inputs up
 // front with one line, and keeps interrupted work.

@@ -72,10 +72,10 @@ enum class CountMode {
 };
 
 // How the target approach (Eq. 2) and the Seq decision's distance r_itn
-// (Eq. 9) see the way to a target (docs/navigation.md).
+// (Eq. 9) see the way to a target (docs/guides/navigation.md).
 enum class Navigation {
   direct,    // the straight line (the paper)
-  geodesic,  // the shortest collision-free path (Scene::navigation)
+  geodesic,  // the shortest collision-free path (agent_navigation(scene))
 };
 
 struct AgentParams {

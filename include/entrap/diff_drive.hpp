@@ -2,7 +2,7 @@
 // controller's desired velocity becomes two wheel speeds, and how the wheels
 // move the robot. Units: metres, seconds, radians, motor steps.
 //
-// The conversion (docs/robots.md):
+// The conversion (docs/guides/robots.md):
 //  1. the heading error e = wrap(atan2(v_d) - heading), in (-pi, pi];
 //  2. forward speed u = |v_d| cos(e) / dt when |e| < pi/2, else 0 (the robot
 //     turns on the spot first; it never drives backwards);

@@ -3,7 +3,7 @@
 // Upper layer: the entrapping pattern, the zero level set of an implicit
 // function s(x) fitted with the thin-plate radial basis to feature points.
 // Lower layer: each robot's gene dynamics toward that curve.
-// Units: metres, steps; speeds in m/step. See docs/grn.md for what is
+// Units: metres, steps; speeds in m/step. See docs/reference/grn.md for what is
 // published and what is reconstructed.
 #pragma once
 
@@ -74,7 +74,7 @@ struct GrnParams {
   double dt = 0.05;      // GRN time per simulation step
   double z_gain = 20.0;  // scale of z = z_gain grad(s^2), metres (reconstruction)
   double z_clip = 1.0;   // each component of z clipped to [-z_clip, z_clip]
-  double d_n = 25.0;     // neighbours closer than this repel, metres (tuned, docs/grn.md)
+  double d_n = 25.0;     // neighbours closer than this repel, metres (tuned, docs/reference/grn.md)
   double d_obs = 10.0;   // walls and obstacles closer than this repel, metres
   // Beyond outer_radius R_entrap from every target the fitted function is not
   // trusted (a thin-plate spline grows without bound): there z points away

@@ -1,5 +1,5 @@
 // What the indicators are computed with: the scenario's `metrics` block
-// (docs/indicators.md). Its own header, so that reading a scenario does not
+// (docs/reference/indicators.md). Its own header, so that reading a scenario does not
 // need the indicators themselves.
 #pragma once
 

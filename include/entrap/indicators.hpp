@@ -34,7 +34,7 @@ int indicator_sector(Vec2 offset, int sectors);
 // The same sector for each of offsets[0 .. n - 1] (metres, none zero),
 // written to out[0 .. n - 1], as the indicators find it: from a table of
 // pseudo-angle bins built once per sector count (1 to 360), two at a time
-// where there are vector lanes (docs/indicators.md).
+// where there are vector lanes (docs/reference/indicators.md).
 void indicator_sectors(const Vec2* offsets, int n, int sectors, int* out);
 
 // What one step shows.

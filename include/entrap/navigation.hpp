@@ -1,5 +1,5 @@
 // Shortest collision-free paths among the walls and obstacles (geodesic
-// navigation, docs/navigation.md): a visibility graph over the obstacles'
+// navigation, docs/guides/navigation.md): a visibility graph over the obstacles'
 // corners pushed out by a clearance, with its corner-to-corner shortest
 // paths computed once per scene; per target and step only the target's
 // own visibility; per agent its visibility. Units: metres.

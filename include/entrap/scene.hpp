@@ -94,7 +94,7 @@ struct SensingModel {
   // uses the oldest one kept.
   static constexpr int max_stale = 32;
   bool active() const { return position_noise > 0.0 || heading_noise > 0.0 || latency > 0 || loss > 0.0; }
-  // Local information (docs/robustness.md): an agent knows a target only
+  // Local information (docs/guides/robustness.md): an agent knows a target only
   // within target_range metres of it, and learns the targets' counts (N_itn
   // and commitments) only from working agents within `hops` links of
   // comm_range metres (information crosses all `hops` links within the
@@ -114,7 +114,7 @@ struct SensingModel {
   }
 };
 
-// Agents that break down during a run (docs/robustness.md). An agent fails
+// Agents that break down during a run (docs/guides/robustness.md). An agent fails
 // at the start of a step: the listed `ids` and a `fraction` of the swarm
 // (chosen from the run's own stream) at `at_step`, and every working agent
 // with `probability` per step (its own stream). mode stop: it halts where it

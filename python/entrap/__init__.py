@@ -12,7 +12,7 @@ from Python::
     table = entrap.compare("paper-two-targets", ["agent", "grn"], seeds=20,
                            set={"grn:agents.a_max": 8})
 
-A controller of your own, in Python (see docs/python.md)::
+A controller of your own, in Python (see docs/reference/python.md)::
 
     @entrap.register_controller("nearest")
     class Nearest(entrap.Controller):
@@ -66,7 +66,7 @@ def compare(scenario="paper-two-targets", controllers=("agent", "grn"), seeds=20
 
 def write_replay(path, scenario="paper-two-targets", seed=None, set=None):
     """Runs `scenario` and writes its replay page (the self-contained HTML
-    page of `entrap run`, see docs/render.md) to `path`; returns `path`. In
+    page of `entrap run`, see docs/guides/render.md) to `path`; returns `path`. In
     a notebook: IPython.display.IFrame(path, width=900, height=650)."""
     _entrap._write_replay(scenario, seed, set, str(path))
     return path

@@ -1,7 +1,7 @@
-# GRN tuned on paper-two-targets (scripts/reproduce_tuned.sh 2000): NSGA-II, 2000 evaluations of
+# GRN tuned on paper-two-targets (experiments/reproduce_tuned.sh 2000): NSGA-II, 2000 evaluations of
 # seeds 1 to 20, minimising the time to entrap both targets at once and maximising the mean sector
 # occupancy with the mean smallest inter-agent distance >= 2 m; the front's fastest point.
-# Held-out results (seeds 1001 to 1100) in docs/experiments.md. Use: --overlay THIS_FILE
+# Held-out results (seeds 1001 to 1100) in docs/results/experiments.md. Use: --overlay THIS_FILE
 # GRN runs with agents.a_max=8 in every comparison here: add --set agents.a_max=8.
 controller:
   grn:

@@ -4,7 +4,7 @@
 // a virtual machine a 4 KB page fault costs about 15 us: the indicators'
 // first step at 100,000 agents touched about 11 MB of new arrays (by a
 // count of their sizes) and took about 50 ms
-// (docs/performance.md, "Whole runs").
+// (docs/journal/performance.md, "Whole runs").
 #pragma once
 
 #include "entrap/export.hpp"

@@ -10,7 +10,7 @@
 // (one or two at each sector's edge, and those at angle 0) hold -1, and the
 // offset's sector then comes from indicator_sector (atan2 when near an
 // edge). The computed P is within a few 1e-16 of the offset's own, so a
-// bin's sector is the one atan2 gives (docs/indicators.md).
+// bin's sector is the one atan2 gives (docs/reference/indicators.md).
 
 #include <algorithm>
 #include <array>

@@ -6,7 +6,7 @@
 // GRN's nearest target), and, in a second, finer grid (RunGrid, below),
 // the targets within a radius (AGENT's Eq. 4).
 // Exact: the queries return what a scan of every target returns, ties
-// included (docs/performance.md, "Many targets").
+// included (docs/journal/performance.md, "Many targets").
 //
 // Layout, from the region's first double (all doubles; indices stored as
 // exact integers):
@@ -45,7 +45,7 @@ inline std::atomic<int>& threshold() {
 
 // AGENT's Seq decision searches the run grid's disc around the agent when
 // the square around that disc holds at most this many targets on average
-// (else the grid's search): the measured break-even (docs/performance.md).
+// (else the grid's search): the measured break-even (docs/journal/performance.md).
 // Tests set it to 0 and to infinity to try both searches. The choice is
 // the same either way.
 inline std::atomic<double>& disc_most() {

@@ -1,6 +1,6 @@
 // The step's team size, chosen by measurement: the full team while it is the
 // faster, one thread while the machine is so busy that a descheduled thread
-// holds up every barrier (issue 40, docs/performance.md "On a busy machine").
+// holds up every barrier (issue 40, docs/journal/performance.md "On a busy machine").
 // Results never depend on it: the step gives the same bits on any team.
 #pragma once
 

@@ -7,7 +7,7 @@
 //
 // Not OpenMP: libgomp's waits spin a fixed count (GOMP_SPINCOUNT, 300,000
 // by default, 5 ms here) that entrap cannot change once the library is
-// loaded, and its pool cannot be told to sleep (docs/performance.md).
+// loaded, and its pool cannot be told to sleep (docs/journal/performance.md).
 #pragma once
 
 #include <atomic>

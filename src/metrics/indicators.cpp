@@ -68,7 +68,7 @@ std::pair<double, int> closest_pairs(std::vector<Vec2>& p, double touch) {
 }  // namespace
 
 void IndicatorBuckets::build(const double* x, const double* y, int n, double min_cell, double cells_per_point, int threads,
-                                const std::int32_t* tag, ThreadTeam* team) {
+                             const std::int32_t* tag, ThreadTeam* team) {
   const int T = team && threads > 1 && n >= 4096 ? std::min(threads, team->size()) : 1;
   ThreadTeam solo(1);
   ThreadTeam& pool = T > 1 ? *team : solo;
@@ -579,8 +579,8 @@ void Indicators::Impl::add_state(const State& s, const StepCensus* census, const
   StepIndicators& r = last_;
   r.step = s.step;
   const int S = params_.sectors;
-  const Counted c = count_agents(s);                            // the working agents
-  count_targets(s, c, census, grid, counted_targets);           // near, committed, sectors per target
+  const Counted c = count_agents(s);                   // the working agents
+  count_targets(s, c, census, grid, counted_targets);  // near, committed, sectors per target
   bool all = targets_ > 0, any = false;
   for (int k = 0; k < targets_; ++k) {
     all = all && r.occupied[k] == S;

@@ -20,9 +20,9 @@ struct IndicatorBuckets {
   Vec2 lo;
   double cell = 1.0, inv = 1.0;
   int nx = 1, ny = 1;
-  LargeVector<std::int32_t> start;  // nx * ny + 1 offsets into items
-  LargeVector<std::int32_t> items;  // point indices, ascending within a cell
-  LargeVector<Vec2> sorted;         // the points in the order of items
+  LargeVector<std::int32_t> start;                 // nx * ny + 1 offsets into items
+  LargeVector<std::int32_t> items;                 // point indices, ascending within a cell
+  LargeVector<Vec2> sorted;                        // the points in the order of items
   LargeVector<std::int32_t> sorted_cx, sorted_cy;  // their cells' column and row
   LargeVector<std::int32_t> sorted_tag;            // their tags (when built with tags)
   // Cells of at least `cell` metres over the bounding box of the n points
@@ -32,10 +32,10 @@ struct IndicatorBuckets {
   // With `threads` of `team` (both needed for more than one thread).
   void build(const double* x, const double* y, int n, double cell, double cells_per_point, int threads = 1,
              const std::int32_t* tag = nullptr, ThreadTeam* team = nullptr);
-  LargeVector<std::int32_t> counts;  // per thread and cell (the build's)
-  std::vector<std::int32_t> runs;    // per thread: points before its cells (the build's)
-  std::vector<int> span_lo, span_hi; // per thread: the cells its points are in (the build's)
-  std::vector<Vec2> lows, highs;     // per thread: its points' bounding box (the build's)
+  LargeVector<std::int32_t> counts;   // per thread and cell (the build's)
+  std::vector<std::int32_t> runs;     // per thread: points before its cells (the build's)
+  std::vector<int> span_lo, span_hi;  // per thread: the cells its points are in (the build's)
+  std::vector<Vec2> lows, highs;      // per thread: its points' bounding box (the build's)
   int cx(double x) const { return clamp_cell((x - lo.x) * inv, nx); }
   int cy(double y) const { return clamp_cell((y - lo.y) * inv, ny); }
 };
@@ -49,14 +49,13 @@ struct Indicators::Impl {
   void add_state(const State& state, const StepCensus* pairs, const StepCensus* cells, const StepCensus* targets);
   // Its steps, in order (indicators.cpp).
   struct Counted {
-    const double *px, *py;    // positions of the counted agents, m
-    const std::int32_t* pt;   // their committed targets
-    int counted, working;     // agents counted (the working ones), of agents_
-    bool all_work;            // no failures
+    const double *px, *py;   // positions of the counted agents, m
+    const std::int32_t* pt;  // their committed targets
+    int counted, working;    // agents counted (the working ones), of agents_
+    bool all_work;           // no failures
   };
   Counted count_agents(const State& s);
-  void count_targets(const State& s, const Counted& c, const StepCensus* census, const StepCensus* grid,
-                     const StepCensus* counted_targets);
+  void count_targets(const State& s, const Counted& c, const StepCensus* census, const StepCensus* grid, const StepCensus* counted_targets);
   void follow_agents(const State& s, const Counted& c);
   void closest_pairs_of(const Counted& c, const StepCensus* census);
   double touch_distance() const { return 2.0 * params_.body_radius; }
@@ -74,7 +73,7 @@ struct Indicators::Impl {
     double x = 0, y = 0, vx = 0, vy = 0, travelled = 0;
     int target = -1;
   };
-  // (The per-agent arrays in large pages: docs/performance.md, "Whole runs".)
+  // (The per-agent arrays in large pages: docs/journal/performance.md, "Whole runs".)
   LargeVector<Previous> prev_, prev_next_;  // by the last step's slot
   LargeVector<std::int32_t> last_slot_;     // by agent id: its slot in prev_ (-1: none yet)
   std::vector<double> corr_;                // by id
@@ -98,12 +97,12 @@ struct Indicators::Impl {
   int threads_ = 1;
   std::shared_ptr<ThreadTeam> team_;  // at least threads_ threads (made when first needed)
   ThreadTeam& team();
-  std::vector<char> works_;          // by agent id, this step
+  std::vector<char> works_;  // by agent id, this step
   // The counted agents' positions and committed targets, in slot order,
   // when some have failed (else the state's own arrays are read).
   std::vector<double> xs_, ys_;
   std::vector<std::int32_t> tgt_;
-  std::vector<Vec2> sweep_;          // the sweep's copy of the positions (rarely needed)
+  std::vector<Vec2> sweep_;  // the sweep's copy of the positions (rarely needed)
   std::vector<int> committed_tally_;
   IndicatorBuckets near_cells_, pair_cells_;
   double pair_guess_ = 0.0;  // the last step's closest distance: this step's pair cells

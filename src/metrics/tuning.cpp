@@ -134,7 +134,7 @@ RunStatistic parse_run_statistic(const std::string& raw, const std::vector<Indic
   if (std::find(names.begin(), names.end(), s.indicator) == names.end()) {
     const std::string near = closest_word(s.indicator, names);
     throw bad("unknown indicator '" + printable(s.indicator) + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-              " (the indicators are listed in docs/indicators.md)");
+              " (the indicators are listed in docs/reference/indicators.md)");
   }
   return s;
 }
@@ -178,7 +178,7 @@ TuneProblem::TuneProblem(TuneSpec spec) : spec_(std::move(spec)) {
   for (const auto& entry : spec_.never) {
     const std::string& k = entry.first;
     if (std::none_of(known.begin(), known.end(), [&](const IndicatorColumn& c) { return c.key == k; }))
-      throw ScenarioError("--never " + printable(k), 0, 0, "", "unknown indicator (the indicators are listed in docs/indicators.md)");
+      throw ScenarioError("--never " + printable(k), 0, 0, "", "unknown indicator (the indicators are listed in docs/reference/indicators.md)");
   }
   // Every parameter at both bounds (the others at their lower bound): a key
   // that does not exist, or a bound out of the key's range, fails here.

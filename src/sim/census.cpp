@@ -144,7 +144,8 @@ void count_targets(const StepContext& c) {
   };
   if (w.threads > 1 && nt >= 64) {
     w.team->run(w.threads, [&](int u, int un) {
-      for (int t = static_cast<int>(static_cast<std::int64_t>(nt) * u / un); t < static_cast<std::int64_t>(nt) * (u + 1) / un; ++t) count_one(t);
+      for (int t = static_cast<int>(static_cast<std::int64_t>(nt) * u / un); t < static_cast<std::int64_t>(nt) * (u + 1) / un; ++t)
+        count_one(t);
     });
   } else {
     for (int t = 0; t < nt; ++t) count_one(t);

@@ -40,8 +40,9 @@ void commands_extended(const StepContext& c, const VelocityChain& chain) {
     std::vector<NeighbourView>& buffer = w.neighbours[tid];
     size_t m = c.census ? gather_neighbours<true>(s, w.grid, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, 0, &w.pair_tally[tid])
                         : gather_neighbours(s, w.grid, w.keys[tid], k, c.use_grid, c.keyed, c.range2, buffer, 0);
-    if (vanish) m = static_cast<size_t>(std::remove_if(buffer.begin(), buffer.begin() + m, [&](const NeighbourView& v) { return !s.working(v.id); }) -
-                                        buffer.begin());
+    if (vanish)
+      m = static_cast<size_t>(std::remove_if(buffer.begin(), buffer.begin() + m, [&](const NeighbourView& v) { return !s.working(v.id); }) -
+                              buffer.begin());
     std::span<const TargetView> targets = w.targets;
     std::span<const double> values = w.step_values;
     std::vector<TargetView>& known = w.known[tid];
@@ -57,8 +58,8 @@ void commands_extended(const StepContext& c, const VelocityChain& chain) {
       targets = known;
       values = known_values(c, w.known_cache[tid], known);
     }
-    const Observation obs{self, s.position(k), s.velocity(k), s.target[k], std::span<const NeighbourView>(buffer.data(), m),
-                          targets,  &scene,        memory,        values};
+    const Observation obs{self,    s.position(k), s.velocity(k), s.target[k], std::span<const NeighbourView>(buffer.data(), m),
+                          targets, &scene,        memory,        values};
     Command cmd = c.controller.command(obs, next_memory);
     // A target it does not know is no commitment.
     const auto known_one = std::find_if(targets.begin(), targets.end(), [&](const TargetView& t) { return t.id == cmd.target; });

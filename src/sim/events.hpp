@@ -1,6 +1,6 @@
 // The run's random streams and what agents know under local information:
 // internal to the step (src/sim/), not part of the public API.
-// docs/robustness.md describes the models they serve.
+// docs/guides/robustness.md describes the models they serve.
 #pragma once
 
 #include "entrap/export.hpp"

@@ -8,10 +8,10 @@
 #include <limits>
 #include <vector>
 
-#include "internal/large_pages.hpp"
 #include "entrap/scene.hpp"
 #include "entrap/simulation.hpp"
 #include "entrap/state.hpp"
+#include "internal/large_pages.hpp"
 #include "sim/parallel.hpp"
 
 namespace entrap::stage {

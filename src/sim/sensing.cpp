@@ -1,7 +1,7 @@
 // Stage 3 of the step: sensing. The sensing model's packets of measured
 // poses (and a command computed from one, which the robot bridge uses
 // too), the step values of what an agent knows under local information, and
-// the search of an agent that knows no target (docs/robustness.md).
+// the search of an agent that knows no target (docs/guides/robustness.md).
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -75,7 +75,7 @@ std::span<const double> known_values(const StepContext& c, StepWorkspace::KnownC
 }
 
 // A searching agent's next goal and the drive toward it (m/step), for an
-// agent that knows no target this step (docs/robustness.md): the last known
+// agent that knows no target this step (docs/guides/robustness.md): the last known
 // position of its target until it is there, then legs of a Levy walk (the
 // targets' beta and flight scale, from its own stream), each given up when
 // reached or after twice its travel time.

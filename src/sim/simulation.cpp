@@ -122,38 +122,38 @@ void Simulation::step_on_team(const std::function<void(const State&, const StepC
   const double range = controller.sensing_range();
   // Small swarms are scanned pair by pair even in grid mode: it is faster,
   // and both searches give the same neighbours in the same order.
-  const StepContext c{scene,
-                      controller,
-                      s,
-                      w,
-                      n,
-                      static_cast<int>(s.targets.size()),
-                      controller.memory_per_agent(),
-                      range * range,
-                      options_.search == NeighbourSearch::grid && n > small_swarm,
-                      n > small_swarm,
-                      !s.sensed.empty(),
-                      scene.agent.kind == AgentKind::differential,
-                      !s.failed_at.empty(),
-                      census_touch_ > 0.0 && before_move && s.failed_at.empty() && s.sensed.empty() && n >= 2,
-                      census_count_radius_,
-                      census_sector_radius_,
-                      census_count_radius_ > 0.0 && before_move && s.failed_at.empty() && options_.search == NeighbourSearch::grid &&
-                              n > small_swarm
-                          ? census_sectors_
-                          : 0};
+  const StepContext c{
+      scene,
+      controller,
+      s,
+      w,
+      n,
+      static_cast<int>(s.targets.size()),
+      controller.memory_per_agent(),
+      range * range,
+      options_.search == NeighbourSearch::grid && n > small_swarm,
+      n > small_swarm,
+      !s.sensed.empty(),
+      scene.agent.kind == AgentKind::differential,
+      !s.failed_at.empty(),
+      census_touch_ > 0.0 && before_move && s.failed_at.empty() && s.sensed.empty() && n >= 2,
+      census_count_radius_,
+      census_sector_radius_,
+      census_count_radius_ > 0.0 && before_move && s.failed_at.empty() && options_.search == NeighbourSearch::grid && n > small_swarm
+          ? census_sectors_
+          : 0};
   const VelocityChain chain{c, scene.agent.v_limit, scene.agent.a_max};
 
   // The stages (src/sim/step_context.hpp lists them with their files).
   if (c.use_grid) sort_slots(*w.team, s, w.grid, w.reorder, c.mem, w.threads, w.balance, command_batch);  // 1: slots by grid cell
-  count_targets(c);                                              // 2: committed and nearby agents per target
-  controller.prepare_step(scene, w.targets, w.step_values);      //    the controller's per-step values
-  if (c.sensing) record_packet(scene, s);                        // 3: this step's packet of measured poses
+  count_targets(c);                                          // 2: committed and nearby agents per target
+  controller.prepare_step(scene, w.targets, w.step_values);  //    the controller's per-step values
+  if (c.sensing) record_packet(scene, s);                    // 3: this step's packet of measured poses
   clear_counters(w);
   if (c.census) start_pair_census(w, census_touch_);
-  compute_commands(c, chain);                                    // 4: phase 1, commands from the frozen snapshot
+  compute_commands(c, chain);                                      // 4: phase 1, commands from the frozen snapshot
   if (before_move) before_move(s, step_census(c, census_touch_));  //    what the indicators read of this snapshot
-  move_agents(c, chain);                                         // 5: phase 2, the swept moves
+  move_agents(c, chain);                                           // 5: phase 2, the swept moves
   add_counters(w, s);
   s.target.swap(w.next_target);
   s.memory.swap(w.next_memory);

@@ -16,8 +16,8 @@
 #include "entrap/state.hpp"
 #include "internal/lanes.hpp"
 #include "internal/team_governor.hpp"
-#include "sim/neighbours.hpp"
 #include "sim/events.hpp"
+#include "sim/neighbours.hpp"
 #include "sim/parallel.hpp"
 
 namespace entrap::stage {

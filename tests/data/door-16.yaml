@@ -1,5 +1,5 @@
 name: door-16
-description: A 6 m wall across the arena with one 16 m door; 6 agents on one side, a stationary target on the other (docs/navigation.md, narrow doors)
+description: A 6 m wall across the arena with one 16 m door; 6 agents on one side, a stationary target on the other (docs/guides/navigation.md, narrow doors)
 steps: 800
 arena: {width: 200, height: 120}
 obstacles:

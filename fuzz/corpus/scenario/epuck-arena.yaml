@@ -6,7 +6,7 @@ description: The paper's real-world setting (section 5) - 10 E-puck2 robots (dif
 # tau at which the paper's 4 m/step becomes the E-puck2's top speed
 # (1000 steps/s = 0.1288 m/s = 0.012880 m per period). So speeds scale by
 # s/tau, accelerations by s/tau^2 and gains (1/step) by 1/tau.
-# docs/robots.md derives each value.
+# docs/guides/robots.md derives each value.
 steps: 1800          # 180 s
 seed: 1
 time: {control_rate: 10}   # Hz: one step is 0.1 s

@@ -1,7 +1,7 @@
 // `entrap robots`: runs a controller in real time against E-puck2 robots.
 // Poses come in over UDP (epuck.hpp's datagrams), wheel commands go out over
 // each robot's Wi-Fi TCP link, and everything is logged into a folder that
-// `entrap render` reads. Safety first (docs/robots.md): wheel speeds are
+// `entrap render` reads. Safety first (docs/guides/robots.md): wheel speeds are
 // clamped to the robot's limit, and every robot is commanded to stop on exit,
 // on interrupt, when its pose is older than the pose timeout, when the target
 // poses are lost, and when the controller fails. A robot that disconnects is

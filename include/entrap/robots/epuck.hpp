@@ -1,4 +1,4 @@
-// Wire formats of `entrap robots` (docs/robots.md): the E-puck2 Wi-Fi
+// Wire formats of `entrap robots` (docs/guides/robots.md): the E-puck2 Wi-Fi
 // protocol (TCP port 1000), entrap's motion-capture pose datagrams (UDP),
 // and the robots file. Pure encoding and decoding: no sockets here.
 #pragma once
@@ -52,7 +52,7 @@ std::array<std::uint8_t, epuck_command_size> encode_command(const EpuckCommand& 
 std::optional<EpuckCommand> decode_command(std::span<const std::uint8_t> bytes);
 
 // The fields of the 104-byte sensor packet that entrap reads (offsets in
-// docs/robots.md); the rest is kept raw in the log.
+// docs/guides/robots.md); the rest is kept raw in the log.
 struct EpuckSensors {
   std::array<std::int16_t, 3> accelerometer{};  // bytes 0-5, raw
   std::array<std::uint16_t, 8> proximity{};     // bytes 37-52, raw IR proximity

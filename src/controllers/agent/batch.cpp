@@ -153,7 +153,8 @@ inline void approach_all(const BatchTerms& T, const Observation* obs, int i0, in
     const __m128d e = _mm_sub_pd(r, _mm_set1_pd(P.R_entrap));
     const __m128d linear = _mm_mul_pd(e, _mm_set1_pd(D.p));
     const __m128d root = _mm_sqrt_pd(_mm_sub_pd(_mm_mul_pd(_mm_set1_pd(2.0 * D.a), e), _mm_set1_pd(D.offset)));
-    const __m128d curve = lanes::select(_mm_cmple_pd(e, zero), zero, lanes::select(_mm_cmple_pd(linear, _mm_set1_pd(D.knee)), linear, root));
+    const __m128d curve =
+        lanes::select(_mm_cmple_pd(e, zero), zero, lanes::select(_mm_cmple_pd(linear, _mm_set1_pd(D.knee)), linear, root));
     const __m128d speed = _mm_add_pd(_mm_set1_pd(P.v_f), _mm_mul_pd(_mm_set1_pd(P.C_t), curve));
     __m128d x = _mm_mul_pd(_mm_div_pd(dx, r), speed), y = _mm_mul_pd(_mm_div_pd(dy, r), speed);
     if (P.clip_approach) lanes::clip_norm(x, y, _mm_set1_pd(P.v_limit));
@@ -182,9 +183,11 @@ inline Reach reach_of(const BatchTerms& T, const Observation& o) {
   const AgentParams& P = T.P;
   const double speed = norm(o.velocity);
   Reach r;
-  r.obstacle = P.wall_form == WallForm::literal ? T.obstacle_range : P.obstacle.r_wall + T.obstacle_curve.distance(speed + P.obstacle.v_shill);
+  r.obstacle =
+      P.wall_form == WallForm::literal ? T.obstacle_range : P.obstacle.r_wall + T.obstacle_curve.distance(speed + P.obstacle.v_shill);
   r.far2 = r.obstacle * r.obstacle * (1.0 + 1e-9);
-  r.wall = P.wall_form == WallForm::literal || speed <= P.v_limit ? T.wall_range : P.wall.r_wall + T.wall_curve.distance(speed + P.wall.v_shill);
+  r.wall =
+      P.wall_form == WallForm::literal || speed <= P.v_limit ? T.wall_range : P.wall.r_wall + T.wall_curve.distance(speed + P.wall.v_shill);
   return r;
 }
 
@@ -309,8 +312,15 @@ inline void clip_all(const AgentParams& P, Command* out, int count) {
 
 ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Observation> batch, std::span<Command> out) const {
   const SeqWeights W = seq_weights(params_);
-  const BatchTerms T{params_,         W,      approach_curve_, wall_curve_, obstacle_curve_, wall_range_, obstacle_range_,
-                     corner_bound_, target_index::disc_most().load(std::memory_order_relaxed)};
+  const BatchTerms T{params_,
+                     W,
+                     approach_curve_,
+                     wall_curve_,
+                     obstacle_curve_,
+                     wall_range_,
+                     obstacle_range_,
+                     corner_bound_,
+                     target_index::disc_most().load(std::memory_order_relaxed)};
   Vec2 approach[chunk];
   Reach reach[chunk];
   int chosen[chunk];
@@ -331,9 +341,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
       Vec2 v{};
-      add_agent_repulsion(params_, o, v);  // Eq. 5
-      add_target_repulsion(T, o, v);       // Eq. 4
-      add_term(v, approach[i]);            // Eq. 2
+      add_agent_repulsion(params_, o, v);     // Eq. 5
+      add_target_repulsion(T, o, v);          // Eq. 4
+      add_term(v, approach[i]);               // Eq. 2
       add_virtual_agents(T, o, reach[i], v);  // Eq. 6
       out[first + i].velocity = v;
       out[first + i].target = chosen[i] < 0 ? -1 : o.targets[chosen[i]].id;

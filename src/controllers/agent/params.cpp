@@ -1,5 +1,5 @@
 // AGENT's parameters: read from the scenario's controller.agent block
-// (docs/scenarios.md lists the keys), and the controller built from them.
+// (docs/reference/scenarios.md lists the keys), and the controller built from them.
 #include <algorithm>
 
 #include "entrap/agent.hpp"

@@ -88,8 +88,8 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   // smallest of both.
   const double* v = values.data();
   target_index::build(
-      nt, 4, copy_stride(nt), [&](int i) { return targets[i].position; },
-      [&](int i, int j) { return v[(2 + j) * stride + i]; }, [&](int j, int i) { return v[j * stride + i]; },
+      nt, 4, copy_stride(nt), [&](int i) { return targets[i].position; }, [&](int i, int j) { return v[(2 + j) * stride + i]; },
+      [&](int j, int i) { return v[j * stride + i]; },
       values.subspan(index_offset(nt, corner_bound_), target_index::size(nt, 4, copy_stride(nt))));
   // The run grid, for Eq. 4 and the Seq decision's disc (with the two bases).
   target_index::run_build(

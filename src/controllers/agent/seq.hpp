@@ -111,7 +111,6 @@ inline target_index::RunGrid run_grid_of(const Observation& o, int corner_bound)
   return target_index::run_view(o.step_values.data() + at, nt, 2);
 }
 
-
 #if defined(__SSE2__)
 // The squared distances from p of targets `first` and `first` + 1 (x at
 // tx, y, the base without the agent and the base with it each `stride`
@@ -325,7 +324,7 @@ bool disc_targets(const SeqWeights& W, const Observation& obs, int own, int stri
   const double inv_a1 = 1.0 / W.distance * (1.0 + 1e-9);
   double R = (U - g.key_min + slack) * inv_a1;
   const double per_cell = static_cast<double>(obs.targets.size()) / (static_cast<double>(rg.nx) * rg.ny);
-  auto square = [&](double r) {  // (about how many targets the runs of radius r hold)
+  auto square = [&](double r) {                  // (about how many targets the runs of radius r hold)
     const double side = 2.0 * r * rg.inv + 2.0;  // (cells a side)
     return side * side * per_cell;
   };
