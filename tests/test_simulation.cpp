@@ -5,6 +5,7 @@
 
 #include "entrap/agent.hpp"
 #include "entrap/controller.hpp"
+#include "entrap/navigation.hpp"
 #include "entrap/scenario.hpp"
 #include "internal/format.hpp"
 #include "invariants.hpp"

@@ -19,6 +19,9 @@ ENTRAP_PUBLIC_BEGIN
 namespace entrap {
 
 class NavigationGraph;
+namespace agent_detail {
+struct SeqWeights;  // (private: src/controllers/agent/seq.hpp)
+}
 
 // Eq. 1: the braking curve D(r, a, p), in m/step. r in metres (distance to
 // the stopping point), a the preferred acceleration (m/step^2), p the gain
@@ -181,7 +184,8 @@ class AgentController final : public Controller {
 
  private:
   // The geodesic mode's decision and approach for one agent.
-  void geodesic_choice(const Observation& obs, int& chosen, Vec2& approach) const;
+  void geodesic_choice(const NavigationGraph& g, const agent_detail::SeqWeights& W, const Observation& obs, int& chosen,
+                       Vec2& approach) const;
   int corner_bound_ = 0;
   void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;

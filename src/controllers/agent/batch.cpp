@@ -16,11 +16,10 @@ namespace entrap {
 
 using namespace agent_detail;
 
-void AgentController::geodesic_choice(const Observation& obs, int& chosen, Vec2& approach) const {
+void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights& W, const Observation& obs, int& chosen,
+                                      Vec2& approach) const {
   const AgentParams& P = params_;
-  const SeqWeights W = seq_weights(params_);
   const Scene& scene = *obs.scene;
-  const NavigationGraph& g = *agent_navigation(scene);
   const int nt = static_cast<int>(obs.targets.size());
   const int stride = padded_targets(obs.targets.size());
   const double* values = obs.step_values.data();
@@ -329,9 +328,11 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     const Observation* obs = batch.data() + first;
     // Eqs. 9, 10 and 2: the decisions and the approaches, along the
     // shortest paths with geodesic navigation.
-    const bool geodesic = params_.navigation == Navigation::geodesic && agent_navigation(*obs[0].scene);
+    // (The graph looked up once a chunk: every agent of a batch is in one scene.)
+    const NavigationGraph* graph = params_.navigation == Navigation::geodesic ? agent_navigation(*obs[0].scene) : nullptr;
+    const bool geodesic = graph != nullptr;
     if (geodesic) {
-      for (int i = 0; i < count; ++i) geodesic_choice(obs[i], chosen[i], approach[i]);
+      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, obs[i], chosen[i], approach[i]);
     } else {
       decide_all(T, obs, count, chosen);
       approach_all(T, obs, 0, count, chosen, approach);
