@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "entrap/entrap.hpp"
+#include "entrap/render/render.hpp"
 #include "entrap/render/replay.hpp"
 
 namespace py = pybind11;
@@ -505,6 +506,24 @@ PYBIND11_MODULE(_entrap, m) {
       .def_property_readonly(
           "hash", [](const PySimulation& p) { return state_hash(p.sim->state()); }, "The state hash (as run.json's)")
       .def("metrics", &metrics_of, "The indicators so far, as metrics.json holds them")
+      .def(
+          "render_rgb",
+          [](const PySimulation& p, int width) {
+            if (width < 16 || width > 10000) throw std::invalid_argument("width: from 16 to 10000 pixels, got " + std::to_string(width));
+            RunRecord record{p.scenario.scene, p.scenario.indicators, {p.sim->state()}};
+            RenderOptions o;
+            o.panel_width = width;
+            o.trail = 0;
+            RgbImage image;
+            {
+              py::gil_scoped_release free;
+              image = render_rgb(record, o);
+            }
+            py::array_t<std::uint8_t> out({py::ssize_t{image.height}, py::ssize_t{image.width}, py::ssize_t{3}});
+            std::copy(image.rgb.begin(), image.rgb.end(), out.mutable_data());
+            return out;
+          },
+          py::arg("width") = 600, "The current state drawn as entrap render draws it: (height, width, 3) uint8, rows top to bottom")
       .def("last_indicators", &step_indicators, "The per-step indicators of the last step")
       .def(
           "set_actions",

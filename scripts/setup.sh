@@ -18,6 +18,9 @@ packages=(
   pybind11-dev python3-dev           # the Python module (python/)
   python3-numpy                      # its arrays
   python3-pytest                     # its tests
+  python3-venv python3-skbuild       # pip install . (scikit-build drives CMake; tests/python_package.sh)
+  python3-build                      # python3 -m build --wheel (the same package as a wheel)
+  python3-pandas                     # entrap.read_run and the other readers give DataFrames (numpy without it)
   python3-nbclient python3-ipykernel # the notebooks, run by the tests
   chromium                           # the replay page's browser test (headless)
   ffmpeg                             # animations (entrap render --video)

@@ -16,3 +16,6 @@ if [ "${1:-}" = "--sanitize" ]; then
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 fi
 ctest --test-dir "$dir" --output-on-failure -j "$(nproc)"
+# The Python package as Python users install it (pip into a venv, a wheel,
+# cmake --install), not under the sanitizers (no Python module there).
+if [ "${1:-}" != "--sanitize" ]; then tests/python_package.sh "$dir"; fi

@@ -164,6 +164,9 @@ class AgentController final : public Controller {
   // size; only read with Navigation::geodesic.
   explicit AgentController(AgentParams params, int corner_bound = 0);
   std::string_view name() const override { return "agent"; }
+  // AGENT's neighbour radius is r_arep, the reach of the agents' repulsion
+  // (Eq. 5): no agent farther away changes a command. The simulation sizes
+  // its neighbour grid by it (cells one radius high).
   double sensing_range() const override { return params_.r_arep; }
   double count_radius() const override { return params_.count_mode == CountMode::radius ? params_.count_radius : 0.0; }
   Command command(const Observation& obs, std::span<double> next_memory) const override;

@@ -78,7 +78,9 @@ class Controller {
   virtual ~Controller() = default;
   // The registry name ("agent", ...).
   virtual std::string_view name() const = 0;
-  // Other agents closer than this many metres appear in Observation::neighbours.
+  // The neighbour radius: other agents closer than this many metres appear
+  // in Observation::neighbours (and the step's neighbour grid has cells of
+  // this height, so a large radius costs time).
   virtual double sensing_range() const = 0;
   // Obstacles farther than this many metres never change a command (the
   // scene's obstacle index is built for it; infinite: every obstacle matters).

@@ -25,15 +25,97 @@ All C++ work runs with the GIL released; results are bit-identical to the
 `entrap` command's for the same scenario and seed.
 """
 
+import sys
 from types import SimpleNamespace
 
-import numpy as np
+try:
+    import numpy as np
+except ImportError:
+    raise ImportError(
+        "entrap needs numpy, which this Python (%s) cannot import: install it (Debian: apt-get install python3-numpy; "
+        "in a venv: pip install numpy, or make the venv with --system-site-packages)" % sys.executable) from None
 
-from ._entrap import ScenarioError, Simulation, __version__, builtin_scenarios, controllers
-from . import _entrap
+try:
+    from ._entrap import ScenarioError, Simulation, __version__, builtin_scenarios, controllers
+    from . import _entrap
+except ImportError as e:
+    raise ImportError(
+        "entrap's C++ module does not load in this Python (%s, %s): %s. The module is built for one Python: "
+        "use the one that built it (scripts/build.sh builds for /usr/bin/python3), or install entrap with this "
+        "Python's pip (pip install --no-build-isolation .)" % (sys.executable, sys.version.split()[0], e)) from None
 
 __all__ = ["Controller", "ScenarioError", "Simulation", "builtin_scenarios", "compare", "controllers", "load",
            "register_controller", "run", "__version__"]
+
+
+def _frame(columns):
+    """A DataFrame of `columns` (pandas), or a Table of numpy arrays."""
+    from .data import Table, has_pandas
+    table = Table((k, np.asarray(v)) for k, v in columns.items())
+    return table.to_pandas() if has_pandas() else table
+
+
+class RunResult(SimpleNamespace):
+    """What run() returns; to_pandas() gives its metrics as a one-row table
+    and its trace (with trace=True) in trace.csv's long form: step, kind,
+    id, x, y, vx, vy, target (the targets' rows without velocities: NaN)."""
+
+    def to_pandas(self):
+        metrics = _frame({k: [v] for k, v in self.metrics.items() if not isinstance(v, (dict, list))})
+        trace = None
+        if getattr(self, "trace", None) is not None:
+            t = self.trace
+            steps, n = t["committed"].shape
+            nt = t["targets"].shape[1]
+            rows = n + nt
+            step = np.repeat(np.arange(steps), rows)
+            kind = np.tile(np.array(["agent"] * n + ["target"] * nt), steps)
+            ident = np.tile(np.concatenate([np.arange(n), np.arange(nt)]), steps)
+            xy = np.concatenate([t["positions"], t["targets"]], axis=1).reshape(-1, 2)
+            v = np.concatenate([t["velocities"], np.full((steps, nt, 2), np.nan)], axis=1).reshape(-1, 2)
+            committed = np.concatenate([t["committed"].astype(float), np.full((steps, nt), np.nan)], axis=1).reshape(-1)
+            trace = _frame({"step": step, "kind": kind, "id": ident, "x": xy[:, 0], "y": xy[:, 1], "vx": v[:, 0], "vy": v[:, 1],
+                            "target": committed})
+        return SimpleNamespace(metrics=metrics, trace=trace)
+
+
+class CompareResult(dict):
+    """What compare() returns (the dict), with to_pandas(): `runs`,
+    `aggregate` and `tests` as tables with the columns of the compare
+    folder's runs.csv, aggregate.csv and tests.csv."""
+
+    def to_pandas(self):
+        runs = self["runs"]
+        keys = [k for k, v in runs[0].items() if k not in ("controller", "seed") and not isinstance(v, (dict, list))] if runs else []
+        cols = {"controller": [r["controller"] for r in runs], "seed": [r["seed"] for r in runs]}
+        for k in keys:
+            cols[k] = [r[k] if isinstance(r.get(k), (int, float)) and not isinstance(r.get(k), bool) else np.nan for r in runs]
+        agg = {c: [] for c in ("indicator", "controller", "runs_with_value", "mean", "median", "ci95_lo", "ci95_hi")}
+        for ind, per in self.get("aggregate", {}).items():
+            for c, a in per.items():
+                ci = a.get("ci95", [np.nan, np.nan])
+                for k, v in (("indicator", ind), ("controller", c), ("runs_with_value", a["runs_with_value"]),
+                             ("mean", a.get("mean", np.nan)), ("median", a.get("median", np.nan)), ("ci95_lo", ci[0]), ("ci95_hi", ci[1])):
+                    agg[k].append(v)
+        tests = {c: [] for c in ("indicator", "controller_a", "controller_b", "u", "z", "p_two_sided")}
+        for ind, per in self.get("tests", {}).items():
+            for pair, t in per.items():
+                a, b = pair.split(" vs ")
+                for k, v in (("indicator", ind), ("controller_a", a), ("controller_b", b), ("u", t["u"]), ("z", t["z"]), ("p_two_sided", t["p"])):
+                    tests[k].append(v)
+        return SimpleNamespace(runs=_frame(cols), aggregate=_frame(agg), tests=_frame(tests))
+
+
+def report(*folders, out=None):
+    """The figures and report.md of experiments/report.py for a compare
+    folder (and run folders), tune folders or a sweep folder, written into
+    `out` (default: report/ in the first folder); returns that folder.
+    Needs matplotlib (Debian: python3-matplotlib)."""
+    try:
+        from . import figures as _report
+    except ImportError as e:
+        raise ImportError("entrap.report needs matplotlib (Debian: apt-get install python3-matplotlib): %s" % e) from None
+    return _report.report(*folders, out=out)
 
 
 def load(scenario="paper-two-targets", seed=None, set=None, threads=1):
@@ -51,7 +133,7 @@ def run(scenario="paper-two-targets", seed=None, set=None, trace=False):
     `trace`: positions and velocities (steps + 1, agents, 2), committed
     (steps + 1, agents) and targets (steps + 1, targets, 2), by agent id."""
     out = _entrap._run(scenario, seed, set, trace)
-    return SimpleNamespace(**out)
+    return RunResult(**out)
 
 
 def compare(scenario="paper-two-targets", controllers=("agent", "grn"), seeds=20, first_seed=1, set=None, threads=0):
@@ -61,7 +143,7 @@ def compare(scenario="paper-two-targets", controllers=("agent", "grn"), seeds=20
     median, 95 % bootstrap interval, runs with a value) and "tests"
     (Mann-Whitney U between controllers). Keys of `set` may name one
     controller ("grn:agents.a_max")."""
-    return _entrap._compare(scenario, list(controllers), seeds, first_seed, set, threads)
+    return CompareResult(_entrap._compare(scenario, list(controllers), seeds, first_seed, set, threads))
 
 
 def write_replay(path, scenario="paper-two-targets", seed=None, set=None):
@@ -123,4 +205,8 @@ def neighbours_of(obs, i):
     return slice(int(obs.nb_start[i]), int(obs.nb_start[i + 1]))
 
 
-__all__ += ["neighbours_of", "write_replay"]
+from .commands import entrap_program, sweep, tune  # noqa: E402
+from .data import Table, has_pandas, read_compare, read_run, read_sweep, read_table, read_tune  # noqa: E402
+
+__all__ += ["CompareResult", "RunResult", "Table", "entrap_program", "has_pandas", "neighbours_of", "read_compare", "read_run",
+            "read_sweep", "read_table", "read_tune", "report", "sweep", "tune", "write_replay"]

@@ -15,6 +15,12 @@ minus 0.1 for each pair of agents closer than two body radii (a collision).
 Termination: every target entrapped at once (all sectors occupied).
 Truncation: the scenario's `steps` reached. `reset(seed=...)` makes the
 same episode for the same seed.
+
+Spaces are Gymnasium Boxes (gymnasium's own when it is importable, else
+entrap.spaces.Box with the same interface), one object per agent kept for
+the env's life; reset(seed=s) seeds agent i's spaces with s + i.
+`render_mode="rgb_array"` makes render() return the current state drawn by
+the cairo renderer, a (height, width, 3) uint8 array.
 """
 
 import warnings
@@ -22,14 +28,20 @@ import warnings
 import numpy as np
 
 from . import _entrap
+from .spaces import Box
 
 
 class ParallelEnv:
     """PettingZoo-style parallel environment over an entrap scenario."""
 
-    metadata = {"name": "entrap_parallel_v0", "render_modes": []}
+    metadata = {"name": "entrap_parallel_v0", "render_modes": ["rgb_array"], "render_fps": 10, "is_parallelizable": True}
 
-    def __init__(self, scenario="paper-two-targets", set=None, max_steps=None, collision_penalty=0.1):
+    def __init__(self, scenario="paper-two-targets", set=None, max_steps=None, collision_penalty=0.1, render_mode=None,
+                 render_width=600):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: {render_mode!r} is not one of None, 'rgb_array'")
+        self.render_mode = render_mode
+        self.render_width = int(render_width)
         overrides = dict(set or {})
         overrides["controller.name"] = "external"
         self._scenario = scenario
@@ -44,13 +56,54 @@ class ParallelEnv:
         self._v_limit = float(self._sim.scenario["agents"]["v_limit"])
         self._done = False
         self.numeric_warnings = 0
+        # One space object per agent, kept: position in the arena, any
+        # velocity, an offset within the arena's extent.
+        w, h = float(self._sim.scenario["arena"]["width"]), float(self._sim.scenario["arena"]["height"])
+        inf = np.inf
+        low = np.array([0.0, 0.0, -inf, -inf, -w, -h])
+        high = np.array([w, h, inf, inf, w, h])
+        self.observation_spaces = {a: Box(low, high, (6,), np.float64) for a in self.possible_agents}
+        self.action_spaces = {a: Box(-self._v_limit, self._v_limit, (2,), np.float64) for a in self.possible_agents}
 
-    # PettingZoo's spaces without gymnasium: shapes and bounds as a dict.
+    def _known(self, agent):
+        if agent not in self._index:
+            raise ValueError(f"unknown agent {agent!r} (agents are agent_0 .. agent_{len(self.possible_agents) - 1})")
+        return agent
+
     def observation_space(self, agent):
-        return {"shape": (6,), "dtype": np.float64}
+        """The agent's observation space (the same object at every call)."""
+        return self.observation_spaces[self._known(agent)]
 
     def action_space(self, agent):
-        return {"shape": (2,), "dtype": np.float64, "low": -self._v_limit, "high": self._v_limit}
+        """The agent's action space: desired velocity, each coordinate within v_limit."""
+        return self.action_spaces[self._known(agent)]
+
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def num_agents(self):
+        return len(self.agents)
+
+    @property
+    def max_num_agents(self):
+        return len(self.possible_agents)
+
+    def render(self):
+        """With render_mode="rgb_array": the current state as a (height,
+        width, 3) uint8 image (entrap render's picture); else None."""
+        if self.render_mode != "rgb_array":
+            warnings.warn("render() without render_mode='rgb_array' draws nothing", UserWarning, stacklevel=2)
+            return None
+        return self._sim.render_rgb(self.render_width)
+
+    def close(self):
+        """Nothing to release (the simulation is freed with the env)."""
+
+    def state(self):
+        """The global state: every agent's observation, one after another."""
+        return np.concatenate([self._observations()[a] for a in self.possible_agents])
 
     def _observations(self):
         s = self._sim.state
@@ -66,6 +119,10 @@ class ParallelEnv:
         self._sim = _entrap.Simulation(self._scenario, seed, self._set, 1)
         self.agents = list(self.possible_agents)
         self._done = False
+        if seed is not None:
+            for i, a in enumerate(self.possible_agents):
+                self.observation_spaces[a].seed(int(seed) + i)
+                self.action_spaces[a].seed(int(seed) + i)
         infos = {a: {} for a in self.agents}
         return self._observations(), infos
 

@@ -80,9 +80,9 @@ std::vector<std::int64_t> moments(const RunRecord& run, const RenderOptions& o) 
   std::vector<std::int64_t> m = o.steps;
   if (m.empty()) m.push_back(run.states.back().step);
   for (const auto k : m)
-    if (k < 0 || k > run.states.back().step)
-      throw std::runtime_error("step " + std::to_string(k) + " is not in the run (steps 0 to " + std::to_string(run.states.back().step) +
-                               ")");
+    if (k < run.states.front().step || k > run.states.back().step)
+      throw std::runtime_error("step " + std::to_string(k) + " is not in the run (steps " + std::to_string(run.states.front().step) +
+                               " to " + std::to_string(run.states.back().step) + ")");
   return m;
 }
 
@@ -104,7 +104,9 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
   const Scene& scene = *run.scene;
   const double sc = scale_of(run, o);
   auto px = [&](Vec2 p) { return world_to_pixel(run, o, panel, p); };
-  const State& s = run.states[step];
+  // (A record may start after step 0, as a live simulation's last state.)
+  const std::int64_t first = run.states.front().step;
+  const State& s = run.states[step - first];
   c.begin_panel({panel * static_cast<double>(o.panel_width), 0},
                 {(panel + 1) * static_cast<double>(o.panel_width), static_cast<double>(picture_size(run, o).second)});
   // Arena and obstacles.
@@ -134,12 +136,12 @@ void draw_panel(Canvas& c, const RunRecord& run, const RenderOptions& o, int pan
     }
   }
   // Trails of the last `trail` steps, then the agents on top.
-  const std::int64_t from = std::max<std::int64_t>(0, step - o.trail);
+  const std::int64_t from = std::max<std::int64_t>(first, step - o.trail);
   const bool vanish = scene.failures.mode == FailureMode::vanish;
   for (int i = 0; i < s.agent_count(); ++i) {
     if (vanish && !s.working(i)) continue;  // gone from the run
     std::vector<Vec2> trail;
-    for (std::int64_t k = from; k <= step; ++k) trail.push_back(px(run.states[k].position_of(i)));
+    for (std::int64_t k = from; k <= step; ++k) trail.push_back(px(run.states[k - first].position_of(i)));
     if (trail.size() > 1) c.polyline(trail, target_colour(s.target_of(i)), 1.2, 0.45, "trail");
   }
   // The agents' ways to their targets (geodesic navigation).
