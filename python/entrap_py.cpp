@@ -6,6 +6,8 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <exception>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -332,6 +334,159 @@ py::dict state_of(const State& s) {
   return d;
 }
 
+// ------------------------------------------------- a batch of environments
+
+// entrap.env.VectorEnv's engine: B simulations of one scenario, each with
+// its own external controller, stepped together on OpenMP threads with the
+// GIL released. Each env is what ParallelEnv is, bit for bit: the same
+// observations, rewards, terminations and truncations for the same seed
+// and actions. An env that ends is reset in the same call (its final
+// observation kept apart), with the seed seed + b + B * episode.
+struct PyVectorSim {
+  LoadedScenario base;
+  int B = 0, n = 0, nt = 0;
+  std::int64_t max_steps = 0;
+  double penalty = 0.1;
+  int threads = 0;
+  std::vector<std::unique_ptr<PySimulation>> envs;
+  std::vector<std::int64_t> episode;  // per env: episodes begun
+  std::uint64_t seed = 0;
+
+  PyVectorSim(LoadedScenario l, int num_envs, std::int64_t steps, double collision_penalty, int thread_count)
+      : base(std::move(l)), B(num_envs), max_steps(steps), penalty(collision_penalty), threads(thread_count) {
+    if (B < 1) throw std::invalid_argument("num_envs: must be 1 or more, got " + std::to_string(B));
+    if (threads < 0) throw std::invalid_argument("threads: must be zero (every core) or more, got " + std::to_string(threads));
+    envs.resize(B);
+    episode.assign(B, 0);
+  }
+  // Env b's next episode (its own scene copy: the external controller holds its actions).
+  void start(int b) {
+    auto scene = std::make_shared<Scene>(*base.scene);
+    scene->controller = std::make_shared<ExternalController>();
+    scene->finalize();
+    LoadedScenario l = base;
+    l.scene = scene;
+    envs[b] = std::make_unique<PySimulation>(std::move(l), seed + static_cast<std::uint64_t>(b) + static_cast<std::uint64_t>(B) * episode[b], 1);
+    ++episode[b];
+  }
+  int team() const { return threads > 0 ? threads : resolve_threads(0); }
+  // The first error of a parallel loop, rethrown after it (an exception must not leave an OpenMP region).
+  std::exception_ptr failure;
+  void note(std::exception_ptr e) {
+#pragma omp critical(entrap_vector_failure)
+    if (!failure) failure = e;
+  }
+  void rethrow() {
+    if (!failure) return;
+    std::exception_ptr e = failure;
+    failure = nullptr;
+    std::rethrow_exception(e);
+  }
+  void reset(std::uint64_t s) {
+    seed = s;
+    std::fill(episode.begin(), episode.end(), 0);
+    {
+      py::gil_scoped_release free;
+#pragma omp parallel for schedule(dynamic) num_threads(team())
+      for (int b = 0; b < B; ++b) {
+        try {
+          start(b);
+        } catch (...) {
+          note(std::current_exception());
+        }
+      }
+    }
+    rethrow();
+    n = envs[0]->sim->state().agent_count();
+    nt = static_cast<int>(envs[0]->sim->state().targets.size());
+  }
+  // Env b's observations into out (n x 6): position, velocity, offset to the nearest target.
+  void observe(int b, double* out) const {
+    const State& s = envs[b]->sim->state();
+    for (int i = 0; i < n; ++i) {
+      const Vec2 p = s.position_of(i), v = s.velocity_of(i);
+      int best = 0;
+      double best_d2 = std::numeric_limits<double>::infinity();
+      for (int t = 0; t < nt; ++t) {
+        const double dx = s.targets[t].position.x - p.x, dy = s.targets[t].position.y - p.y;
+        const double d2 = dx * dx + dy * dy;
+        if (d2 < best_d2) best = t, best_d2 = d2;
+      }
+      double* o = out + static_cast<std::size_t>(i) * 6;
+      o[0] = p.x, o[1] = p.y, o[2] = v.x, o[3] = v.y;
+      o[4] = nt > 0 ? s.targets[best].position.x - p.x : 0.0;
+      o[5] = nt > 0 ? s.targets[best].position.y - p.y : 0.0;
+    }
+  }
+  py::array_t<double> observations() const {
+    py::array_t<double> obs({py::ssize_t{B}, py::ssize_t{n}, py::ssize_t{6}});
+    double* d = obs.mutable_data();
+    for (int b = 0; b < B; ++b) observe(b, d + static_cast<std::size_t>(b) * n * 6);
+    return obs;
+  }
+  py::tuple step(py::array_t<double, py::array::c_style | py::array::forcecast> actions) {
+    if (actions.ndim() != 3 || actions.shape(0) != B || actions.shape(1) != n || actions.shape(2) != 2)
+      throw std::invalid_argument("actions must have shape (" + std::to_string(B) + ", " + std::to_string(n) + ", 2)");
+    py::array_t<double> obs({py::ssize_t{B}, py::ssize_t{n}, py::ssize_t{6}}), final_obs({py::ssize_t{B}, py::ssize_t{n}, py::ssize_t{6}});
+    py::array_t<double> reward(B);
+    py::array_t<bool> term(B), trunc(B);
+    const double* a = actions.data();
+    double *o = obs.mutable_data(), *f = final_obs.mutable_data(), *r = reward.mutable_data();
+    bool *te = term.mutable_data(), *tr = trunc.mutable_data();
+    {
+      py::gil_scoped_release free;
+#pragma omp parallel for schedule(dynamic) num_threads(team())
+      for (int b = 0; b < B; ++b) {
+        PySimulation& e = *envs[b];
+        auto* ext = static_cast<const ExternalController*>(e.scenario.scene->controller.get());
+        ext->actions.resize(n);
+        const double* ab = a + static_cast<std::size_t>(b) * n * 2;
+        for (int i = 0; i < n; ++i) ext->actions[i] = {ab[2 * i], ab[2 * i + 1]};
+        try {
+          e.feed->step();
+          e.feed->finish();
+        } catch (...) {
+          note(std::current_exception());
+          continue;
+        }
+        const StepIndicators& ind = e.indicators->last();
+        const int sectors = e.scenario.indicators.sectors;
+        double occupied = 0.0;
+        bool all = true;
+        for (int t = 0; t < nt; ++t) {
+          occupied += ind.occupied[t];
+          all = all && ind.occupied[t] == sectors;
+        }
+        r[b] = occupied / (static_cast<double>(sectors) * nt) - penalty * ind.collisions;
+        const bool truncated = e.sim->state().step >= max_steps;
+        te[b] = all;
+        tr[b] = truncated && !all;
+        double* ob = o + static_cast<std::size_t>(b) * n * 6;
+        double* fb = f + static_cast<std::size_t>(b) * n * 6;
+        if (all || truncated) {
+          observe(b, fb);
+          try {
+            start(b);
+          } catch (...) {
+            note(std::current_exception());
+            continue;
+          }
+        } else {
+          std::fill(fb, fb + static_cast<std::size_t>(n) * 6, std::numeric_limits<double>::quiet_NaN());
+        }
+        observe(b, ob);
+      }
+    }
+    rethrow();
+    return py::make_tuple(obs, reward, term, trunc, final_obs);
+  }
+  py::array_t<std::int64_t> steps() const {
+    py::array_t<std::int64_t> out(B);
+    for (int b = 0; b < B; ++b) out.mutable_data()[b] = envs[b]->sim->state().step;
+    return out;
+  }
+};
+
 py::object metrics_of(const PySimulation& ps) { return to_python(metrics_json(*ps.indicators, ps.sim->state())); }
 
 // The last step's indicators (for the environment's reward).
@@ -538,6 +693,26 @@ PYBIND11_MODULE(_entrap, m) {
             for (int i = 0; i < n; ++i) ext->actions[i] = {A(i, 0), A(i, 1)};
           },
           py::arg("actions"), "The next step's desired velocities by agent id (the external controller)");
+
+  py::class_<PyVectorSim>(m, "_VectorSim")
+      .def(py::init([](const py::object& scenario, py::object set, int num_envs, py::object max_steps, double penalty, int threads) {
+             std::vector<std::string> o = overrides_of(set);
+             o.push_back("controller.name=external");
+             LoadedScenario l = load_any(scenario, o);
+             const std::int64_t steps = max_steps.is_none() ? l.scene->steps : max_steps.cast<std::int64_t>();
+             return std::make_unique<PyVectorSim>(std::move(l), num_envs, steps, penalty, threads);
+           }),
+           py::arg("scenario"), py::arg("set"), py::arg("num_envs"), py::arg("max_steps"), py::arg("collision_penalty"),
+           py::arg("threads"))
+      .def("reset", &PyVectorSim::reset, py::arg("seed"))
+      .def("observations", &PyVectorSim::observations)
+      .def("step", &PyVectorSim::step, py::arg("actions"))
+      .def("steps", &PyVectorSim::steps)
+      .def_readonly("agents", &PyVectorSim::n)
+      .def_readonly("max_steps", &PyVectorSim::max_steps)
+      .def_property_readonly("v_limit", [](const PyVectorSim& v) { return v.base.scene->agent.v_limit; })
+      .def_property_readonly("arena",
+                             [](const PyVectorSim& v) { return py::make_tuple(v.base.scene->arena.width, v.base.scene->arena.height); });
 
   m.def("_run", &py_run, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("set") = py::none(), py::arg("trace") = false);
 

@@ -206,7 +206,8 @@ def neighbours_of(obs, i):
 
 
 from .commands import entrap_program, sweep, tune  # noqa: E402
+from .env import ParallelEnv, VectorEnv  # noqa: E402
 from .data import Table, has_pandas, read_compare, read_run, read_sweep, read_table, read_tune  # noqa: E402
 
-__all__ += ["CompareResult", "RunResult", "Table", "entrap_program", "has_pandas", "neighbours_of", "read_compare", "read_run",
+__all__ += ["ParallelEnv", "VectorEnv", "CompareResult", "RunResult", "Table", "entrap_program", "has_pandas", "neighbours_of", "read_compare", "read_run",
             "read_sweep", "read_table", "read_tune", "report", "sweep", "tune", "write_replay"]

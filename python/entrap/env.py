@@ -175,3 +175,81 @@ class ParallelEnv:
     def simulation(self):
         """The underlying entrap Simulation (state, metrics)."""
         return self._sim
+
+
+class VectorEnv:
+    """B environments of one scenario stepped in one call (entrap's own
+    batch: B simulations on C++ threads, the GIL released). Every env is a
+    ParallelEnv bit for bit (the same observations, rewards, terminations
+    and truncations for the same seed and actions), with arrays instead of
+    dicts: observations (B, agents, 6), actions (B, agents, 2), rewards,
+    terminations and truncations (B,).
+
+    reset(seed=S) starts env b with seed S + b. An env that ends (every
+    target entrapped, or max_steps) is reset within the same step() call,
+    its next episode seeded S + b + B * episode: step() returns the new
+    episode's first observation for it, and infos["final_observation"]
+    (B, agents, 6) holds the ended episode's last one (NaN for envs that
+    did not end), with the mask infos["_final_observation"].
+    `threads`: OpenMP threads (0: every core this process may use).
+    """
+
+    metadata = {"name": "entrap_vector_v0", "autoreset_mode": "same-step"}
+
+    def __init__(self, scenario="paper-two-targets", num_envs=16, set=None, max_steps=None, collision_penalty=0.1, threads=0):
+        num_envs = int(num_envs)
+        if num_envs < 1:
+            raise ValueError(f"num_envs: must be 1 or more, got {num_envs}")
+        self.num_envs = num_envs
+        self._v = _entrap._VectorSim(scenario, dict(set or {}), num_envs, max_steps, float(collision_penalty), int(threads))
+        self._v.reset(0)
+        self.max_steps = int(self._v.max_steps)
+        n = int(self._v.agents)
+        self.num_agents = n
+        w, h = self._v.arena
+        v_limit = float(self._v.v_limit)
+        inf = np.inf
+        low = np.tile(np.array([0.0, 0.0, -inf, -inf, -w, -h]), (n, 1))
+        high = np.tile(np.array([w, h, inf, inf, w, h]), (n, 1))
+        self.single_observation_space = Box(low, high, (n, 6), np.float64)
+        self.single_action_space = Box(-v_limit, v_limit, (n, 2), np.float64)
+        self.observation_space = Box(np.broadcast_to(low, (num_envs, n, 6)), np.broadcast_to(high, (num_envs, n, 6)), (num_envs, n, 6),
+                                     np.float64)
+        self.action_space = Box(-v_limit, v_limit, (num_envs, n, 2), np.float64)
+        self.numeric_warnings = 0
+
+    def reset(self, seed=None, options=None):
+        """Starts every env (env b with seed + b; seed None: 0); returns
+        (observations (B, agents, 6), infos)."""
+        s = 0 if seed is None else int(seed)
+        if s < 0:
+            raise ValueError(f"seed: must be zero or more, got {s}")
+        self._v.reset(s)
+        if seed is not None:
+            self.action_space.seed(s)
+            self.observation_space.seed(s)
+        return self._v.observations(), {"episode_step": self._v.steps()}
+
+    def step(self, actions):
+        """actions (B, agents, 2) in m/step; not finite: zero, with a
+        RuntimeWarning and counted in numeric_warnings."""
+        a = np.asarray(actions, dtype=float)
+        expected = (self.num_envs, self.num_agents, 2)
+        if a.shape != expected:
+            raise ValueError(f"actions: shape {a.shape}, expected {expected}")
+        bad = ~np.isfinite(a).all(axis=2)
+        if bad.any():
+            self.numeric_warnings += int(bad.sum())
+            a = np.where(bad[..., None], 0.0, a)
+            warnings.warn(f"{int(bad.sum())} actions are not finite; replaced by zero (numeric_warnings)", RuntimeWarning, stacklevel=2)
+        obs, rewards, terms, truncs, final = self._v.step(np.ascontiguousarray(a))
+        ended = terms | truncs
+        infos = {"final_observation": final, "_final_observation": ended, "episode_step": self._v.steps()}
+        return obs, rewards, terms, truncs, infos
+
+    def close(self):
+        """Nothing to release (the simulations are freed with the env)."""
+
+    @property
+    def unwrapped(self):
+        return self

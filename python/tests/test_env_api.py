@@ -94,3 +94,56 @@ def test_box_without_gymnasium_behaves_as_gymnasiums():
 def test_pettingzoos_own_parallel_api_test():
     pz = pytest.importorskip("pettingzoo.test")
     pz.parallel_api_test(ParallelEnv("paper-two-targets", set=SMALL), num_cycles=20)
+
+
+def test_vector_env_is_b_parallel_envs_bit_for_bit():
+    from entrap.env import VectorEnv
+    B, steps = 5, 25
+    vec = VectorEnv("paper-two-targets", num_envs=B, set={"steps": 12}, threads=2)
+    obs, _ = vec.reset(seed=40)
+    singles = [ParallelEnv("paper-two-targets", set={"steps": 12}) for _ in range(B)]
+    episodes = [0] * B
+    single_obs = [e.reset(seed=40 + b)[0] for b, e in enumerate(singles)]
+    names = singles[0].possible_agents
+    for b in range(B):
+        assert np.array_equal(obs[b], np.array([single_obs[b][a] for a in names]))
+    rng = np.random.default_rng(1)
+    ended_somewhere = False
+    for k in range(steps):
+        actions = rng.uniform(-4, 4, size=(B, len(names), 2))
+        obs, rewards, terms, truncs, infos = vec.step(actions)
+        for b, e in enumerate(singles):
+            o, r, te, tr, _ = e.step({a: actions[b, i] for i, a in enumerate(names)})
+            mine = np.array([o[a] for a in names])
+            assert rewards[b] == r[names[0]] and terms[b] == te[names[0]] and truncs[b] == tr[names[0]], (k, b)
+            if te[names[0]] or tr[names[0]]:
+                ended_somewhere = True
+                assert infos["_final_observation"][b]
+                assert np.array_equal(infos["final_observation"][b], mine)
+                episodes[b] += 1
+                fresh = e.reset(seed=40 + b + B * episodes[b])[0]
+                mine = np.array([fresh[a] for a in names])
+            else:
+                assert not infos["_final_observation"][b] and np.isnan(infos["final_observation"][b]).all()
+            assert np.array_equal(obs[b], mine), (k, b)
+    assert ended_somewhere  # 25 steps of 12-step episodes: every env was reset
+    assert vec.observation_space.shape == (B, 12, 6) and vec.action_space.contains(vec.action_space.sample())
+    with pytest.raises(ValueError, match="shape"):
+        vec.step(np.zeros((B, 3, 2)))
+    with pytest.warns(RuntimeWarning):
+        vec.step(np.full((B, 12, 2), np.nan))
+    assert vec.numeric_warnings == B * 12
+    with pytest.raises(ValueError, match="num_envs"):
+        VectorEnv("paper-two-targets", num_envs=0)
+
+
+def test_vector_env_is_the_same_whatever_the_threads():
+    from entrap.env import VectorEnv
+    out = []
+    for threads in (1, 2):
+        v = VectorEnv("paper-two-targets", num_envs=8, set={"steps": 20}, threads=threads)
+        v.reset(seed=3)
+        rng = np.random.default_rng(9)
+        trace = [v.step(rng.uniform(-4, 4, size=(8, 12, 2)))[0] for _ in range(30)]
+        out.append(np.array(trace))
+    assert np.array_equal(out[0], out[1])

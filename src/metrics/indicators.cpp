@@ -45,6 +45,9 @@ Indicators::Impl::Impl(IndicatorParams params, int agents, int targets)
 
 namespace {
 
+// Below this many counted agents the indicators scan them all (no cells).
+constexpr int small_swarm = 64;
+
 // The first of `n` items in part `t` of `parts` equal parts.
 int share(int n, int t, int parts) { return static_cast<int>(static_cast<std::int64_t>(n) * t / parts); }
 
@@ -376,14 +379,17 @@ void Indicators::Impl::count_targets(const State& s, const Counted& c, const Ste
   // cells than there are agents, else cells of their own reach.
   // (With the step's census there are no pair cells: the targets' own.)
   const double touch = touch_distance();
-  const bool pair_search = counted >= 2 && !census;
+  // A small swarm is scanned whole: cells cost more than they save there
+  // (the same points meet the same exact tests, so the same counts).
+  const bool small = counted <= small_swarm;
+  const bool pair_search = counted >= 2 && !census && !small;
   if (pair_search) pair_cells_.build(px, py, counted, std::max(touch, 1.25 * pair_guess_), 2.0, threads_, nullptr, &team());
   const double span = 2.0 * reach * pair_cells_.inv + 2.0;
   const bool reuse = pair_search && static_cast<double>(targets_) * span * span <= static_cast<double>(counted);
   // (Cells of the reach: three rows per target. Half the reach leaves
   // out more points but was slower with five rows, twice it too. The
   // step's cells when it has them.)
-  if (!reuse && !grid) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt, &team());
+  if (!reuse && !grid && !small) near_cells_.build(px, py, counted, reach, 4.0, threads_, pt, &team());
   const IndicatorBuckets& nb = reuse ? pair_cells_ : near_cells_;
   // Per target, row by row of the cells within reach, the cells of a row
   // that the disc of radius `reach` meets, as one run of the cell order
@@ -431,6 +437,8 @@ void Indicators::Impl::count_targets(const State& s, const Counted& c, const Ste
         const int q1 = grid->cell_start[row + x1 + 1];
         for (int q = grid->cell_start[row + x0]; q < q1; ++q) point({px[q], py[q]}, pt[q]);
       }
+    } else if (small) {
+      for (int q = 0; q < counted; ++q) point({px[q], py[q]}, pt[q]);
     } else {
       const double margin = 1e-9 * (nb.cell + std::abs(nb.lo.x) + std::abs(nb.lo.y) + std::abs(t.x) + std::abs(t.y));
       const double reach2 = reach * reach;
@@ -561,7 +569,9 @@ void Indicators::Impl::closest_pairs_of(const Counted& c, const StepCensus* cens
     pairs = {census->min_distance, census->touching};
     pair_guess_ = std::isfinite(pairs.first) ? pairs.first : 0.0;
   } else if (counted >= 2) {
-    pairs = closest_in_cells(pair_cells_, touch, threads_, team());
+    // (A small swarm: the sweep, exact, without cells; count_targets built none.)
+    pairs = counted <= small_swarm ? std::pair<double, int>{std::numeric_limits<double>::infinity(), 0}
+                                   : closest_in_cells(pair_cells_, touch, threads_, team());
     if (!std::isfinite(pairs.first)) {
       sweep_.resize(counted);
       for (int k = 0; k < counted; ++k) sweep_[k] = {px[k], py[k]};
