@@ -6,8 +6,10 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <atomic>
 #include <exception>
 #include <limits>
+#include <mutex>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -15,6 +17,7 @@
 
 #include "entrap/entrap.hpp"
 #include "entrap/render/render.hpp"
+#include "internal/thread_team.hpp"
 #include "entrap/render/replay.hpp"
 
 namespace py = pybind11;
@@ -351,6 +354,7 @@ struct PyVectorSim {
   std::vector<std::unique_ptr<PySimulation>> envs;
   std::vector<std::int64_t> episode;  // per env: episodes begun
   std::uint64_t seed = 0;
+  std::unique_ptr<ThreadTeam> pool;  // entrap's own team (waits spin briefly, then sleep)
 
   PyVectorSim(LoadedScenario l, int num_envs, std::int64_t steps, double collision_penalty, int thread_count)
       : base(std::move(l)), B(num_envs), max_steps(steps), penalty(collision_penalty), threads(thread_count) {
@@ -358,6 +362,21 @@ struct PyVectorSim {
     if (threads < 0) throw std::invalid_argument("threads: must be zero (every core) or more, got " + std::to_string(threads));
     envs.resize(B);
     episode.assign(B, 0);
+    pool = std::make_unique<ThreadTeam>(std::min(team(), B));
+  }
+  // body(b) for every env, on the team's threads, envs handed out one at a time.
+  template <class Body>
+  void each_env(Body&& body) {
+    std::atomic<int> next{0};
+    pool->run(pool->size(), [&](int, int) {
+      for (int b; (b = next.fetch_add(1, std::memory_order_relaxed)) < B;) {
+        try {
+          body(b);
+        } catch (...) {
+          note(std::current_exception());
+        }
+      }
+    });
   }
   // Env b's next episode (its own scene copy: the external controller holds its actions).
   void start(int b) {
@@ -370,10 +389,11 @@ struct PyVectorSim {
     ++episode[b];
   }
   int team() const { return threads > 0 ? threads : resolve_threads(0); }
-  // The first error of a parallel loop, rethrown after it (an exception must not leave an OpenMP region).
+  // The first error of the envs' loop, rethrown after it on the calling thread.
   std::exception_ptr failure;
+  std::mutex failure_lock;
   void note(std::exception_ptr e) {
-#pragma omp critical(entrap_vector_failure)
+    const std::lock_guard<std::mutex> hold(failure_lock);
     if (!failure) failure = e;
   }
   void rethrow() {
@@ -387,14 +407,7 @@ struct PyVectorSim {
     std::fill(episode.begin(), episode.end(), 0);
     {
       py::gil_scoped_release free;
-#pragma omp parallel for schedule(dynamic) num_threads(team())
-      for (int b = 0; b < B; ++b) {
-        try {
-          start(b);
-        } catch (...) {
-          note(std::current_exception());
-        }
-      }
+      each_env([&](int b) { start(b); });
     }
     rethrow();
     n = envs[0]->sim->state().agent_count();
@@ -435,20 +448,14 @@ struct PyVectorSim {
     bool *te = term.mutable_data(), *tr = trunc.mutable_data();
     {
       py::gil_scoped_release free;
-#pragma omp parallel for schedule(dynamic) num_threads(team())
-      for (int b = 0; b < B; ++b) {
+      each_env([&](int b) {
         PySimulation& e = *envs[b];
         auto* ext = static_cast<const ExternalController*>(e.scenario.scene->controller.get());
         ext->actions.resize(n);
         const double* ab = a + static_cast<std::size_t>(b) * n * 2;
         for (int i = 0; i < n; ++i) ext->actions[i] = {ab[2 * i], ab[2 * i + 1]};
-        try {
-          e.feed->step();
-          e.feed->finish();
-        } catch (...) {
-          note(std::current_exception());
-          continue;
-        }
+        e.feed->step();
+        e.feed->finish();
         const StepIndicators& ind = e.indicators->last();
         const int sectors = e.scenario.indicators.sectors;
         double occupied = 0.0;
@@ -465,17 +472,12 @@ struct PyVectorSim {
         double* fb = f + static_cast<std::size_t>(b) * n * 6;
         if (all || truncated) {
           observe(b, fb);
-          try {
-            start(b);
-          } catch (...) {
-            note(std::current_exception());
-            continue;
-          }
+          start(b);
         } else {
           std::fill(fb, fb + static_cast<std::size_t>(n) * 6, std::numeric_limits<double>::quiet_NaN());
         }
         observe(b, ob);
-      }
+      });
     }
     rethrow();
     return py::make_tuple(obs, reward, term, trunc, final_obs);

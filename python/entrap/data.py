@@ -16,17 +16,25 @@ from types import SimpleNamespace
 
 import numpy as np
 
-try:  # pandas is optional: numpy arrays without it
-    import pandas as _pd
-except ImportError:  # pragma: no cover - depends on the machine
-    _pd = None
+_pd = False  # pandas, imported when first needed (it takes a while); None: not importable
+
+
+def _pandas():
+    global _pd
+    if _pd is False:
+        try:  # pandas is optional: numpy arrays without it
+            import pandas
+            _pd = pandas
+        except ImportError:  # pragma: no cover - depends on the machine
+            _pd = None
+    return _pd
 
 __all__ = ["Table", "has_pandas", "read_compare", "read_run", "read_sweep", "read_table", "read_tune"]
 
 
 def has_pandas():
     """Whether the readers return pandas DataFrames (pandas importable)."""
-    return _pd is not None
+    return _pandas() is not None
 
 
 class Table(dict):
@@ -42,7 +50,7 @@ class Table(dict):
 
     def to_pandas(self):
         """The same table as a pandas DataFrame (needs pandas)."""
-        if _pd is None:
+        if _pandas() is None:
             raise ImportError("to_pandas needs pandas (Debian: apt-get install python3-pandas; a venv: pip install pandas)")
         return _pd.DataFrame({k: v for k, v in self.items()})
 
@@ -70,7 +78,7 @@ def read_table(path):
         if len(r) != len(header):
             raise ValueError("%s:%d: %d cells where the header has %d" % (path, i + 2, len(r), len(header)))
     table = Table((h, _column([r[k] for r in body])) for k, h in enumerate(header))
-    return table.to_pandas() if _pd is not None else table
+    return table.to_pandas() if has_pandas() else table
 
 
 def _json(path):
