@@ -158,8 +158,15 @@ if(ENTRAP_CLI)
   endif()
   add_executable(entrap app/main.cpp app/cmd_run.cpp app/cmd_validate.cpp app/cmd_list.cpp app/cmd_compare.cpp app/cmd_render.cpp
                         app/cmd_robots.cpp app/cmd_tune.cpp app/cmd_sweep.cpp app/cluster.cpp app/progress.cpp app/util.cpp
-                        app/options.cpp)
+                        app/options.cpp app/python_controllers.cpp)
   entrap_own_target(entrap)
+  # Controllers written in Python, run by the command through an embedded
+  # interpreter (controller.name: python), when the Python module is built.
+  if(ENTRAP_PYTHON)
+    target_link_libraries(entrap PRIVATE pybind11::embed)
+    target_compile_definitions(entrap PRIVATE ENTRAP_EMBED_PYTHON)
+    target_include_directories(entrap PRIVATE ${PROJECT_SOURCE_DIR}/python)
+  endif()
   target_include_directories(entrap PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(entrap PRIVATE entrap_core entrap_render entrap_robots CLI11::CLI11 Pagmo::pagmo)
   # pagmo's CMA-ES holds Eigen vectors allocated inside libpagmo with plain

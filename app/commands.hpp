@@ -24,6 +24,11 @@ std::function<int()> add_robots(CLI::App& app);
 std::function<int()> add_tune(CLI::App& app);
 std::function<int()> add_sweep(CLI::App& app);
 
+// Registers the "python" controller: a Python class run through an embedded
+// interpreter (app/python_controllers.cpp), or one line saying the build has
+// no Python.
+void register_python_controller_entry();
+
 // Runs `body`, turning bad-input exceptions into one line on stderr and exit 2.
 int guarded(const std::function<int()>& body);
 

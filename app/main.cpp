@@ -83,6 +83,8 @@ int command(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   using namespace entrap::app;
+  // controller.name: python (every rank may load such a scenario).
+  register_python_controller_entry();
   // Under mpirun every rank but 0 only serves runs (cluster.hpp).
   std::optional<int> exit_now;
   Cluster::start(argc, argv, &exit_now);

@@ -455,3 +455,13 @@ TEST(Cli, KeyPathsAreReadAlikeBySetVaryAndParam) {
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.cmd << ": " << r.output;
   }
 }
+
+// controller.name: python is known to every build: with Python it asks for
+// the module, without it says the build has none; one line, exit 2.
+TEST(Cli, PythonControllerNamedInAScenario) {
+  const Result r = run_cli("validate paper-two-targets --set controller.name=python");
+  EXPECT_EQ(r.status, 2) << r.output;
+  const bool asks = r.output.find("controller.python.module: name the Python module") != std::string::npos;
+  const bool none = r.output.find("this entrap was built without Python") != std::string::npos;
+  EXPECT_TRUE(asks || none) << r.output;
+}
