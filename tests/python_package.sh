@@ -32,6 +32,8 @@ PY
   )
 }
 export SRC=$src
+# Offline: pip asks no index and checks for no newer pip.
+export PIP_NO_INDEX=1 PIP_DISABLE_PIP_VERSION_CHECK=1
 rm -rf _skbuild
 # 1. pip into a venv that sees Debian's numpy, setuptools and scikit-build.
 $py -m venv --system-site-packages "$work/v1"
