@@ -265,15 +265,8 @@ int compare(CompareOptions o, const std::function<bool(const std::string&)>& giv
   const int nc = static_cast<int>(names.size());
   catch_interrupts();
   Progress progress("compare " + scenes[0].scene->name, nc * o.seeds, "run");
-  ManyRunsOptions mo;
-  mo.threads = o.threads > 0 ? usable_threads(o.threads) : o.threads;
-  mo.progress = [&](std::int64_t finished, std::int64_t) { progress.update(finished); };
-  mo.stop = [] { return interrupted(); };
-  mo.cached = [&](std::int64_t j) { return log.cached(j); };
-  mo.finished = [&](std::int64_t j, const Json& r) { log.add(j, r); };
-  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
-  progress.finish();
-  log.close();
+  const std::optional<std::vector<Json>> runs =
+      journaled_runs(scenes, o.first_seed, o.seeds, o.threads > 0 ? usable_threads(o.threads) : o.threads, log, progress, false);
   if (!runs) {
     std::cerr << "entrap: interrupted; " << log.size() << " of " << jobs_total << " runs are kept in " << journal.string()
               << "; `entrap compare --resume " << out << "` finishes the compare\n";

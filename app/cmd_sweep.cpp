@@ -276,17 +276,7 @@ int sweep(SweepOptions o, const std::function<bool(const std::string&)>& given) 
 
   catch_interrupts();
   Progress progress("sweep " + name + " (" + std::to_string(points.size()) + " points)", total, "run");
-  ManyRunsOptions mo;
-  mo.threads = o.threads;
-  mo.progress = [&](std::int64_t f, std::int64_t) {
-    if (!o.quiet) progress.update(f);
-  };
-  mo.stop = [] { return interrupted(); };
-  mo.cached = [&](std::int64_t j) { return log.cached(j); };
-  mo.finished = [&](std::int64_t j, const Json& s) { log.add(j, s); };
-  const std::optional<std::vector<Json>> runs = run_many(scenes, o.first_seed, o.seeds, across_ranks(mo));
-  progress.finish();
-  log.close();
+  const std::optional<std::vector<Json>> runs = journaled_runs(scenes, o.first_seed, o.seeds, o.threads, log, progress, o.quiet);
   if (!runs) {
     std::cerr << "entrap: interrupted; " << dir.string() << " keeps the finished runs; `entrap sweep --resume " << dir.string()
               << "` continues\n";

@@ -8,8 +8,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cluster.hpp"
+#include "commands.hpp"
+#include "progress.hpp"
 #include "entrap/controller.hpp"
 #include "entrap/params.hpp"
+#include "entrap/runner.hpp"
 #include "entrap/run_folder.hpp"
 #include "entrap/scene.hpp"
 #include "entrap/simulation.hpp"
@@ -221,6 +225,22 @@ void report_stale(const RunFolder& folder) {
   for (const auto& p : folder.kept_stale())
     std::fprintf(stderr, "entrap: warning: %s was left by an entrap command killed while replacing a folder, and holds files that are not entrap's; move them back and delete it\n",
                  p.string().c_str());
+}
+
+std::optional<std::vector<Json>> journaled_runs(const std::vector<LoadedScenario>& scenes, std::int64_t first_seed, std::int64_t seeds,
+                                                int threads, RunJournal& log, Progress& progress, bool quiet) {
+  ManyRunsOptions mo;
+  mo.threads = threads;
+  mo.progress = [&](std::int64_t finished, std::int64_t) {
+    if (!quiet) progress.update(finished);
+  };
+  mo.stop = [] { return interrupted(); };
+  mo.cached = [&](std::int64_t j) { return log.cached(j); };
+  mo.finished = [&](std::int64_t j, const Json& r) { log.add(j, r); };
+  std::optional<std::vector<Json>> runs = run_many(scenes, first_seed, seeds, across_ranks(mo));
+  progress.finish();
+  log.close();
+  return runs;
 }
 
 }  // namespace entrap::app

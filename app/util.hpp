@@ -14,12 +14,15 @@
 #include "entrap/json.hpp"
 
 namespace entrap {
+struct LoadedScenario;
 struct Scene;
 class RunFolder;
 class Simulation;
 }  // namespace entrap
 
 namespace entrap::app {
+
+class Progress;
 
 // `s` cut at every `sep`, empty parts dropped.
 std::vector<std::string> split(const std::string& s, char sep);
@@ -103,5 +106,12 @@ class RunJournal {
 
 // Prints one line per stale temporary folder that `folder` removed or kept.
 void report_stale(const RunFolder& folder);
+
+// The runs of compare and sweep: every (scenario, seed) pair over the MPI
+// ranks and threads (run_many, across_ranks), each finished run kept in
+// `log` and the ones it holds skipped, the progress line updated unless
+// `quiet`; nothing when interrupted (Ctrl-C).
+std::optional<std::vector<Json>> journaled_runs(const std::vector<LoadedScenario>& scenes, std::int64_t first_seed, std::int64_t seeds,
+                                                int threads, RunJournal& log, Progress& progress, bool quiet);
 
 }  // namespace entrap::app
