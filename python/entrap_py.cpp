@@ -226,8 +226,8 @@ struct PyVectorSim {
     auto scene = std::make_shared<Scene>(*base.scene);
     scene->controller = std::make_shared<ExternalController>();
     scene->finalize();
-    LoadedScenario l = base;
-    l.scene = scene;
+    // (All but the resolved scenario, which an env never reads: kept once, in `base`.)
+    LoadedScenario l{scene, Json(), base.indicators, base.source, base.where};
     envs[b] = std::make_unique<PySimulation>(std::move(l), seed + static_cast<std::uint64_t>(b) + static_cast<std::uint64_t>(B) * episode[b], 1);
     ++episode[b];
   }
