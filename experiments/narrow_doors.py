@@ -6,7 +6,8 @@ Usage (after scripts/build.sh): PYTHONPATH=build/python /usr/bin/python3 experim
 The scene: a 200 x 120 m arena cut by a 4 m thick wall at x = 98 to 102
 with one door of the given width centred at y = 60; 12 agents start on the
 left (x 10 to 60), one still target sits on the right at (160, 60). For
-AGENT and GRN (with agents.a_max 8, as docs/results/experiments.md) over
+AGENT (direct, and with geodesic navigation) and GRN (with agents.a_max 8,
+as docs/results/experiments.md) over
 SEEDS seeds (default 20) of 1000 steps, it prints per width: the mean
 fraction of agents on the right of the wall at the end, the runs in which
 every agent got through, the runs that entrapped the target (all sectors
@@ -35,10 +36,12 @@ def scene(width, controller):
         ],
         "agents": {"count": 12, "region": {"min": [10, 20], "max": [60, 100]}, "min_spacing": 6, "v_limit": 4, "a_max": 1},
         "targets": {"positions": [[160, 60]], "motion": "stationary"},
-        "controller": {"name": controller},
+        "controller": {"name": "grn" if controller == "grn" else "agent"},
     }
     if controller == "grn":
         s["agents"]["a_max"] = 8
+    if controller == "agent-geodesic":
+        s["controller"]["agent"] = {"navigation": "geodesic"}
     return s
 
 
@@ -73,7 +76,7 @@ def main(argv):
     print("| door (m) | controller | agents through (mean) | runs with all through | runs entrapped | closest centre to a wall (m) |")
     print("|---|---|---|---|---|---|")
     for w in widths:
-        for c in ("agent", "grn"):
+        for c in ("agent", "agent-geodesic", "grn"):
             frac, full, ent, close = measure(w, c, seeds)
             print(f"| {w:g} | {c} | {frac:.2f} | {full}/{seeds} | {ent}/{seeds} | {close:.3g} |")
     return 0
