@@ -43,6 +43,8 @@ namespace {
 
 // The command line as given (what tune.json keeps, so --resume can rebuild it).
 struct TuneOptions : BatchOptions {
+  std::vector<std::string> scenes;  // more scenarios (--scene)
+  std::string across = "mean";      // mean or worst
   std::string controller;
   std::vector<std::string> params, minimize, maximize, constraints, never;
   std::int64_t budget = 200;
@@ -64,6 +66,8 @@ bool contains(const std::vector<std::string>& v, const std::string& s) { return 
 
 Json options_json(const TuneOptions& o) {
   return {{"scenario", o.scenario},
+          {"scenes", o.scenes},
+          {"across", o.across},
           {"controller", o.controller},
           {"params", o.params},
           {"minimize", o.minimize},
@@ -88,6 +92,9 @@ Json options_json(const TuneOptions& o) {
 TuneOptions options_from_json(const Json& j) {
   TuneOptions o;
   o.scenario = j.at("scenario").get<std::string>();
+  // (Folders from before --scene have neither.)
+  o.scenes = j.value("scenes", std::vector<std::string>{});
+  o.across = j.value("across", std::string("mean"));
   o.controller = j.at("controller").get<std::string>();
   for (auto [key, field] : {std::pair{"params", &o.params},
                             {"minimize", &o.minimize},
@@ -116,6 +123,10 @@ TuneOptions options_from_json(const Json& j) {
 TuneSpec make_spec(const TuneOptions& o) {
   TuneSpec s;
   s.scenario = o.scenario;
+  s.more_scenarios = o.scenes;
+  if (o.across != "mean" && o.across != "worst")
+    throw ScenarioError("--across " + o.across, 0, 0, "", "unknown aggregate (allowed: mean, worst)");
+  s.across = o.across == "worst" ? TuneSpec::Across::worst : TuneSpec::Across::mean;
   s.overlays = o.overlays;
   s.sets = o.sets;
   if (o.steps > 0) s.sets.push_back("steps=" + std::to_string(o.steps));
@@ -196,7 +207,7 @@ class Evaluator {
     for (const auto& ob : spec.objectives) eval_header.append(",").append(ob.of.text);
     for (size_t i = 0; i < spec.constraints.size(); ++i) eval_header.append(",").append(o_.constraints[i]);
     for (const auto& p : spec.parameters) eval_header.append(",u:").append(p.key);
-    std::string runs_header = "evaluation,seed";
+    std::string runs_header = spec.more_scenarios.empty() ? "evaluation,seed" : "evaluation,scene,seed";
     for (const auto& c : columns_) runs_header.append(",").append(c.key);
     std::vector<std::string> kept_runs;
     if (resume) {
@@ -328,7 +339,10 @@ class Evaluator {
   void write(std::int64_t index, const TuneEvaluation& e, const pagmo::vector_double& x) {
     const auto& spec = problem_.spec();
     for (size_t k = 0; k < e.runs.size(); ++k) {
-      runs_ << index << ',' << spec.first_seed + static_cast<std::int64_t>(k);
+      const std::int64_t scene = static_cast<std::int64_t>(k) / spec.seeds, seed = spec.first_seed + static_cast<std::int64_t>(k) % spec.seeds;
+      runs_ << index;
+      if (!spec.more_scenarios.empty()) runs_ << ',' << scene;
+      runs_ << ',' << seed;
       for (const auto& c : columns_) {
         const Json& v = e.runs[k].contains(c.key) ? e.runs[k][c.key] : Json();
         runs_ << ',' << (v.is_number() ? csv_number(v.get<double>()) : "");
@@ -458,7 +472,9 @@ fs::path resumed_options(TuneOptions& o, const std::function<bool(const std::str
                           "--holdout-first-seed",
                           "--out",
                           "--constraint-method",
-                          "--penalty-weight"})
+                          "--penalty-weight",
+                          "--scene",
+                          "--across"})
     if (given(opt))
       throw ScenarioError(
           std::string("--resume ") + o.resume, 0, 0, "",
@@ -653,7 +669,8 @@ bool hold_out(const TuneRun& t, const TuneProblem& problem, std::int64_t best, c
   for (const auto& ob : spec.objectives) csv.append(",").append(ob.of.text);
   for (const auto& c : o.constraints) csv.append(",").append(c);
   csv += "\n";
-  std::string runs_csv = "which,seed";
+  const bool several = !spec.more_scenarios.empty();
+  std::string runs_csv = several ? "which,scene,seed" : "which,seed";
   const auto columns = compared_indicators(false);
   for (const auto& c : columns) runs_csv.append(",").append(c.key);
   runs_csv += "\n";
@@ -691,7 +708,9 @@ bool hold_out(const TuneRun& t, const TuneProblem& problem, std::int64_t best, c
     result["holdout"][label] = h;
     csv += "\n";
     for (size_t k = 0; k < e->runs.size(); ++k) {
-      runs_csv += label + "," + std::to_string(o.holdout_first_seed + static_cast<std::int64_t>(k));
+      runs_csv += label + ",";
+      if (several) runs_csv += std::to_string(static_cast<std::int64_t>(k) / o.holdout) + ",";
+      runs_csv += std::to_string(o.holdout_first_seed + static_cast<std::int64_t>(k) % o.holdout);
       for (const auto& c : columns) {
         const Json& v = e->runs[k].contains(c.key) ? e->runs[k][c.key] : Json();
         runs_csv += ",";
@@ -799,6 +818,12 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   result["evaluations"] = evaluator->records().size();
   result["converged"] = converged;
   result["tuning_seeds"] = {o.first_seed, o.first_seed + o.seeds - 1};
+  if (!o.scenes.empty()) {
+    // The scenarios, in the order of runs.csv's `scene` column, and how their statistics combine.
+    result["scenarios"] = Json::array({o.scenario});
+    for (const auto& s : o.scenes) result["scenarios"].push_back(s);
+    result["across"] = o.across;
+  }
   const std::int64_t best = evaluator->best();
   const std::vector<double> best_values = record_best(t, *evaluator, result);
   if (t.spec.objectives.size() > 1) write_front(t, *evaluator, result);
@@ -825,6 +850,11 @@ std::function<int()> add_tune(CLI::App& app) {
        "Override a scenario field before the tuned keys: key.path=value (repeatable)"});
   cmd->add_option("--controller", o->controller, "Controller to tune (default: the scenario's)");
   const auto many = [&](const char* name, std::vector<std::string>& v, const char* help) { add_repeatable(cmd, name, v, help); };
+  many("--scene", o->scenes,
+       "Another scenario (file or built-in name) the objectives and constraints are also measured on, with the same keys (repeatable)");
+  cmd->add_option("--across", o->across, "How the scenarios' statistics combine: mean (default) or worst")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"mean", "worst"}));
   many("--param", o->params, "A tuned key and its bounds: key.path=LO:HI[:log][:int] (repeatable)");
   many("--minimize", o->minimize, "An objective to minimise: STAT(indicator), STAT mean, median, min, max or pNN (repeatable)");
   many("--maximize", o->maximize, "An objective to maximise, as --minimize (objectives: the --minimize ones, then the --maximize ones)");

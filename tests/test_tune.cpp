@@ -252,3 +252,26 @@ TEST(Overlay, MergedOverTheScenarioAndItsErrorsNameIt) {
   const auto cmp = nlohmann::json::parse(read(dir / "cmp" / "compare.json"));
   EXPECT_EQ(cmp["resolved"]["agent"]["agents"]["count"], 7);
 }
+
+// entrap tune over several scenarios: runs.csv says which scenario each
+// run is of, result.json names them, --resume keeps them.
+TEST(Tune, AcrossScenariosNamesEachRunsScenario) {
+  const fs::path dir = entrap::test::scratch("entrap-tune-", "across");
+  const std::string common = " tune paper-two-targets --scene open-arena --across worst --param controller.agent.v_f=0.5:2 --minimize "
+                             "'mean(mean_grouping_imbalance)' --seeds 2 --steps 60 --budget 16 --holdout 2 -q --out " +
+                             (dir / "t").string();
+  const entrap::test::CliResult r = entrap::test::shell(std::string(ENTRAP_BIN) + common);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream runs(dir / "t" / "runs.csv");
+  std::string header, first;
+  std::getline(runs, header);
+  std::getline(runs, first);
+  EXPECT_EQ(header.rfind("evaluation,scene,seed,", 0), 0u) << header;
+  EXPECT_EQ(first.rfind("0,0,1,", 0), 0u) << first;
+  const entrap::Json j = entrap::test::read_json(dir / "t" / "result.json");
+  EXPECT_EQ(j["scenarios"], entrap::Json::array({"paper-two-targets", "open-arena"}));
+  EXPECT_EQ(j["across"], "worst");
+  const entrap::test::CliResult again = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "t").string() + " --scene open-arena");
+  EXPECT_EQ(again.status, 2);
+  EXPECT_NE(again.output.find("--scene cannot be changed"), std::string::npos) << again.output;
+}

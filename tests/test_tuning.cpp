@@ -135,3 +135,42 @@ TEST(TuneProblem, ChecksEveryParameterAtBothBounds) {
   spec.parameters = {parse_tune_parameter("agents.count=4:12:int")};
   EXPECT_NO_THROW(TuneProblem{spec});
 }
+
+// Across scenarios: each statistic is taken per scenario, over its own
+// seeds, then their mean or the worst of them (by the objective's or the
+// constraint's direction); one scenario gives its statistic itself.
+TEST(TuneProblem, AggregatesAcrossScenarios) {
+  const auto known = tunable_indicators();
+  TuneSpec one;
+  one.sets = {"steps=120"};
+  one.parameters = {parse_tune_parameter("controller.agent.v_f=0.5:2")};
+  one.objectives = {{parse_run_statistic("mean(mean_sector_occupancy)", known, "x"), true},
+                    {parse_run_statistic("mean(mean_grouping_imbalance)", known, "x"), false}};
+  one.constraints = {parse_tune_constraint("min(min_inter_agent_distance_m) >= 0.5", known),
+                     parse_tune_constraint("mean(mean_grouping_imbalance) <= 100", known)};
+  one.seeds = 3;
+  TuneSpec other = one;
+  other.scenario = "open-arena";
+  TuneSpec both = one;
+  both.more_scenarios = {"open-arena"};
+  const auto a = TuneProblem(one).evaluate({1.2}, 1, 3), b = TuneProblem(other).evaluate({1.2}, 1, 3);
+  const auto m = TuneProblem(both).evaluate({1.2}, 1, 3);
+  ASSERT_TRUE(a && b && m);
+  ASSERT_EQ(m->runs.size(), 6u);  // scenario by scenario
+  EXPECT_EQ(m->runs[0].dump(), a->runs[0].dump());
+  EXPECT_EQ(m->runs[3].dump(), b->runs[0].dump());
+  for (size_t i = 0; i < 2; ++i) EXPECT_EQ(m->objectives[i], (a->objectives[i] + b->objectives[i]) / 2.0) << i;
+  for (size_t i = 0; i < 2; ++i) EXPECT_EQ(m->constraints[i], (a->constraints[i] + b->constraints[i]) / 2.0) << i;
+  both.across = TuneSpec::Across::worst;
+  const auto w = TuneProblem(both).evaluate({1.2}, 1, 3);
+  ASSERT_TRUE(w);
+  EXPECT_EQ(w->objectives[0], std::min(a->objectives[0], b->objectives[0]));    // maximised: the lower is worse
+  EXPECT_EQ(w->objectives[1], std::max(a->objectives[1], b->objectives[1]));    // minimised: the higher is worse
+  EXPECT_EQ(w->constraints[0], std::min(a->constraints[0], b->constraints[0]));  // >=: the lower is worse
+  EXPECT_EQ(w->constraints[1], std::max(a->constraints[1], b->constraints[1]));  // <=: the higher is worse
+  EXPECT_NE(a->objectives[0], b->objectives[0]);  // (the two scenes differ, so the aggregate is tested)
+  // A scenario where a tuned key cannot go is an error before anything runs.
+  TuneSpec bad = both;
+  bad.more_scenarios = {"no-such-scenario"};
+  EXPECT_THROW(TuneProblem{bad}, ScenarioError);
+}

@@ -72,6 +72,14 @@ TuneConstraint parse_tune_constraint(const std::string& text, const std::vector<
 // is optimised over which seeds.
 struct TuneSpec {
   std::string scenario = "paper-two-targets";  // built-in name or file
+  // More scenarios, each with the same overlays, sets and tuned keys: every
+  // objective and constraint is then its statistic in each scenario,
+  // aggregated across them (`across`).
+  std::vector<std::string> more_scenarios;
+  enum class Across {
+    mean,   // the mean over the scenarios
+    worst,  // the worst scenario's (the largest for a minimised objective or a <= constraint)
+  } across = Across::mean;
   std::vector<std::string> overlays;           // merged before `sets`
   std::vector<std::string> sets;               // key.path=value, before the tuned keys
   std::string controller;                      // controller.name
@@ -90,7 +98,7 @@ struct TuneEvaluation {
   std::vector<double> objectives;   // per objective, the statistic (not negated)
   std::vector<double> constraints;  // per constraint, the statistic
   bool feasible = true;             // every constraint holds
-  std::vector<Json> runs;           // per seed, the run's summary (run_many)
+  std::vector<Json> runs;           // per scenario and seed (scenario-major), the run's summary (run_many)
 };
 
 class TuneProblem {
@@ -103,6 +111,9 @@ class TuneProblem {
   const TuneSpec& spec() const { return spec_; }
   // The scenario with the parameters at `values` (nothing tuned when empty).
   LoadedScenario scenario(const std::vector<double>& values) const;
+  // Every scenario (the first, then more_scenarios) at `values`.
+  std::vector<LoadedScenario> scenarios(const std::vector<double>& values) const;
+  // Runs of an evaluation come scenario by scenario, `seeds` each.
   // Runs the scenario at `values` (empty: the scenario's own values) on
   // seeds first_seed .. first_seed + seeds - 1, on `threads` threads (the
   // result does not depend on it). Nothing when options.stop said so.

@@ -110,14 +110,16 @@ def _written(output):
 
 def tune(scenario="paper-two-targets", params=None, minimize=(), maximize=(), constraints=(), never=(), controller=None,
          seeds=20, first_seed=1, steps=None, set=None, overlays=None, budget=200, algorithm=None, population=None, seed=1,
-         holdout=100, holdout_first_seed=1001, threads=0, out=None, resume=None, quiet=True):
+         holdout=100, holdout_first_seed=1001, threads=0, out=None, resume=None, quiet=True, scenes=(), across="mean"):
     """`entrap tune`: the keys of `params` ({key: "LO:HI[:log][:int]"} or
     {key: (lo, hi)}) searched to minimise or maximise the objectives
     ("mean(first_step_all_targets_entrapped_at_once)", ...) under the
     constraints, `budget` evaluations of `seeds` seeds each, then checked on
     `holdout` held-out seeds. Writes the folder `out` (default
     runs/tune-NAME-CONTROLLER) and returns read_tune() of it (its `best` is
-    best.yaml, for overlays=[...]). resume=DIR continues there."""
+    best.yaml, for overlays=[...]). `scenes`: more scenarios the objectives
+    and constraints are measured on too, combined `across` them ("mean" or
+    "worst"). resume=DIR continues there."""
     if resume is None and not params:
         from ._entrap import ScenarioError
         raise ScenarioError("params: give at least one key and its bounds, e.g. params={'controller.agent.v_f': '0.5:2'}")
@@ -132,6 +134,10 @@ def tune(scenario="paper-two-targets", params=None, minimize=(), maximize=(), co
                 a += [flag, item]
         if controller is not None:
             a += ["--controller", controller]
+        for s in ([scenes] if isinstance(scenes, str) else scenes):
+            a += ["--scene", os.fspath(s)]
+        if scenes:
+            a += ["--across", across]
         if algorithm is not None:
             a += ["--algorithm", algorithm]
         if population is not None:

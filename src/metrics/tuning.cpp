@@ -185,7 +185,7 @@ TuneProblem::TuneProblem(TuneSpec spec) : spec_(std::move(spec)) {
   // An error at a tuned key names its --param.
   const auto checked = [&](const std::vector<double>& values) {
     try {
-      return scenario(values);
+      return scenarios(values);
     } catch (const ScenarioError& e) {
       for (const auto& p : spec_.parameters)
         if (e.file() == "--set" && (e.path() == p.key || e.path().rfind(p.key + ".", 0) == 0 || p.key.rfind(e.path() + ".", 0) == 0))
@@ -195,14 +195,14 @@ TuneProblem::TuneProblem(TuneSpec spec) : spec_(std::move(spec)) {
   };
   std::vector<double> at(spec_.parameters.size());
   for (size_t i = 0; i < at.size(); ++i) at[i] = spec_.parameters[i].value(spec_.parameters[i].coordinate_lo());
-  const LoadedScenario base = checked(at);
+  const std::vector<LoadedScenario> bases = checked(at);
   for (size_t i = 0; i < at.size(); ++i) {
     std::vector<double> hi = at;
     hi[i] = spec_.parameters[i].value(spec_.parameters[i].coordinate_hi());
     (void)checked(hi);
   }
   // Placement must work too (it can depend on a tuned count).
-  (void)base.initial_state_checked(base.scene->seed);
+  for (const LoadedScenario& base : bases) (void)base.initial_state_checked(base.scene->seed);
   // Indicators that can lack a value need a stated one.
   std::vector<const RunStatistic*> used;
   for (const auto& o : spec_.objectives) used.push_back(&o.of);
@@ -213,8 +213,10 @@ TuneProblem::TuneProblem(TuneSpec spec) : spec_(std::move(spec)) {
       throw ScenarioError(
           "entrap tune", 0, 0, "",
           s->text + ": a run that never entraps all targets has no " + k + "; say what it counts as with --never " + k + "=VALUE");
-    if (is_time_indicator(k) && base.scene->control_period <= 0 && !spec_.never.count(k))
-      throw ScenarioError("entrap tune", 0, 0, "", s->text + ": the scenario has no time.control_rate, so it has no times in seconds");
+    for (const LoadedScenario& base : bases)
+      if (is_time_indicator(k) && base.scene->control_period <= 0 && !spec_.never.count(k))
+        throw ScenarioError("entrap tune", 0, 0, "",
+                            s->text + ": the scenario " + base.scene->name + " has no time.control_rate, so it has no times in seconds");
   }
 }
 
@@ -224,6 +226,17 @@ LoadedScenario TuneProblem::scenario(const std::vector<double>& values) const {
   for (size_t i = 0; i < values.size() && i < spec_.parameters.size(); ++i)
     sets.push_back(spec_.parameters[i].key + "=" + spec_.parameters[i].text(values[i]));
   return load_scenario(spec_.scenario, sets, spec_.overlays);
+}
+
+std::vector<LoadedScenario> TuneProblem::scenarios(const std::vector<double>& values) const {
+  std::vector<LoadedScenario> out{scenario(values)};
+  if (spec_.more_scenarios.empty()) return out;
+  std::vector<std::string> sets = spec_.sets;
+  if (!spec_.controller.empty()) sets.push_back("controller.name=" + spec_.controller);
+  for (size_t i = 0; i < values.size() && i < spec_.parameters.size(); ++i)
+    sets.push_back(spec_.parameters[i].key + "=" + spec_.parameters[i].text(values[i]));
+  for (const std::string& name : spec_.more_scenarios) out.push_back(load_scenario(name, sets, spec_.overlays));
+  return out;
 }
 
 double TuneProblem::never_value(const std::string& indicator, const Scene& scene) const {
@@ -236,25 +249,36 @@ double TuneProblem::never_value(const std::string& indicator, const Scene& scene
 
 std::optional<TuneEvaluation> TuneProblem::evaluate(const std::vector<double>& values, std::int64_t first_seed, std::int64_t seeds,
                                                     const ManyRunsOptions& options) const {
-  const LoadedScenario l = scenario(values);
-  std::optional<std::vector<Json>> runs = run_many({l}, first_seed, seeds, options);
+  const std::vector<LoadedScenario> scenes = scenarios(values);
+  std::optional<std::vector<Json>> runs = run_many(scenes, first_seed, seeds, options);
   if (!runs) return std::nullopt;
   TuneEvaluation e;
   e.values = values;
   e.runs = std::move(*runs);
-  // One statistic over the seeds; a missing value counts as never_value.
-  const auto stat = [&](const RunStatistic& s) {
-    std::vector<double> v;
-    v.reserve(e.runs.size());
-    for (const Json& r : e.runs) {
-      const Json& x = r.contains(s.indicator) ? r[s.indicator] : Json();
-      v.push_back(x.is_number() ? x.get<double>() : never_value(s.indicator, *l.scene));
+  // One statistic over each scenario's seeds (a missing value counts as
+  // never_value), then across the scenarios: their mean, or the worst
+  // (`higher_is_worse`: a minimised objective, a <= constraint). With one
+  // scenario, its statistic itself.
+  const auto stat = [&](const RunStatistic& s, bool higher_is_worse) {
+    double sum = 0.0, worst = 0.0;
+    for (size_t k = 0; k < scenes.size(); ++k) {
+      std::vector<double> v;
+      v.reserve(static_cast<size_t>(seeds));
+      for (std::int64_t j = 0; j < seeds; ++j) {
+        const Json& r = e.runs[k * static_cast<size_t>(seeds) + static_cast<size_t>(j)];
+        const Json& x = r.contains(s.indicator) ? r[s.indicator] : Json();
+        v.push_back(x.is_number() ? x.get<double>() : never_value(s.indicator, *scenes[k].scene));
+      }
+      const double one = s.of(v);
+      if (scenes.size() == 1) return one;
+      sum += one;
+      worst = k == 0 ? one : higher_is_worse ? std::max(worst, one) : std::min(worst, one);
     }
-    return s.of(v);
+    return spec_.across == TuneSpec::Across::worst ? worst : sum / static_cast<double>(scenes.size());
   };
-  for (const auto& o : spec_.objectives) e.objectives.push_back(stat(o.of));
+  for (const auto& o : spec_.objectives) e.objectives.push_back(stat(o.of, !o.maximize));
   for (const auto& c : spec_.constraints) {
-    e.constraints.push_back(stat(c.of));
+    e.constraints.push_back(stat(c.of, !c.at_least));
     e.feasible = e.feasible && c.holds(e.constraints.back());
   }
   return e;
