@@ -9,6 +9,9 @@
 #include "entrap/random.hpp"
 #include "entrap/scenario.hpp"
 #include "entrap/scene.hpp"
+#include "entrap/simulation.hpp"
+#include "helpers.hpp"
+#include "invariants.hpp"
 
 using namespace entrap;
 
@@ -216,11 +219,12 @@ TEST(AgentCommand, ChoiceEqualsTheSeqDecisionInEveryMode) {
   scene.arena = {400, 400};
   Rng rng(3);
   for (const CountMode mode : {CountMode::committed, CountMode::radius}) {
-    for (const double hysteresis : {0.0, 15.0}) {
+    for (const double hysteresis : {0.0, 15.0, -0.3}) {  // (-0.3: no hysteresis, decision.redecide 0.3)
       AgentParams P;
       P.count_mode = mode;
       P.w_priority = 7.0;
-      P.hysteresis = hysteresis;
+      P.hysteresis = std::max(0.0, hysteresis);
+      P.redecide = hysteresis < 0.0 ? -hysteresis : 1.0;
       AgentController ctl{P};
       for (int trial = 0; trial < 500; ++trial) {
         // Odd and even target counts, one pair of the Seq scan and many.
@@ -392,4 +396,38 @@ TEST(AgentCommand, WallActsAtTheAgentsActualSpeedAboveVLimit) {
   // The term is Eq. 6's, clipped by Eq. 8.
   const Vec2 expected = clip_norm(virtual_agent_term(P.wall, P.wall_form, scene.arena.wall_points({d, 50})[0], {-speed, 0}), P.v_limit);
   EXPECT_NEAR(c.velocity.x, expected.x, 1e-12);
+}
+
+// decision.redecide below 1: committed agents reconsider in turn, which ends
+// the flip-flop of count_mode committed; the same bits at any thread count;
+// 1 is the paper (every step, the recorded hashes); bad values are one line.
+TEST(AgentDecision, RedecidingInTurnEndsTheCommittedFlipFlop) {
+  auto switches = [](const std::string& redecide) {
+    const auto l = load_scenario("paper-two-targets", {"steps=300", "controller.agent.decision.count_mode=committed",
+                                                       "controller.agent.decision.redecide=" + redecide});
+    Simulation sim(l.scene, 4);
+    std::int64_t changes = 0;
+    std::vector<std::int32_t> last(sim.state().agent_count(), -1);
+    for (int k = 0; k < 300; ++k) {
+      sim.step();
+      for (int i = 0; i < sim.state().agent_count(); ++i) {
+        const std::int32_t t = sim.state().target_of(i);
+        changes += last[i] >= 0 && t != last[i];
+        last[i] = t;
+      }
+    }
+    return changes;
+  };
+  const std::int64_t every = switches("1"), in_turn = switches("0.5");
+  EXPECT_GT(every, 12 * 100);   // about one switch per agent per step (measured: 3,588)
+  EXPECT_LT(in_turn, 12 * 20);  // a few per agent in 300 steps (measured: 132)
+  EXPECT_LT(10 * in_turn, every);
+  const auto l = load_scenario("paper-two-targets", {"controller.agent.decision.redecide=0.3", "agents.count=120",
+                                                     "agents.region.max=[120,120]"});
+  EXPECT_EQ(entrap::test::final_hash(l.scene, 2, 150, {1}), entrap::test::final_hash(l.scene, 2, 150, {2}));
+  for (const char* bad : {"0", "1.5", "-1"}) {
+    const std::string e = entrap::test::scenario_error(
+        [&] { load_scenario("paper-two-targets", {std::string("controller.agent.decision.redecide=") + bad}); });
+    EXPECT_NE(e.find("controller.agent.decision.redecide"), std::string::npos) << e;
+  }
 }

@@ -110,6 +110,11 @@ struct AgentParams {
   CountMode count_mode = CountMode::radius;
   double count_radius = 32.0;  // metres, for CountMode::radius
   double hysteresis = 0.0;     // keep the current target unless another is better by this much (0: paper)
+  // The probability that a committed agent reconsiders its target in a
+  // step (1: every step, the paper). Below 1 the agents' decisions are
+  // spread over the steps instead of all being taken at once (the draw:
+  // reconsiders() in src/controllers/agent/seq.hpp).
+  double redecide = 1.0;
   // Navigation: direct (the paper) or geodesic; the geodesic paths' nodes
   // sit navigation_clearance metres off the obstacles' convex corners.
   Navigation navigation = Navigation::direct;

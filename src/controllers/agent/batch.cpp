@@ -36,7 +36,14 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
   };
   SeqChoice c;
   NavigationGraph::Way best;
-  for (int t = 0; t < nt; ++t) {
+  // Not reconsidering this step (decision.redecide): the way to its own
+  // target, while there is one.
+  bool keep = false;
+  if (!reconsiders(P, obs, own)) {
+    best = way_to(own);
+    keep = std::isfinite(best.length);
+  }
+  for (int t = 0; t < nt && !keep; ++t) {
     const NavigationGraph::Way w = way_to(t);
     // A target it cannot reach is never chosen.
     if (!std::isfinite(w.length)) continue;
@@ -49,10 +56,10 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     c.offer(t, seq, own);
     if (c.best != before) best = w;
   }
-  chosen = c.decide(P, own);
+  chosen = keep ? own : c.decide(P, own);
   approach = {};
   if (chosen < 0) return;
-  if (chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
+  if (!keep && chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
   // Eq. 2 toward the way's first point, at the speed of the whole path's
   // length: the straight approach when the target is in sight.
   const Vec2 aim = best.direct ? best.waypoint : obs.position + unit_or(best.waypoint - obs.position, Vec2{1, 0}) * best.length;
@@ -113,6 +120,10 @@ inline void decide_all(const BatchTerms& T, const Observation* obs, int count, i
     const int nt = static_cast<int>(obs[i].targets.size());
     const int stride = padded_targets(nt);
     const int own = own_index(obs[i]);
+    if (!reconsiders(T.P, obs[i], own)) {
+      chosen[i] = own;  // (not this step: the search is skipped)
+      continue;
+    }
     const target_index::Grid grid = grid_of(obs[i], T.corner_bound);
     SeqChoice choice;
     const target_index::RunGrid runs = grid && W.distance > 0.0 ? run_grid_of(obs[i], T.corner_bound) : target_index::RunGrid{};

@@ -74,6 +74,7 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
                      : CountMode::committed;
   P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
   P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
+  P.redecide = d.number("redecide", P.redecide, Range{0.0, 1.0, true, false});
   d.finish();
   P.navigation = r.choice("navigation", "direct", {"direct", "geodesic"}) == "geodesic" ? Navigation::geodesic : Navigation::direct;
   if (P.navigation == Navigation::geodesic)

@@ -44,6 +44,9 @@ void seq_values(const AgentParams& P, const Observation& obs, std::span<double> 
 }
 
 int seq_decision(const AgentParams& P, const Observation& obs) {
+  // (An agent that does not reconsider this step keeps its target.)
+  for (size_t i = 0; i < obs.targets.size(); ++i)
+    if (obs.targets[i].id == obs.target && !reconsiders(P, obs, static_cast<int>(i))) return obs.target;
   SeqChoice c;
   for (const TargetView& t : obs.targets) c.offer(t.id, seq_one(P, obs, t), obs.target);
   return c.decide(P, obs.target);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "entrap/agent.hpp"
+#include "entrap/random.hpp"
 #include "internal/lanes.hpp"
 #include "internal/target_index.hpp"
 
@@ -73,6 +74,25 @@ struct SeqChoice {
     return best;
   }
 };
+
+// Whether the agent of `o`, committed to target index `own`, reconsiders
+// its target this step (decision.redecide below 1; always at 1, the paper,
+// and when it has no known target). The draw is a hash of what the agent
+// observes of itself and of its target (its id, position, velocity, its
+// target's position and counts), in the frozen snapshot: the same at any
+// thread count, new whenever any of them changes, and uniform in [0, 1).
+inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
+  if (!(P.redecide < 1.0) || own < 0) return true;
+  const TargetView& t = o.targets[own];
+  std::uint64_t h = static_cast<std::uint64_t>(o.id) * 0x9e3779b97f4a7c15ull;
+  for (const double v : {o.position.x, o.position.y, o.velocity.x, o.velocity.y, t.position.x, t.position.y}) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    h = splitmix64(h ^ b);
+  }
+  h = splitmix64(h ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.committed)) << 32 | static_cast<std::uint32_t>(t.nearby)));
+  return static_cast<double>(h >> 11) * 0x1.0p-53 < P.redecide;
+}
 
 // Targets are processed in pairs (one pair per vector register); the step
 // values' arrays are padded to a whole pair.
