@@ -89,6 +89,15 @@ TEST(Placement, Errors) {
       "agents.positions[1]: point (40, 50) is on an obstacle's boundary (allowed: a point off it, in free space)");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [10.5, 10]]}\n"),
             "agents.positions[1]: agent overlaps an earlier agent (bodies of radius 0.5 m)");
+  // The whole body in free space: a centre closer than agents.radius to a
+  // wall or an obstacle is refused; exactly a radius away is allowed.
+  EXPECT_EQ(placement_error("agents: {positions: [[0.2, 10], [10, 10]]}\n"),
+            "agents.positions[0]: the body at (0.2, 10) overlaps a wall or an obstacle (allowed: its centre at least agents.radius, "
+            "0.5 m, from every wall and obstacle)");
+  EXPECT_EQ(placement_error("obstacles: [{circle: {center: [50, 50], radius: 10}}]\nagents: {positions: [[10, 10], [50, 60.3]]}\n")
+                .substr(0, 48),
+            "agents.positions[1]: the body at (50, 60.3) over");
+  EXPECT_EQ(placement_error("agents: {positions: [[0.5, 10], [10, 10]], radius: 0.5}\n"), "no error");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [300, 10]]}\n"), "agents.positions[1]: point (300, 10) is outside the arena");
   EXPECT_EQ(placement_error("targets: {positions: [[2, 2]]}\n"),
             "targets.positions[0]: target must be in the arena and at least 5 m (targets.clearance) from every wall and obstacle");

@@ -81,6 +81,11 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
       if (!scene.segment_clear(p, p))
         throw PlacementError(key, "point (" + format_number(p.x) + ", " + format_number(p.y) +
                                       ") is on an obstacle's boundary (allowed: a point off it, in free space)");
+      // The whole body in free space: its centre at least a radius from every wall and obstacle.
+      if (!scene.has_clearance(p, scene.agent.radius))
+        throw PlacementError(key, "the body at (" + format_number(p.x) + ", " + format_number(p.y) +
+                                      ") overlaps a wall or an obstacle (allowed: its centre at least agents.radius, " +
+                                      format_number(scene.agent.radius) + " m, from every wall and obstacle)");
       if (!grid.far_from_all(p, spacing))
         throw PlacementError(key, "agent overlaps an earlier agent (bodies of radius " + format_number(scene.agent.radius) + " m)");
       grid.add(p);
@@ -214,7 +219,8 @@ void apply_failures(const Scene& scene, State& s) {
   for (int id = 0; id < s.agent_count(); ++id) {
     std::int64_t& at = s.failed_at[id];
     if (at >= 0 && at < s.step) continue;  // failed earlier
-    if (at != s.step && p > 0.0 && event_rng(s.seed, stream_failures, static_cast<std::uint64_t>(id) + 1, s.step).uniform() < p) at = s.step;
+    if (at != s.step && p > 0.0 && event_rng(s.seed, stream_failures, static_cast<std::uint64_t>(id) + 1, s.step).uniform() < p)
+      at = s.step;
     if (at != s.step) continue;
     // It halts where it is and commits to nothing.
     const int k = s.slot[id];
@@ -249,8 +255,8 @@ CommLinks comm_links(const Scene& scene, const State& s) {
   return l;
 }
 
-void known_targets(const Scene& scene, const State& s, const CommLinks& links, int agent, double count_radius,
-                   std::vector<TargetView>& out, std::vector<std::int32_t>& scratch) {
+void known_targets(const Scene& scene, const State& s, const CommLinks& links, int agent, double count_radius, std::vector<TargetView>& out,
+                   std::vector<std::int32_t>& scratch) {
   out.clear();
   const int n = s.agent_count();
   const SensingModel& sm = scene.sensing;
@@ -258,7 +264,7 @@ void known_targets(const Scene& scene, const State& s, const CommLinks& links, i
   // The agents it hears from: within `hops` links (breadth first), itself
   // included; everyone working when comm_range is infinite.
   scratch.assign(static_cast<size_t>(2 * n), 0);
-  std::int32_t* heard = scratch.data();   // 1 + hops from the agent, 0 unheard
+  std::int32_t* heard = scratch.data();  // 1 + hops from the agent, 0 unheard
   std::int32_t* queue = heard + n;
   int members = 0;
   if (!std::isfinite(sm.comm_range)) {
