@@ -26,7 +26,7 @@ namespace py = pybind11;
 // The interpreter, started once and never finalised (Python objects may be
 // freed until the process ends); the GIL is released for good after the
 // start, so that any thread (compare's runs) takes it as it needs it. The
-// build tree's package (build/python) goes on sys.path, for classes that
+// package beside the command (build/python, or pip's site-packages) goes on sys.path, for classes that
 // derive from entrap.Controller.
 void start_interpreter() {
   static std::once_flag once;
@@ -35,7 +35,8 @@ void start_interpreter() {
     {
       const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe").parent_path();
       py::list sys_path = py::module_::import("sys").attr("path");
-      for (const auto& dir : {exe / "python", exe.parent_path()})
+      // (build/entrap beside build/python; site-packages/entrap/bin/entrap, pip's layout.)
+      for (const auto& dir : {exe / "python", exe.parent_path().parent_path()})
         if (std::filesystem::exists(dir / "entrap" / "__init__.py")) sys_path.append(py::str(dir.string()));
     }
     new py::gil_scoped_release();  // (kept: the GIL stays free between calls)
@@ -54,11 +55,12 @@ void register_python_controller_entry() {
 }
 #else
 void register_python_controller_entry() {
-  register_controller({"python", "a controller written in Python (not in this build)",
-                       [](ParamReader& p, const Scene&) -> std::unique_ptr<Controller> {
-                         p.fail("", "this entrap was built without Python (pybind11's embed, Debian's pybind11-dev and python3-dev): "
-                                    "rebuild with them, or run the controller from the Python package (docs/reference/python.md)");
-                       }});
+  register_controller(
+      {"python", "a controller written in Python (not in this build)", [](ParamReader& p, const Scene&) -> std::unique_ptr<Controller> {
+         p.fail("",
+                "this entrap was built without Python (pybind11's embed, Debian's pybind11-dev and python3-dev): "
+                "rebuild with them, or run the controller from the Python package (docs/reference/python.md)");
+       }});
 }
 #endif
 

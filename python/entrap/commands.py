@@ -5,6 +5,7 @@ package (a pip install puts it in entrap/bin), in the build tree next to the
 module, under the prefix of a `cmake --install`, or on PATH.
 """
 
+import json
 import os
 import shutil
 import subprocess
@@ -32,12 +33,8 @@ def entrap_program():
 
 
 def _sets(set):
-    out = []
-    for key, value in (set or {}).items():
-        if isinstance(value, bool):
-            value = "true" if value else "false"
-        out += ["--set", "%s=%s" % (key, value)]
-    return out
+    # Values as JSON (which is YAML), as load(set=...) writes them; text as given.
+    return [a for key, value in (set or {}).items() for a in ("--set", "%s=%s" % (key, value if isinstance(value, str) else json.dumps(value)))]
 
 
 def _run(args, quiet):

@@ -102,16 +102,18 @@ void place_agents(const Scene& scene, std::uint64_t seed, State& s) {
                                                " (allowed: fewer agents, a larger region or a smaller min_spacing)");
     Rng rng(stream_seed(seed, stream_agent_placement));
     SpacingGrid grid(r, pl.min_spacing, n);
+    // The whole body in free space, whatever agents.clearance says (the same draws when it is at least the radius).
+    const double clearance = std::max(pl.clearance, scene.agent.radius);
     const std::int64_t max_tries = 1000 + 200 * static_cast<std::int64_t>(n);
     std::int64_t tries = 0;
     while (static_cast<int>(pos.size()) < n) {
       if (++tries > max_tries)
         throw PlacementError("agents.count", "could place only " + std::to_string(pos.size()) + " of " + std::to_string(n) +
                                                  " agents in the placement region with min_spacing " + format_number(pl.min_spacing) +
-                                                 " m and clearance " + format_number(pl.clearance) +
+                                                 " m and clearance " + format_number(clearance) +
                                                  " m (allowed: fewer agents, a larger or freer region)");
       const Vec2 p{rng.uniform(r.lo.x, r.hi.x), rng.uniform(r.lo.y, r.hi.y)};
-      if (!scene.has_clearance(p, pl.clearance)) continue;
+      if (!scene.has_clearance(p, clearance)) continue;
       if (pl.min_spacing > 0.0 && !grid.far_from_all(p, pl.min_spacing)) continue;
       grid.add(p);
       pos.push_back(p);
