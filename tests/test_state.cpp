@@ -36,6 +36,16 @@ TEST(Placement, RandomAgentsKeepSpacingAndClearance) {
     }
     for (const auto& t : s.targets) EXPECT_GE(l.scene->clearance(t.position), l.scene->target_motion.clearance);
   }
+  // agents.clearance 0 still keeps every body off the walls and obstacles.
+  const LoadedScenario tight = load_scenario("scene1-obstacles", {"agents.count=200", "agents.clearance=0", "agents.min_spacing=1",
+                                                                  "agents.region={min: [0, 0], max: [250, 250]}"});
+  double closest = 1e9;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const State s = initial_state(*tight.scene, seed);
+    for (int i = 0; i < s.agent_count(); ++i) closest = std::min(closest, tight.scene->clearance(s.position(i)));
+  }
+  EXPECT_GE(closest, tight.scene->agent.radius);
+  EXPECT_LT(closest, 2.0);  // (the clearance 0 was used: closer than the default's 2 m)
 }
 
 // Random placement is the draws that keep the spacing and the clearance,
