@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Counts the moves of a run that cross a wall or an obstacle.
+"""Counts the moves of a run that cross a wall or an obstacle, and the
+agent bodies that overlap one.
 
 Usage: experiments/crossings.py RUN_DIR [RUN_DIR ...]
 
@@ -8,11 +9,16 @@ tests every agent's and target's move (its position at step k to its
 position at step k+1) as a segment against the arena walls, every circle
 and every polygon edge. A move "touches" when the closed segment shares a
 point with a closed obstacle (boundary included), and "crosses" when it
-has points strictly inside one or outside the arena. This checker shares
+has points strictly inside one or outside the arena. An agent's body (a
+disc of the scenario's agents.radius) "overlaps" when its centre is closer
+than the radius to a wall or an obstacle at a recorded step (1e-6 m of
+slack: trace.csv's rounding). This checker shares
 no code with the simulator (its own geometry, from the files a run
 writes), so it can audit any run folder. Prints one line per folder:
-moves, moves that touch, moves that cross, and the worst offender; exit
-status 1 when any move crosses.
+moves, moves that touch, moves that cross, agent positions whose body
+overlaps, the smallest body clearance (metres from the body's surface),
+and the worst offender; exit status 1 when any move crosses or any body
+overlaps.
 """
 
 import csv
@@ -78,6 +84,20 @@ def midpoint_inside_polygon(v, a, b):
     return False
 
 
+def clearance(obstacles, width, height, p):
+    """Distance from p to the nearest wall or obstacle (negative inside)."""
+    d = min(p[0], width - p[0], p[1], height - p[1])
+    for o in obstacles:
+        if "circle" in o:
+            c, r = o["circle"]["center"], o["circle"]["radius"]
+            d = min(d, math.hypot(p[0] - c[0], p[1] - c[1]) - r)
+        else:
+            v = o["polygon"]
+            e = math.sqrt(min(segment_distance2(v[i - 1], v[i], p) for i in range(len(v))))
+            d = min(d, -e if inside_polygon(v, p) else e)
+    return d
+
+
 def check(obstacles, width, height, a, b):
     """(touches, crosses) for the move a -> b."""
     touches = crosses = False
@@ -106,14 +126,23 @@ def audit(folder):
         scenario = json.load(f)["scenario"]
     width, height = scenario["arena"]["width"], scenario["arena"]["height"]
     obstacles = scenario.get("obstacles", [])
+    radius = scenario["agents"].get("radius", 0.0)
     last = {}
-    moves = touching = crossing = 0
+    moves = touching = crossing = overlapping = 0
     worst = None
+    least = math.inf
     with open(f"{folder}/trace.csv") as f:
         for row in csv.DictReader(f):
             key = (row["kind"], row["id"])
             p = (float(row["x"]), float(row["y"]))
             step = int(row["step"])
+            if row["kind"] == "agent":
+                gap = clearance(obstacles, width, height, p) - radius
+                least = min(least, gap)
+                if gap < -1e-6:
+                    overlapping += 1
+                    if worst is None:
+                        worst = f"agent {row['id']}'s body overlaps by {-gap:.6f} m at step {step} ({p[0]:.6f}, {p[1]:.6f})"
             if key in last:
                 q = last[key]
                 moves += 1
@@ -123,8 +152,9 @@ def audit(folder):
                 if c and worst is None:
                     worst = f"{row['kind']} {row['id']} from ({q[0]:.6f}, {q[1]:.6f}) at step {step - 1} to ({p[0]:.6f}, {p[1]:.6f})"
             last[key] = p
-    print(f"{folder}: {moves} moves, {touching} touch a boundary, {crossing} cross one" + (f"; first: {worst}" if worst else ""))
-    return crossing
+    print(f"{folder}: {moves} moves, {touching} touch a boundary, {crossing} cross one, {overlapping} bodies overlap one"
+          f" (least body clearance {least:.6f} m)" + (f"; first: {worst}" if worst else ""))
+    return crossing + overlapping
 
 
 def main():

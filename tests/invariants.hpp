@@ -24,7 +24,8 @@ inline std::uint64_t final_hash(const std::shared_ptr<const Scene>& scene, std::
 // Runs `steps` steps of `scene` from `seed` and returns the first broken
 // invariant ("" when none): finite poses in free space, no move segment that
 // touches a wall or an obstacle (exactly: the segment against every polygon
-// edge and circle), speed within v_limit, the velocity change within a_max
+// edge and circle), bodies (discs of agents.radius) that never overlap a
+// wall or an obstacle at a step's end or on the way, speed within v_limit, the velocity change within a_max
 // except for moves that met a boundary (at most as many per step as the
 // step's contacts), targets in free space and never through a boundary, the
 // contact counters consistent, no numeric warning; a failed agent halts
@@ -40,6 +41,7 @@ inline std::string first_violation(const std::shared_ptr<const Scene>& scene, st
   const DiffDriveParams& d = scene->agent.drive;
   const double v_limit = differential ? d.max_forward_speed() * scene->control_period * (1 + 6 * d.wheel_noise) : scene->agent.v_limit;
   const double a_max = differential ? 2 * v_limit : scene->agent.a_max;
+  const double body_radius = scene->agent.radius;
   std::vector<double> vx(sim.state().vx), vy(sim.state().vy);  // by agent id (all zero at the start)
   std::vector<Vec2> was(sim.state().agent_count()), target_was;
   for (int i = 0; i < sim.state().agent_count(); ++i) was[i] = sim.state().position_of(i);
@@ -64,6 +66,11 @@ inline std::string first_violation(const std::shared_ptr<const Scene>& scene, st
       if (!scene->arena.contains(p)) return at(k, agent + "is outside the arena");
       if (!scene->is_free(p)) return at(k, agent + "is inside an obstacle");
       if (!scene->segment_clear(was[i], p)) return at(k, agent + "moved through a boundary");
+      // The body, a disc of agents.radius, never overlaps a wall or an
+      // obstacle: at the step's end (closest boundary points, independent of
+      // the sweep's geometry) and along the way.
+      if (scene->clearance(p) < body_radius) return at(k, agent + "'s body overlaps a wall or an obstacle");
+      if (!scene->body_path_clear(was[i], p, body_radius)) return at(k, agent + "'s body touched a wall or an obstacle on its way");
       if (norm(v) > v_limit * (1 + 1e-12)) return at(k, agent + "is faster than v_limit");
       // A failed agent halts at once (agents.failures) and never moves again.
       if (!s.working(i)) {

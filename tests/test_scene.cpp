@@ -120,3 +120,70 @@ TEST(Sweep, LongMovesBeyondTheIndexReachSeeEveryObstacle) {
   EXPECT_TRUE(m.contact);
   EXPECT_NEAR(m.end.x, 50 - contact_margin, 1e-12);
 }
+
+// Bodies: the sweep of a disc keeps its whole body off every boundary.
+
+TEST(BodySweep, PolygonEdgeStopsTheSurfaceAMarginOff) {
+  const Scene s = scene_with({polygon({{50, 40}, {60, 40}, {60, 60}, {50, 60}})});
+  const SweptMove m = s.sweep({40, 50}, {49.8, 50}, 0.5);
+  EXPECT_TRUE(m.contact);
+  EXPECT_NEAR(m.end.x, 49.5 - contact_margin, 1e-9);
+  EXPECT_DOUBLE_EQ(m.end.y, 50);
+  EXPECT_NEAR(m.penetration, 0.3, 1e-9);
+  EXPECT_TRUE(s.body_path_clear({40, 50}, m.end, 0.5));
+  EXPECT_FALSE(s.body_path_clear({40, 50}, {49.6, 50}, 0.5));
+  // radius 0 is the point's sweep, bit for bit.
+  EXPECT_EQ(s.sweep({40, 50}, {49.8, 50}, 0.0).end, Vec2(49.8, 50));
+}
+
+TEST(BodySweep, RoundedCornerDeflectsTheBody) {
+  // A body aimed just past a corner: a point would pass, the disc meets
+  // the corner's rounding and slides around it.
+  const Scene s = scene_with({polygon({{50, 40}, {60, 40}, {60, 60}, {50, 60}})});
+  const Vec2 p{45, 60.3}, q{55, 60.3};
+  EXPECT_FALSE(s.sweep(p, q).contact);
+  const SweptMove m = s.sweep(p, q, 0.5);
+  EXPECT_TRUE(m.contact);
+  EXPECT_TRUE(s.body_path_clear(p, m.end, 0.5));
+  EXPECT_GE(s.clearance(m.end), 0.5);
+  EXPECT_GT(m.end.y, 60.3);  // pushed up by the rounding
+}
+
+TEST(BodySweep, CircleGrowsByTheRadius) {
+  const Scene s = scene_with({circle({50, 50}, 5)});
+  const SweptMove m = s.sweep({40, 50}, {48, 50}, 1.0);
+  EXPECT_TRUE(m.contact);
+  EXPECT_NEAR(m.end.x, 44 - contact_margin, 1e-9);
+  EXPECT_GE(s.clearance(m.end), 1.0);
+}
+
+TEST(BodySweep, WallsShrinkByTheRadius) {
+  const Scene s = scene_with({});
+  const SweptMove m = s.sweep({2, 50}, {-1, 53}, 0.5);
+  EXPECT_TRUE(m.contact);
+  EXPECT_NEAR(m.end.x, 0.5 + contact_margin, 1e-9);
+  EXPECT_NEAR(m.end.y, 53, 1e-9);  // the rest slides along the wall
+  EXPECT_GE(s.clearance(m.end), 0.5);
+  EXPECT_FALSE(s.body_path_clear({2, 50}, {0.4, 50}, 0.5));
+}
+
+TEST(BodySweep, ManyRandomMovesKeepEveryBodyClear) {
+  // A door between two walls and a ring of random moves through and around it.
+  const Scene s = scene_with(
+      {polygon({{48, 0}, {52, 0}, {52, 47}, {48, 47}}), polygon({{48, 53}, {52, 53}, {52, 100}, {48, 100}}), circle({30, 30}, 4)});
+  std::uint64_t z = 12345;
+  auto next = [&] {
+    z = z * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(z >> 11) / 9007199254740992.0;
+  };
+  for (double r : {0.0, 0.037, 0.5, 2.0}) {
+    Vec2 p{40, 50};
+    for (int k = 0; k < 20000; ++k) {
+      const Vec2 q = p + Vec2{8 * next() - 4, 8 * next() - 4};
+      const SweptMove m = s.sweep(p, q, r);
+      ASSERT_TRUE(s.body_path_clear(p, m.end, r)) << "radius " << r << " move " << k;
+      ASSERT_GE(s.clearance(m.end), r) << "radius " << r << " move " << k;
+      p = m.end;
+    }
+  }
+}

@@ -110,6 +110,21 @@ struct SegmentHit {
 std::optional<SegmentHit> first_contact(const Circle& c, Vec2 a, Vec2 b);
 std::optional<SegmentHit> first_contact(const Polygon& p, Vec2 a, Vec2 b);
 
+// The same for a disc of radius r (metres, >= 0) whose centre moves from a
+// to b: the first t at which the disc touches the obstacle, i.e. the centre
+// meets the obstacle grown by r (its Minkowski sum with the disc: a circle's
+// radius plus r; a polygon's edges pushed out by r along their normals and
+// its corners rounded with radius r), and that boundary's outward normal.
+// A disc that starts overlapping meets it at t = 0 if it moves in, and not
+// at all if it moves out. r = 0 is the point's test above, exactly.
+std::optional<SegmentHit> first_contact(const Circle& c, Vec2 a, Vec2 b, double r);
+std::optional<SegmentHit> first_contact(const Polygon& p, Vec2 a, Vec2 b, double r);
+
+// Distance in metres from the closed segment [a, b] to the closed obstacle
+// (0 when they touch; the distance from a point when a == b).
+double segment_distance(const Circle& c, Vec2 a, Vec2 b);
+double segment_distance(const Polygon& p, Vec2 a, Vec2 b);
+
 // True when the closed segment [a, b] shares at least one point with the
 // closed obstacle (boundary included): the exact test that a move stayed
 // clear of it. Orientation signs, no tolerance.

@@ -16,8 +16,8 @@
 #include <variant>
 #include <vector>
 
-#include "entrap/diff_drive.hpp"
 #include "entrap/detail/obstacle_index.hpp"
+#include "entrap/diff_drive.hpp"
 #include "entrap/geometry.hpp"
 
 ENTRAP_PUBLIC_BEGIN
@@ -51,7 +51,11 @@ struct Obstacle {
 BoundaryPoint closest_boundary_point(const Obstacle& o, Vec2 p);
 bool inside(const Obstacle& o, Vec2 p);
 std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b);
+// The first contact of a disc of radius r (metres) moving from a to b (geometry.hpp).
+std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b, double r);
 bool segment_touches(const Obstacle& o, Vec2 a, Vec2 b);
+// Distance in metres from the segment [a, b] to the obstacle (0: they touch).
+double segment_distance(const Obstacle& o, Vec2 a, Vec2 b);
 
 // A move after the walls and obstacles had their say (Scene::sweep).
 struct SweptMove {
@@ -107,7 +111,9 @@ struct SensingModel {
   // its own (the targets' beta and flight_scale), at search_speed m/step,
   // added to its controller's answer (0: half the agents' v_limit).
   double search_speed = 0.0;
-  bool local() const { return target_range < std::numeric_limits<double>::infinity() || comm_range < std::numeric_limits<double>::infinity(); }
+  bool local() const {
+    return target_range < std::numeric_limits<double>::infinity() || comm_range < std::numeric_limits<double>::infinity();
+  }
   // An agent at `agent` knows the target at `target` (metres).
   bool knows(Vec2 agent, Vec2 target) const {
     return !(target_range < std::numeric_limits<double>::infinity()) || norm2(target - agent) < target_range * target_range;
@@ -150,12 +156,12 @@ enum class TargetMotionKind { levy, stationary, evade };
 // How targets wander: Levy flights (Mantegna) at a constant speed.
 struct TargetMotion {
   TargetMotionKind kind = TargetMotionKind::levy;
-  double speed = 1.8;          // m/step
-  double beta = 1.5;           // Levy index
-  double flight_scale = 20.0;  // metres per unit Mantegna step
-  double max_flight = 0.0;     // longest flight in metres (0: the arena diagonal)
-  double clearance = 5.0;      // metres kept from walls and obstacles
-  double sigma_u = 0.6966;     // Mantegna's sigma for beta (set by Scene::finalize)
+  double speed = 1.8;               // m/step
+  double beta = 1.5;                // Levy index
+  double flight_scale = 20.0;       // metres per unit Mantegna step
+  double max_flight = 0.0;          // longest flight in metres (0: the arena diagonal)
+  double clearance = 5.0;           // metres kept from walls and obstacles
+  double sigma_u = 0.6966;          // Mantegna's sigma for beta (set by Scene::finalize)
   double perception_radius = 30.0;  // evade: metres within which a target sees an agent
 };
 
@@ -226,31 +232,45 @@ struct Scene {
     for_each_obstacle_near(p, [&](const Obstacle& o) { free = free && !(o.box.contains(p) && inside(o, p)); });
     return free;
   }
-  // The move from p to q (metres), swept against the walls and every
-  // obstacle: if its segment meets a boundary, the mover stops at the first
-  // contact, contact_margin off the boundary on the side it came from, and
-  // the rest of the move slides along the boundary's tangent there, itself
-  // swept again (up to max_slides times, then it stops). p must be free;
-  // the end is then free and the path to it touches no obstacle and leaves
-  // no wall. (Inline: the free move is the common case and costs a box test
-  // per nearby obstacle.)
-  SweptMove sweep(Vec2 p, Vec2 q) const {
-    if (arena.contains(q)) {
-      const Box seg = segment_box(p, q);
+  // The move of a body, a disc of `radius` metres, whose centre goes from p
+  // to q (metres), swept against the walls and every obstacle: if the disc
+  // meets a boundary on the way (its centre meets the arena shrunk by the
+  // radius or an obstacle grown by it, geometry.hpp), the mover stops at
+  // the first contact, contact_margin off that grown boundary on the side
+  // it came from, and the rest of the move slides along the boundary's
+  // tangent there, itself swept again (up to max_slides times, then it
+  // stops). p must be clear (body_clear); the end is then clear and no
+  // point of the path to it comes within the radius of an obstacle or a
+  // wall. radius 0 sweeps a point: the path touches no obstacle and leaves
+  // no wall. (Inline: the free move is the common case and costs a box
+  // test per nearby obstacle.)
+  SweptMove sweep(Vec2 p, Vec2 q, double radius = 0.0) const {
+    if (q.x >= radius && q.x <= arena.width - radius && q.y >= radius && q.y <= arena.height - radius) {
+      Box seg = segment_box(p, q);
+      seg.lo = seg.lo - Vec2{radius, radius};
+      seg.hi = seg.hi + Vec2{radius, radius};
       bool clear = true;
-      for_each_obstacle_along(p, q, [&](const Obstacle& o) { clear = clear && !o.box.overlaps(seg); });
+      for_each_obstacle_along(
+          p, q, [&](const Obstacle& o) { clear = clear && !o.box.overlaps(seg); }, radius);
       if (clear) return {q, false, 0.0};
     }
-    return sweep_with_contacts(p, q);
+    return sweep_with_contacts(p, q, radius);
   }
   // The segment [a, b] stays in the arena and touches no obstacle (closed
   // sets: touching the boundary counts), the exact test of a move.
   bool segment_clear(Vec2 a, Vec2 b) const;
-  // Calls fn(obstacle) for every obstacle that may meet the segment [a, b]
-  // (through the index when the segment is within its reach, else all).
+  // A disc of `radius` metres whose centre follows the segment [a, b]
+  // stays in the arena and off every obstacle: every point of the segment
+  // is at least the radius from every wall and obstacle (touching at
+  // exactly the radius is clear). radius 0 is segment_clear.
+  bool body_path_clear(Vec2 a, Vec2 b, double radius) const;
+  // Calls fn(obstacle) for every obstacle that may come within `radius`
+  // metres of the segment [a, b] (through the index when that is within
+  // its reach, else all).
   template <class Fn>
-  void for_each_obstacle_along(Vec2 a, Vec2 b, Fn&& fn) const {
-    for_each_listed_or_all(norm2(b - a) <= obstacle_index.reach() * obstacle_index.reach(), a, fn);
+  void for_each_obstacle_along(Vec2 a, Vec2 b, Fn&& fn, double radius = 0.0) const {
+    const double reach = obstacle_index.reach() - radius;
+    for_each_listed_or_all(reach >= 0.0 && norm2(b - a) <= reach * reach, a, fn);
   }
 
   // p is in the arena and at least `c` metres from every wall and obstacle.
@@ -269,7 +289,7 @@ struct Scene {
       for (const Obstacle& o : obstacles) fn(o);
     }
   }
-  SweptMove sweep_with_contacts(Vec2 p, Vec2 q) const;
+  SweptMove sweep_with_contacts(Vec2 p, Vec2 q, double radius) const;
 };
 
 }  // namespace entrap

@@ -106,6 +106,77 @@ std::optional<SegmentHit> first_contact(const Polygon& poly, Vec2 a, Vec2 b) {
   return best;
 }
 
+namespace {
+
+// A disc of radius R about `centre` met by a centre moving from a to b:
+// t = 0 for a start inside that moves in, nothing for one that moves out.
+std::optional<SegmentHit> disc_contact(Vec2 centre, double R, Vec2 a, Vec2 b) {
+  const Vec2 d = b - a, f = a - centre;
+  const double bq = dot(f, d);
+  if (!(norm2(d) > 0.0) || bq >= 0.0) return std::nullopt;  // no move, or moving away (tangent included)
+  const double cc = norm2(f) - R * R;
+  if (cc <= 0.0) return SegmentHit{0.0, unit_or(f, Vec2{1.0, 0.0})};
+  const double disc = bq * bq - norm2(d) * cc;
+  if (disc < 0.0) return std::nullopt;
+  const double t = cc / (-bq + std::sqrt(disc));
+  if (!(t <= 1.0)) return std::nullopt;
+  return SegmentHit{std::max(t, 0.0), unit_or(a + d * t - centre, unit_or(f, Vec2{1.0, 0.0}))};
+}
+
+// Distance between the closed segments [a, b] and [c, d] that do not cross.
+double apart(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
+  return std::sqrt(std::min({norm2(closest_point_on_segment(c, d, a) - a), norm2(closest_point_on_segment(c, d, b) - b),
+                             norm2(closest_point_on_segment(a, b, c) - c), norm2(closest_point_on_segment(a, b, d) - d)}));
+}
+
+}  // namespace
+
+std::optional<SegmentHit> first_contact(const Circle& c, Vec2 a, Vec2 b, double r) {
+  if (r == 0.0) return first_contact(c, a, b);
+  return disc_contact(c.center, c.radius + r, a, b);
+}
+
+std::optional<SegmentHit> first_contact(const Polygon& poly, Vec2 a, Vec2 b, double r) {
+  if (r == 0.0) return first_contact(poly, a, b);
+  const auto& v = poly.vertices;
+  const size_t n = v.size();
+  const Vec2 d = b - a;
+  std::optional<SegmentHit> best;
+  auto keep = [&](const std::optional<SegmentHit>& h) {
+    if (h && (!best || h->t < best->t)) best = h;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 p0 = v[i], e = v[(i + 1) % n] - p0;
+    // The edge pushed out by r (counter-clockwise: outward is e turned
+    // clockwise), met by a centre moving toward it from its outer side
+    // (the grown boundary's straight parts lie only there).
+    const double len = norm(e);
+    const Vec2 out = Vec2{e.y, -e.x} / len;
+    const double s0 = dot(a - p0, out), s1 = dot(b - p0, out);
+    if (s0 > 0.0 && s1 < s0 && s1 <= r) {
+      const double t = std::max(0.0, (s0 - r) / (s0 - s1));
+      const double u = dot(a + d * t - p0, e) / (len * len);
+      if (t <= 1.0 && u >= 0.0 && u <= 1.0) keep(SegmentHit{t, out});
+    }
+    // The rounded corner (every vertex: a reflex one's disc lies inside
+    // the grown polygon and is never met first).
+    keep(disc_contact(p0, r, a, b));
+  }
+  return best;
+}
+
+double segment_distance(const Circle& c, Vec2 a, Vec2 b) {
+  return std::max(0.0, norm(closest_point_on_segment(a, b, c.center) - c.center) - c.radius);
+}
+
+double segment_distance(const Polygon& poly, Vec2 a, Vec2 b) {
+  if (segment_touches(poly, a, b)) return 0.0;
+  const auto& v = poly.vertices;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0, n = v.size(); i < n; ++i) best = std::min(best, apart(a, b, v[i], v[(i + 1) % n]));
+  return best;
+}
+
 bool segment_touches(const Circle& c, Vec2 a, Vec2 b) {
   return norm2(closest_point_on_segment(a, b, c.center) - c.center) <= c.radius * c.radius;
 }

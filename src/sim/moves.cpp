@@ -7,16 +7,17 @@
 
 namespace entrap::stage {
 
-// Phase 2: every agent's move, swept against walls and obstacles (it stops
-// at the first contact and slides; after a contact the velocity is the
-// displacement actually made). Each slot touches only its own entries.
+// Phase 2: every agent's move, its body (a disc of agents.radius) swept
+// against walls and obstacles (it stops at the first contact and slides;
+// after a contact the velocity is the displacement actually made). Each
+// slot touches only its own entries.
 void move_agents(const StepContext& c, const VelocityChain& chain) {
   State& s = c.s;
   StepWorkspace& w = c.w;
   const Scene& scene = c.scene;
   const bool track_cells = c.use_grid;
   auto settle = [&](int k, int tid, Vec2 p, Vec2 p_new, Vec2 v_new) __attribute__((always_inline)) {
-    const SweptMove m = scene.sweep(p, p_new);
+    const SweptMove m = scene.sweep(p, p_new, scene.agent.radius);
     if (m.contact) {
       ++w.contacts[tid];
       w.held[tid] += m.end == p;

@@ -22,6 +22,14 @@ std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b) {
   return std::visit([&](const auto& s) { return first_contact(s, a, b); }, o.shape);
 }
 
+std::optional<SegmentHit> first_contact(const Obstacle& o, Vec2 a, Vec2 b, double r) {
+  return std::visit([&](const auto& s) { return first_contact(s, a, b, r); }, o.shape);
+}
+
+double segment_distance(const Obstacle& o, Vec2 a, Vec2 b) {
+  return std::visit([&](const auto& s) { return segment_distance(s, a, b); }, o.shape);
+}
+
 bool segment_touches(const Obstacle& o, Vec2 a, Vec2 b) {
   if (!o.box.overlaps(segment_box(a, b))) return false;
   return std::visit([&](const auto& s) { return segment_touches(s, a, b); }, o.shape);
@@ -72,7 +80,21 @@ bool Scene::segment_clear(Vec2 a, Vec2 b) const {
   return clear;
 }
 
-SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
+bool Scene::body_path_clear(Vec2 a, Vec2 b, double radius) const {
+  if (radius == 0.0) return segment_clear(a, b);
+  // The shrunk arena is convex too.
+  auto in = [&](Vec2 p) { return p.x >= radius && p.x <= arena.width - radius && p.y >= radius && p.y <= arena.height - radius; };
+  if (!in(a) || !in(b)) return false;
+  Box seg = segment_box(a, b);
+  seg.lo = seg.lo - Vec2{radius, radius};
+  seg.hi = seg.hi + Vec2{radius, radius};
+  bool clear = true;
+  for_each_obstacle_along(
+      a, b, [&](const Obstacle& o) { clear = clear && (!o.box.overlaps(seg) || segment_distance(o, a, b) >= radius); }, radius);
+  return clear;
+}
+
+SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q, double radius) const {
   SweptMove out{p, false, 0.0};
   Vec2 at = p, rest = q - p;
   for (int leg = 0; leg <= max_slides; ++leg) {
@@ -89,26 +111,33 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
         met = true;
       }
     };
-    if (to.x < 0.0) wall(at.x, rest.x, 0.0, {1.0, 0.0});
-    if (to.x > arena.width) wall(at.x, rest.x, arena.width, {-1.0, 0.0});
-    if (to.y < 0.0) wall(at.y, rest.y, 0.0, {0.0, 1.0});
-    if (to.y > arena.height) wall(at.y, rest.y, arena.height, {0.0, -1.0});
-    // ... or an obstacle, whichever comes first (ties: the lower id).
-    const Box seg = segment_box(at, to);
-    for_each_obstacle_along(at, to, [&](const Obstacle& o) {
-      if (!o.box.overlaps(seg)) return;
-      const std::optional<SegmentHit> h = first_contact(o, at, to);
-      if (h && (!met || h->t < hit.t)) {
-        hit = *h;
-        met = true;
-      }
-    });
+    // (the centre's walls: the arena shrunk by the radius) ...
+    const double x0 = radius, x1 = arena.width - radius, y0 = radius, y1 = arena.height - radius;
+    if (to.x < x0) wall(at.x, rest.x, x0, {1.0, 0.0});
+    if (to.x > x1) wall(at.x, rest.x, x1, {-1.0, 0.0});
+    if (to.y < y0) wall(at.y, rest.y, y0, {0.0, 1.0});
+    if (to.y > y1) wall(at.y, rest.y, y1, {0.0, -1.0});
+    // ... or an obstacle grown by the radius, whichever comes first (ties: the lower id).
+    Box seg = segment_box(at, to);
+    seg.lo = seg.lo - Vec2{radius, radius};
+    seg.hi = seg.hi + Vec2{radius, radius};
+    for_each_obstacle_along(
+        at, to,
+        [&](const Obstacle& o) {
+          if (!o.box.overlaps(seg)) return;
+          const std::optional<SegmentHit> h = first_contact(o, at, to, radius);
+          if (h && (!met || h->t < hit.t)) {
+            hit = *h;
+            met = true;
+          }
+        },
+        radius);
     if (!met) {
       // A free leg, checked exactly (a hair past a vertex is no gap) as
       // the chord from the move's start: a run records where the mover
       // was at each step, and a slide around a corner must not make that
       // straight line cut through the obstacle.
-      if (segment_clear(p, to))
+      if (body_path_clear(p, to, radius))
         at = to;
       else
         out.contact = true;
@@ -124,7 +153,7 @@ SweptMove Scene::sweep_with_contacts(Vec2 p, Vec2 q) const {
     Vec2 stop = at + rest * t_stop;
     // Rounding must not carry the mover onto the boundary (nor the chord
     // from the move's start through it): else it holds where it is.
-    if (t_stop > 0.0 && !segment_clear(p, stop)) {
+    if (t_stop > 0.0 && !body_path_clear(p, stop, radius)) {
       t_stop = 0.0;
       stop = at;
     }
