@@ -2,6 +2,9 @@
 """How many agents pass a door, against its width: a baseline for issue 35.
 
 Usage (after scripts/build.sh): PYTHONPATH=build/python /usr/bin/python3 experiments/narrow_doors.py [SEEDS [WIDTHS...]]
+CONTROLLERS="agent paper paper-geodesic grn" (the default) chooses the rows:
+agent (the defaults), paper (preset: paper), paper-geodesic (preset: paper
+with geodesic navigation), grn.
 
 The scene: a 200 x 120 m arena cut by a 4 m thick wall at x = 98 to 102
 with one door of the given width centred at y = 60; 12 agents start on the
@@ -15,6 +18,7 @@ occupied at once at some step), and the smallest distance from an agent's
 centre to a wall or the door's sides seen in any run (metres; an agent is a
 disc of 0.5 m, so below 0.5 its body overlaps the wall).
 """
+import os
 import sys
 
 import numpy as np
@@ -40,7 +44,9 @@ def scene(width, controller):
     }
     if controller == "grn":
         s["agents"]["a_max"] = 8
-    if controller == "agent-geodesic":
+    if controller.startswith("paper"):
+        s["preset"] = "paper"
+    if controller == "paper-geodesic":
         s["controller"]["agent"] = {"navigation": "geodesic"}
     return s
 
@@ -72,11 +78,12 @@ def measure(width, controller, seeds):
 def main(argv):
     seeds = int(argv[1]) if len(argv) > 1 else 20
     widths = [float(w) for w in argv[2:]] or [4, 6, 8, 10, 15, 20, 24, 30]
+    controllers = os.environ.get("CONTROLLERS", "agent paper paper-geodesic grn").split()
     print(f"entrap {entrap.__version__}: a door in a wall, 12 agents, a still target behind it, {seeds} seeds of 1000 steps")
     print("| door (m) | controller | agents through (mean) | runs with all through | runs entrapped | closest centre to a wall (m) |")
     print("|---|---|---|---|---|---|")
     for w in widths:
-        for c in ("agent", "agent-geodesic", "grn"):
+        for c in controllers:
             frac, full, ent, close = measure(w, c, seeds)
             print(f"| {w:g} | {c} | {frac:.2f} | {full}/{seeds} | {ent}/{seeds} | {close:.3g} |")
     return 0

@@ -13,6 +13,7 @@
 
 #include "entrap/controller.hpp"
 #include "entrap/geometry.hpp"
+#include "entrap/scene.hpp"
 
 ENTRAP_PUBLIC_BEGIN
 
@@ -55,8 +56,13 @@ struct BrakingCurve {
 
 // How the virtual-agent term of Eq. 6 is switched on.
 enum class WallForm {
-  vasarhelyi,  // whenever the velocity difference exceeds the braking curve (default)
+  vasarhelyi,  // whenever the velocity difference exceeds the braking curve (preset paper)
   literal,     // only when r_id < r_wall, as the paper writes it
+  // No added term: the command's speed toward each boundary within reach is
+  // limited to the braking curve D(gap - r_wall) of the gap between the
+  // body's surface and the boundary; motion along the boundary is free
+  // (preset entrap; docs/reference/agent.md, "Walls and obstacles").
+  braking,
 };
 
 // Parameters of one virtual-agent interaction (walls, or obstacles).
@@ -103,6 +109,16 @@ struct AgentParams {
   VirtualAgentParams obstacle;
   // Eq. 8: speed limit, m/step (the agent model's v_limit).
   double v_limit = 4.0;
+  // The agents' body radius in metres (agents.radius), from which the
+  // braking form measures its gaps.
+  double body_radius = 0.0;
+  // Queues at obstacles (Eq. 5 changed; preset entrap): an agent whose
+  // body is within the obstacles' reach (virtual_agent_range of the
+  // obstacle block) of an obstacle is not repelled by the neighbours that
+  // are farther than itself from its target (ties: the higher id is
+  // farther); they queue behind it, it still pushes them. false: the
+  // paper's symmetric repulsion everywhere.
+  bool queue = false;
   // Eqs. 9, 10: the Seq decision, a weighted sum over named factors.
   double w_distance = 1.0;  // a: weight per metre of r_itn
   double w_count = 20.0;    // b: weight per agent of N_itn
@@ -133,7 +149,13 @@ Vec2 target_repulsion(const AgentParams& P, Vec2 pos, Vec2 target, int agent_id)
 Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const BoundaryPoint& b, Vec2 v);
 // Beyond this distance (metres) a virtual agent's term is always zero for
 // agents no faster than v_limit.
-double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit);
+double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit, double body_radius = 0.0);
+// The braking form's limit (WallForm::braking): the velocity `v` (m/step)
+// of an agent whose body of `body_radius` metres is near boundary point
+// `b`, with its component toward the boundary cut to the braking curve
+// D(b.distance - body_radius - V.r_wall) of V's a_d and p_d; v unchanged
+// when it is within that (or moves away).
+Vec2 brake_toward_boundary(const VirtualAgentParams& V, const BoundaryPoint& b, double body_radius, Vec2 v);
 
 // One factor of the Seq decision for target n, as the agent sees it.
 struct SeqFactor {
@@ -204,6 +226,14 @@ class AgentController final : public Controller {
 
 // Reads AgentParams from the scenario block `controller.agent`.
 AgentParams read_agent_params(ParamReader& r, double v_limit);
+// The same, the unset keys taking `defaults` (agent_defaults).
+AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults);
+// AGENT's defaults under a preset, for agents of v_limit m/step and
+// body_radius metres: paper, the published form (AgentParams{}); entrap,
+// the braking form with r_wall 1 m from the body's surface and geodesic
+// navigation whose paths keep the body, r_wall and a margin off every
+// corner (docs/reference/agent.md).
+AgentParams agent_defaults(Preset preset, double v_limit, double body_radius);
 
 // The registry's factory of "agent": the parameters read from `r`, checked
 // against `scene` (geodesic navigation needs at most max_navigation_corners

@@ -177,8 +177,15 @@ struct TargetPlacement {
 
 enum class NeighbourSearch { grid, all_pairs };
 
+// Which defaults a scenario's unset keys take (the scenario's `preset`):
+// entrap, what measured best across scenes (docs/reference/agent.md), or
+// paper, the published form exactly (the paper's equations and values,
+// direct navigation: docs/results/experiments.md says what differs).
+enum class Preset { entrap, paper };
+
 struct Scene {
   std::string name;
+  Preset preset = Preset::entrap;  // the defaults the scenario's unset keys took
   Arena arena;
   std::vector<Obstacle> obstacles;
   AgentModel agent;

@@ -27,6 +27,7 @@ namespace entrap {
 // steps, m/step. Polygons may be given in either orientation.
 struct SceneSpec {
   std::string name = "scene";
+  Preset preset = Preset::entrap;  // the defaults of unset keys (scenario key `preset`)
   std::int64_t steps = 1000;  // default run length, >= 1
   std::uint64_t seed = 1;     // default seed
   Arena arena;

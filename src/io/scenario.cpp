@@ -270,6 +270,8 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   s.source = source;
   ParamReader top = yaml_reader(root, "", source, &out.resolved);
   s.name = top.text("name", std::filesystem::path(file).stem().string());
+  // (Before every block whose defaults it chooses.)
+  s.preset = top.choice("preset", "entrap", {"entrap", "paper"}) == "paper" ? Preset::paper : Preset::entrap;
   top.text("description", "");
   s.steps = top.integer("steps", 1000, 1, 1000000000);
   s.seed = static_cast<std::uint64_t>(top.integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));

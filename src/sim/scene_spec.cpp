@@ -50,6 +50,7 @@ void SpecSource::fail(const std::string& path, const std::string& message) const
 Scene scene_fields(const SceneSpec& spec) {
   Scene s;
   s.name = spec.name;
+  s.preset = spec.preset;
   s.steps = spec.steps;
   s.seed = spec.seed;
   s.arena = spec.arena;

@@ -229,6 +229,29 @@ inline void add_agent_repulsion(const AgentParams& P, const Observation& o, Vec2
   for (; j < nn; ++j) add_term(v, repel_agent(P, p, o.neighbours[j].position, o.id, o.neighbours[j].id));
 }
 
+// The queue rule (AgentParams::queue): Eq. 5 from the neighbours that are
+// no farther than the agent from its target `t` (ties: lower ids), one
+// after the other in the neighbours' order.
+inline void add_queue_repulsion(const AgentParams& P, const Observation& o, Vec2 t, Vec2& v) {
+  const Vec2 p = o.position;
+  const double own = norm2(t - p);
+  for (const NeighbourView& n : o.neighbours) {
+    const double theirs = norm2(t - n.position);
+    if (theirs > own || (theirs == own && n.id > o.id)) continue;  // behind in the queue
+    add_term(v, repel_agent(P, p, n.position, o.id, n.id));
+  }
+}
+
+// The agent's body is within `range` metres of an obstacle (not a wall).
+inline bool near_obstacle(const Observation& o, double range) {
+  const Vec2 p = o.position;
+  bool near = false;
+  o.scene->for_each_obstacle_within(p, range, [&](const Obstacle& ob) {
+    near = near || (ob.box.distance(p) < range && closest_boundary_point(ob, p).distance < range);
+  });
+  return near;
+}
+
 // Eq. 4 for every target closer than r_trep, in id order.
 inline void add_target_repulsion(const BatchTerms& T, const Observation& o, Vec2& v) {
   const AgentParams& P = T.P;
@@ -285,9 +308,11 @@ inline void add_target_repulsion(const BatchTerms& T, const Observation& o, Vec2
   }
 }
 
-// Eq. 6: the virtual agents of the walls and the obstacles within reach.
+// Eq. 6: the virtual agents of the walls and the obstacles within reach
+// (none in the braking form: brake_all limits the command instead).
 inline void add_virtual_agents(const BatchTerms& T, const Observation& o, const Reach& reach, Vec2& v) {
   const AgentParams& P = T.P;
+  if (P.wall_form == WallForm::braking) return;
   const Vec2 p = o.position;
   const Arena& arena = o.scene->arena;
   if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < reach.wall)
@@ -316,6 +341,50 @@ inline void clip_all(const AgentParams& P, Command* out, int count) {
   }
 #endif
   for (; i < count; ++i) out[i].velocity = clip_norm(out[i].velocity, P.v_limit);
+}
+
+// The braking form: each command's speed toward every wall and obstacle
+// within reach cut to the braking curve of its gap (walls first, then the
+// obstacles in id order), in passes until none cuts (at most four: a cut
+// toward one side of a passage can add speed toward the other). For a
+// holonomic agent the command is then kept within the velocity change that
+// a_max allows (as the agent model will clip it) and cut again, up to eight
+// times, so that the model's clip does not undo the braking (alternating
+// projections onto the a_max disc, the v_limit disc and the half-planes).
+inline void brake_all(const BatchTerms& T, const Observation* obs, int count, Command* out) {
+  const AgentParams& P = T.P;
+  thread_local std::vector<std::pair<BoundaryPoint, bool>> near;  // (the point, a wall's); kept between calls
+  for (int i = 0; i < count; ++i) {
+    const Observation& o = obs[i];
+    const Vec2 p = o.position;
+    const Arena& arena = o.scene->arena;
+    near.clear();
+    if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < T.wall_range)
+      for (const BoundaryPoint& b : arena.wall_points(p))
+        if (b.distance < T.wall_range) near.emplace_back(b, true);
+    const double far2 = T.obstacle_range * T.obstacle_range * (1.0 + 1e-9);
+    o.scene->for_each_obstacle_within(p, T.obstacle_range, [&](const Obstacle& ob) {
+      if (ob.box.distance2(p) > far2 || ob.box.distance(p) >= T.obstacle_range) return;
+      const BoundaryPoint b = closest_boundary_point(ob, p);
+      if (b.distance < T.obstacle_range) near.emplace_back(b, false);
+    });
+    if (near.empty()) continue;
+    auto brake = [&](Vec2 v) {
+      for (int pass = 0; pass < 4; ++pass) {
+        const Vec2 before = v;
+        for (const auto& [b, wall] : near)
+          v = wall ? brake_with(P.wall, T.wall_curve, b, P.body_radius, v) : brake_with(P.obstacle, T.obstacle_curve, b, P.body_radius, v);
+        if (v == before) break;
+      }
+      return v;
+    };
+    Vec2 v = brake(out[i].velocity);
+    const AgentModel& model = o.scene->agent;
+    if (model.kind == AgentKind::holonomic)
+      for (int k = 0; k < 8 && norm2(v - o.velocity) > model.a_max * model.a_max; ++k)
+        v = brake(clip_norm(o.velocity + clip_norm(v - o.velocity, model.a_max), P.v_limit));
+    out[i].velocity = v;
+  }
 }
 
 }  // namespace
@@ -353,7 +422,10 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
       Vec2 v{};
-      add_agent_repulsion(params_, o, v);     // Eq. 5
+      if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && near_obstacle(o, obstacle_range_))
+        add_queue_repulsion(params_, o, o.targets[chosen[i]].position, v);  // Eq. 5, queued
+      else
+        add_agent_repulsion(params_, o, v);  // Eq. 5
       add_target_repulsion(T, o, v);          // Eq. 4
       add_term(v, approach[i]);               // Eq. 2
       add_virtual_agents(T, o, reach[i], v);  // Eq. 6
@@ -361,6 +433,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       out[first + i].target = chosen[i] < 0 ? -1 : o.targets[chosen[i]].id;
     }
     clip_all(params_, out.data() + first, count);  // Eq. 8
+    if (params_.wall_form == WallForm::braking) brake_all(T, obs, count, out.data() + first);
   }
 }
 

@@ -23,8 +23,14 @@ Vec2 virtual_agent_term(const VirtualAgentParams& V, WallForm form, const Bounda
   return virtual_term_with(V, BrakingCurve(V.a, V.p), form, b, v);
 }
 
-double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit) {
+Vec2 brake_toward_boundary(const VirtualAgentParams& V, const BoundaryPoint& b, double body_radius, Vec2 v) {
+  return brake_with(V, BrakingCurve(V.a, V.p), b, body_radius, v);
+}
+
+double virtual_agent_range(const VirtualAgentParams& V, WallForm form, double v_limit, double body_radius) {
   if (form == WallForm::literal) return V.r_wall;
+  // No command is faster than v_limit toward a boundary, which D allows at this gap.
+  if (form == WallForm::braking) return body_radius + V.r_wall + braking_distance(v_limit, V.a, V.p);
   // |v_i - v_d| <= v_limit + v_shill; past the distance where D reaches it, nothing acts.
   return V.r_wall + braking_distance(v_limit + V.v_shill, V.a, V.p);
 }

@@ -50,6 +50,14 @@ inline Vec2 virtual_term_with(const VirtualAgentParams& V, const BrakingCurve& c
   return u * (V.C * (v_id - D));
 }
 
+// The braking form's limit with the curve's constants at hand.
+inline Vec2 brake_with(const VirtualAgentParams& V, const BrakingCurve& curve, const BoundaryPoint& b, double body_radius, Vec2 v) {
+  const double toward = -dot(v, b.outward);  // m/step toward the boundary
+  const double allowed = curve(b.distance - body_radius - V.r_wall);
+  if (!(toward > allowed)) return v;
+  return v + b.outward * (toward - allowed);
+}
+
 // Eqs. 5 and 4, inlined into the batch's loops (a call there would save
 // and restore every vector register around it).
 [[gnu::always_inline]] inline Vec2 repel_agent(const AgentParams& P, Vec2 pi, Vec2 pj, int i, int j) {

@@ -14,12 +14,17 @@ AgentController::AgentController(AgentParams params, int corner_bound)
       approach_curve_(params.a_t, params.p_t),
       wall_curve_(params.wall.a, params.wall.p),
       obstacle_curve_(params.obstacle.a, params.obstacle.p),
-      wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit)),
-      obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit)) {
+      wall_range_(virtual_agent_range(params.wall, params.wall_form, params.v_limit, params.body_radius)),
+      obstacle_range_(virtual_agent_range(params.obstacle, params.wall_form, params.v_limit, params.body_radius)) {
   corner_bound_ = params.navigation == Navigation::geodesic ? std::max(0, corner_bound) : 0;
 }
 
 namespace {
+
+// The entrap preset's safe distance from a body's surface, metres, and the
+// navigation paths' margin beyond it (docs/reference/agent.md).
+constexpr double entrap_r_wall = 1.0;
+constexpr double entrap_path_margin = 0.5;
 
 VirtualAgentParams read_virtual(ParamReader r, const VirtualAgentParams& d) {
   VirtualAgentParams v;
@@ -34,8 +39,24 @@ VirtualAgentParams read_virtual(ParamReader r, const VirtualAgentParams& d) {
 
 }  // namespace
 
+// The entrap preset's safe distance from a body's surface, metres, and the
+// navigation paths' margin beyond it (docs/reference/agent.md).
+
+AgentParams agent_defaults(Preset preset, double v_limit, double body_radius) {
+  AgentParams P;
+  P.v_limit = v_limit;
+  P.body_radius = body_radius;
+  if (preset == Preset::paper) return P;
+  P.wall_form = WallForm::braking;
+  P.queue = true;
+  P.wall.r_wall = P.obstacle.r_wall = entrap_r_wall;
+  P.navigation = Navigation::geodesic;
+  P.navigation_clearance = 0.0;  // from the body and the obstacles' r_wall, once read
+  return P;
+}
+
 std::unique_ptr<Controller> make_agent_controller(ParamReader& params, const Scene& scene) {
-  const AgentParams P = read_agent_params(params, scene.agent.v_limit);
+  const AgentParams P = read_agent_params(params, agent_defaults(scene.preset, scene.agent.v_limit, scene.agent.radius));
   // The graph is built once per scene, in O(nodes^3): keep it to scenes it suits.
   const int bound = navigation_corner_bound(scene);
   if (P.navigation == Navigation::geodesic && bound > max_navigation_corners)
@@ -45,9 +66,10 @@ std::unique_ptr<Controller> make_agent_controller(ParamReader& params, const Sce
   return std::make_unique<AgentController>(P, bound);
 }
 
-AgentParams read_agent_params(ParamReader& r, double v_limit) {
-  AgentParams P;
-  P.v_limit = v_limit;
+AgentParams read_agent_params(ParamReader& r, double v_limit) { return read_agent_params(r, agent_defaults(Preset::paper, v_limit, 0.0)); }
+
+AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults) {
+  AgentParams P = defaults;
   P.v_f = r.number("v_f", P.v_f, Range::non_negative());
   P.C_t = r.number("C_t", P.C_t, Range::non_negative());
   P.a_t = r.number("a_t", P.a_t, Range::positive());
@@ -57,11 +79,15 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   P.r_arep = r.number("r_arep", P.r_arep, Range::non_negative());
   P.p_arep = r.number("p_arep", P.p_arep, Range::non_negative());
   P.r_trep = r.number("r_trep", P.r_trep, Range::non_negative());
+  P.queue = r.boolean("queue", P.queue);
   P.p_trep = r.number("p_trep", P.p_trep, Range::non_negative());
-  P.wall_form = r.choice("wall_form", P.wall_form == WallForm::literal ? "literal" : "vasarhelyi", {"vasarhelyi", "literal"}) == "literal"
-                    ? WallForm::literal
-                    : WallForm::vasarhelyi;
+  {
+    const char* forms[] = {"vasarhelyi", "literal", "braking"};
+    const std::string form = r.choice("wall_form", forms[static_cast<int>(P.wall_form)], {"vasarhelyi", "literal", "braking"});
+    P.wall_form = form == "literal" ? WallForm::literal : form == "braking" ? WallForm::braking : WallForm::vasarhelyi;
+  }
   P.wall = read_virtual(r.child("wall"), P.wall);
+  // (The obstacles take the walls' values unless set.)
   P.obstacle = read_virtual(r.child("obstacle"), P.wall);
   ParamReader d = r.child("decision");
   ParamReader w = d.child("weights");
@@ -76,7 +102,11 @@ AgentParams read_agent_params(ParamReader& r, double v_limit) {
   P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
   P.redecide = d.number("redecide", P.redecide, Range{0.0, 1.0, true, false});
   d.finish();
-  P.navigation = r.choice("navigation", "direct", {"direct", "geodesic"}) == "geodesic" ? Navigation::geodesic : Navigation::direct;
+  P.navigation = r.choice("navigation", P.navigation == Navigation::geodesic ? "geodesic" : "direct", {"direct", "geodesic"}) == "geodesic"
+                     ? Navigation::geodesic
+                     : Navigation::direct;
+  // (0 in the defaults: the body's radius, the obstacles' r_wall and a margin.)
+  if (P.navigation_clearance == 0.0) P.navigation_clearance = P.body_radius + P.obstacle.r_wall + entrap_path_margin;
   if (P.navigation == Navigation::geodesic)
     // (> 0: with 0 the nodes sit on the corners, touch the obstacles and are dropped.)
     P.navigation_clearance = r.number("navigation_clearance", P.navigation_clearance, Range::positive());
