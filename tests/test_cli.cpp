@@ -62,20 +62,29 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
        "s.yaml:1:32: obstacles[0].circle.center: must be a finite number, got .nan"},
       {"binary", std::string("\xa2\xf3M\x83O\xac\x01\x02 plain words", 20), "",
        "s.yaml:1:1: expected a map of keys, got '\\xa2\\xf3M\\x83O\\xac\\x01\\x02 plain words'"},
-      {"evade_block_without_evade", "targets: {evade: {perception_radius: 10}}\n", "", "s.yaml:1:18: targets.evade: is read only with motion: evade"},
+      {"evade_block_without_evade", "targets: {evade: {perception_radius: 10}}\n", "",
+       "s.yaml:1:18: targets.evade: is read only with motion: evade"},
       {"evade_radius", "targets: {motion: evade, evade: {perception_radius: 0}}\n", "",
        "targets.evade.perception_radius: must be > 0, got 0"},
       // Geodesic navigation (issue 16).
       {"navigation_value", "controller: {agent: {navigation: astar}}\n", "",
        "controller.agent.navigation: unknown value 'astar' (allowed: direct, geodesic)"},
-      {"navigation_clearance_direct", "controller: {agent: {navigation_clearance: 3}}\n", "",
+      {"navigation_clearance_direct", "controller: {agent: {navigation: direct, navigation_clearance: 3}}\n", "",
        "controller.agent.navigation_clearance: applies to navigation: geodesic only"},
       {"navigation_clearance_negative", "controller: {agent: {navigation: geodesic, navigation_clearance: -1}}\n", "",
        "controller.agent.navigation_clearance: must be > 0, got -1"},
       {"navigation_clearance_zero", "controller: {agent: {navigation: geodesic, navigation_clearance: 0}}\n", "",
        "controller.agent.navigation_clearance: must be > 0, got 0"},
+      // Presets, the braking form and queues (issue 35).
+      {"preset_value", "preset: mine\n", "", "s.yaml:1:9: preset: unknown value 'mine' (allowed: entrap, paper)"},
+      {"preset_type", "preset: [paper]\n", "", "s.yaml:1:9: preset:"},
+      {"wall_form_value", "controller: {agent: {wall_form: brake}}\n", "",
+       "controller.agent.wall_form: unknown value 'brake' (allowed: vasarhelyi, literal, braking)"},
+      {"queue_type", "controller: {agent: {queue: 2}}\n", "", "controller.agent.queue:"},
+      {"r_wall_negative", "controller: {agent: {obstacle: {r_wall: -1}}}\n", "", "controller.agent.obstacle.r_wall: must be >= 0, got -1"},
       // Failures and local information (issue 20).
-      {"failures_mode", "agents: {failures: {mode: explode, fraction: 0.1}}\n", "", "agents.failures.mode: unknown value 'explode' (allowed: stop, vanish)"},
+      {"failures_mode", "agents: {failures: {mode: explode, fraction: 0.1}}\n", "",
+       "agents.failures.mode: unknown value 'explode' (allowed: stop, vanish)"},
       {"failures_fraction", "agents: {failures: {fraction: 1.5}}\n", "", "agents.failures.fraction: must be in [0, 1], got 1.5"},
       {"failures_probability", "agents: {failures: {probability: -0.1}}\n", "", "agents.failures.probability: must be in [0, 1], got -0.1"},
       {"failures_id_range", "agents: {count: 12, failures: {ids: [3, 12]}}\n", "",
@@ -85,7 +94,8 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       {"failures_empty", "agents: {failures: {mode: stop}}\n", "", "agents.failures: fails no agent: give ids or fraction"},
       {"failures_at_step_alone", "agents: {failures: {probability: 0.01, at_step: 5}}\n", "",
        "agents.failures.at_step: applies to ids and fraction"},
-      {"failures_at_step_negative", "agents: {failures: {fraction: 0.2, at_step: -5}}\n", "", "agents.failures.at_step: must be an integer in"},
+      {"failures_at_step_negative", "agents: {failures: {fraction: 0.2, at_step: -5}}\n", "",
+       "agents.failures.at_step: must be an integer in"},
       {"failures_unknown", "agents: {failures: {fraction: 0.2, when: 5}}\n", "", "agents.failures.when: unknown key"},
       {"failures_with_tracker", "agents: {failures: {fraction: 0.2}}\nsensing: {latency: 2}\n", "",
        "agents.failures: failures cannot be combined with the tracker model"},
@@ -159,7 +169,9 @@ TEST(Cli, RunWritesTraceAndRunJsonIdenticallyTwice) {
   EXPECT_EQ(run["seed"], 1);
   EXPECT_EQ(run["steps"], 200);
   EXPECT_EQ(run["scenario"]["steps"], 200);
-  EXPECT_EQ(run["scenario"]["controller"]["agent"]["wall_form"], "vasarhelyi");
+  EXPECT_EQ(run["scenario"]["preset"], "entrap");
+  EXPECT_EQ(run["scenario"]["controller"]["agent"]["wall_form"], "braking");
+  EXPECT_EQ(run["scenario"]["controller"]["agent"]["navigation"], "geodesic");
   // A second run into the same folder replaces the earlier run.
   EXPECT_EQ(run_cli("run paper-two-targets --steps 10 -q --out " + (dir / "a").string()).status, 0);
   EXPECT_EQ(nlohmann::json::parse(read(dir / "a" / "run.json"))["steps"], 10);
@@ -394,7 +406,8 @@ TEST(Cli, ThreadsFollowTheCoresTheProcessMayUse) {
   // core, by taskset), and run.json says what was found and used.
   if (std::system("command -v taskset > /dev/null 2>&1") != 0) GTEST_SKIP() << "taskset not installed";
   const fs::path dir = scratch("cores");
-  const Result r = entrap::test::shell("taskset -c 0 " + std::string(ENTRAP_BIN) + " run --steps 30 -q --threads 2 --out " + (dir / "a").string());
+  const Result r =
+      entrap::test::shell("taskset -c 0 " + std::string(ENTRAP_BIN) + " run --steps 30 -q --threads 2 --out " + (dir / "a").string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("warning: --threads 2 is more than the 1 core this process may use"), std::string::npos) << r.output;
   const nlohmann::json e = entrap::test::read_json(dir / "a" / "run.json")["execution"];
@@ -403,7 +416,8 @@ TEST(Cli, ThreadsFollowTheCoresTheProcessMayUse) {
   EXPECT_EQ(e["threads_requested"], 2);
   EXPECT_EQ(e["threads"], 1);
   EXPECT_EQ(e["adaptive_team"], false);  // (one thread: nothing to choose)
-  const Result all = entrap::test::shell("taskset -c 0 " + std::string(ENTRAP_BIN) + " run --steps 30 -q --threads 0 --out " + (dir / "b").string());
+  const Result all =
+      entrap::test::shell("taskset -c 0 " + std::string(ENTRAP_BIN) + " run --steps 30 -q --threads 0 --out " + (dir / "b").string());
   ASSERT_EQ(all.status, 0) << all.output;
   EXPECT_EQ(all.output.find("warning"), std::string::npos) << all.output;
   EXPECT_EQ(entrap::test::read_json(dir / "b" / "run.json")["execution"]["threads"], 1);
@@ -414,7 +428,8 @@ TEST(Cli, ThreadsFollowTheCoresTheProcessMayUse) {
 // (app/options.hpp): the same option gives the same check and the same line
 // in each, and robots and validate take the scene options too.
 TEST(Cli, SharedOptionsBehaveAlikeInEveryCommand) {
-  for (const char* cmd : {"compare", "sweep --vary agents.count=6,12", "tune --param controller.agent.v_f=0.5:2 --minimize 'mean(first_step_all_targets_entrapped_at_once)'"}) {
+  for (const char* cmd : {"compare", "sweep --vary agents.count=6,12",
+                          "tune --param controller.agent.v_f=0.5:2 --minimize 'mean(first_step_all_targets_entrapped_at_once)'"}) {
     const Result r = run_cli(std::string(cmd) + " --seeds 0");
     EXPECT_EQ(r.status, 2) << cmd;
     EXPECT_NE(r.output.find("--seeds: '0' is out of range: it must be a whole number from 1 to 100000000"), std::string::npos)
@@ -445,7 +460,8 @@ TEST(Cli, KeyPathsAreReadAlikeBySetVaryAndParam) {
   } cases[] = {
       {"run --set agents..count=3", "--set agents..count: agents..count: empty key in the path"},
       {"sweep --vary agents..count=3,4", "--vary agents..count: agents..count: empty key in the path"},
-      {"tune --param controller..v_f=0.5:2 --minimize 'mean(first_step_all_targets_entrapped_at_once)'", "--param controller..v_f: controller..v_f: empty key in the path"},
+      {"tune --param controller..v_f=0.5:2 --minimize 'mean(first_step_all_targets_entrapped_at_once)'",
+       "--param controller..v_f: controller..v_f: empty key in the path"},
       {"run --set agents.=3", "--set agents.: agents.: empty key in the path"},
       {"sweep --vary =1,2", "--vary =1,2: expected key.path=V1,V2,... (for example agents.count=6,12,24)"},
   };

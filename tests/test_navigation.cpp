@@ -23,7 +23,8 @@ namespace {
 LoadedScenario scene_with(const std::string& obstacles, const std::string& extra = "") {
   return parse_scenario("arena: {width: 100, height: 100}\nobstacles:\n" + obstacles +
                             "agents: {positions: [[5, 5]]}\ntargets: {positions: [[95, 95]], motion: stationary, clearance: 1}\n"
-                            "controller: {name: agent, agent: {navigation: geodesic, navigation_clearance: 1}}\n" + extra,
+                            "controller: {name: agent, agent: {navigation: geodesic, navigation_clearance: 1}}\n" +
+                            extra,
                         "nav.yaml");
 }
 
@@ -66,7 +67,8 @@ TEST(Navigation, AroundASingleSquare) {
 
 TEST(Navigation, ThroughADoor) {
   // A wall across x in [49, 51] with a door for y in (40, 60).
-  const auto l = scene_with("  - polygon: [[49, 0], [51, 0], [51, 40], [49, 40]]\n  - polygon: [[49, 60], [51, 60], [51, 100], [49, 100]]\n");
+  const auto l =
+      scene_with("  - polygon: [[49, 0], [51, 0], [51, 40], [49, 40]]\n  - polygon: [[49, 60], [51, 60], [51, 100], [49, 100]]\n");
   // From (20, 80) to (80, 80): under the upper wall's corners, nodes (48, 59) and (52, 59).
   EXPECT_NEAR(way_length(*l.scene, {20, 80}, {80, 80}), 2 * std::hypot(28.0, 21.0) + 4.0, 1e-9);
   // From (20, 50) the door is in sight of the target (80, 50).
@@ -121,8 +123,8 @@ TEST(Navigation, TheOpenSceneIsTheDirectMode) {
 }
 
 TEST(Navigation, GeodesicKeepsEveryInvariantOnEveryBuiltin) {
-  for (const std::string name : {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "maze-serpentine", "maze-rooms",
-                                 "maze-u-trap"}) {
+  for (const std::string name :
+       {"paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "maze-serpentine", "maze-rooms", "maze-u-trap"}) {
     const auto l = load_scenario(name, {"controller.agent.navigation=geodesic"});
     for (std::uint64_t seed = 1; seed <= 20; ++seed) EXPECT_EQ(test::first_violation(l.scene, seed, 300, false), "") << name;
   }
@@ -132,7 +134,8 @@ TEST(Navigation, GeodesicKeepsEveryInvariantOnEveryBuiltin) {
 }
 
 TEST(Navigation, ThreadsAndTheNeighbourSearchDoNotChangeTheBits) {
-  const auto l = load_scenario("maze-serpentine", {"agents.count=600", "agents.min_spacing=2.5", "agents.region={min: [5, 5], max: [295, 68]}"});
+  const auto l =
+      load_scenario("maze-serpentine", {"agents.count=600", "agents.min_spacing=2.5", "agents.region={min: [5, 5], max: [295, 68]}"});
   auto hash = [&](SimulationOptions o) { return test::final_hash(l.scene, 4, 100, o); };
   const auto one = hash({1, NeighbourSearch::grid});
   EXPECT_EQ(hash({2, NeighbourSearch::grid}), one);
@@ -173,7 +176,9 @@ TEST(Navigation, TooManyCornersIsOneClearError) {
   std::string text = "arena: {width: 1000, height: 1000}\nobstacles:\n";
   for (int k = 0; k < 251; ++k)
     text += "  - circle: {center: [" + std::to_string(20 + 60 * (k % 16)) + ", " + std::to_string(20 + 60 * (k / 16)) + "], radius: 2}\n";
-  EXPECT_NO_THROW(parse_scenario(text, "many.yaml"));
+  // The default (geodesic) is direct in such a scene, and says so.
+  const LoadedScenario many = parse_scenario(text, "many.yaml");
+  EXPECT_EQ(many.resolved["controller"]["agent"]["navigation"], "direct");
   try {
     parse_scenario(text + "controller: {agent: {navigation: geodesic}}\n", "many.yaml");
     FAIL() << "accepted 2008 corners";

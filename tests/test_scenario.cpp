@@ -104,7 +104,7 @@ TEST(ScenarioErrors, SyntaxError) {
 TEST(ScenarioErrors, UnknownKeysWithSuggestion) {
   EXPECT_EQ(error_of("agnets: {}\n"),
             "s.yaml:1:1: agnets: unknown key; did you mean 'agents'? (allowed here: agents, arena, controller, description, "
-            "metrics, name, obstacles, seed, sensing, steps, targets, time)");
+            "metrics, name, obstacles, preset, seed, sensing, steps, targets, time)");
   EXPECT_TRUE(contains(error_of("controller: {agent: {r_arpe: 3}}\n"), "controller.agent.r_arpe: unknown key; did you mean 'r_arep'?"));
   EXPECT_TRUE(contains(error_of("controller: {name: agnt}\n"), "controller.name: unknown value 'agnt'; did you mean 'agent'?"));
 }

@@ -75,10 +75,17 @@ TEST(Simulation, SetStateReplaysExactly) {
 }
 
 TEST(Determinism, RecordedFinalStateHashes) {
-  // Recorded constants: a change here is a change of the simulation's results.
-  EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0xadcbc35b67d86fb5ull);
-  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0x8681b17c580a27bdull);
-  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0x1a08474eb0cc9f12ull);
+  // Recorded constants: a change here is a change of the simulation's
+  // results. preset paper: the published form, these bytes since session 19.
+  const std::vector<std::string> paper{"preset=paper"};
+  EXPECT_EQ(final_hash(load_scenario("paper-two-targets", paper).scene, 1, 1000), 0xadcbc35b67d86fb5ull);
+  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles", paper).scene, 3, 500), 0x8681b17c580a27bdull);
+  EXPECT_EQ(final_hash(load_scenario("epuck-arena", paper).scene, 2, 600), 0x1a08474eb0cc9f12ull);
+  // The defaults (preset entrap).
+  EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0x5f07e3671aae0294ull);
+  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0x8640c069cce7492full);
+  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0x1b7f3b1d759653efull);
+  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0x649a54380c9b7484ull);
 }
 
 TEST(Determinism, DifferentialAndSensingDoNotDependOnThreadsOrSearch) {

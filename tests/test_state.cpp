@@ -54,7 +54,7 @@ TEST(Placement, RandomAgentsKeepSpacingAndClearance) {
 // spacing is small for the region; a region away from the origin).
 TEST(Placement, RandomAgentsAreTheDrawsThatKeepTheSpacing) {
   const std::vector<std::vector<std::string>> cases = {
-      {"agents.count=900", "agents.min_spacing=5", "agents.region={min: [2, 2], max: [248, 248]}"},  // cells of the spacing, crowded
+      {"agents.count=900", "agents.min_spacing=5", "agents.region={min: [2, 2], max: [248, 248]}"},       // cells of the spacing, crowded
       {"agents.count=300", "agents.min_spacing=0.05", "agents.region={min: [37, 41], max: [212, 120]}"},  // enlarged cells
       {"agents.count=400", "agents.min_spacing=7", "agents.region={min: [60, 5], max: [245, 245]}"},
       {"agents.count=50", "agents.min_spacing=0", "agents.region={min: [2, 2], max: [248, 248]}"},
@@ -104,9 +104,9 @@ TEST(Placement, Errors) {
   EXPECT_EQ(placement_error("agents: {positions: [[0.2, 10], [10, 10]]}\n"),
             "agents.positions[0]: the body at (0.2, 10) overlaps a wall or an obstacle (allowed: its centre at least agents.radius, "
             "0.5 m, from every wall and obstacle)");
-  EXPECT_EQ(placement_error("obstacles: [{circle: {center: [50, 50], radius: 10}}]\nagents: {positions: [[10, 10], [50, 60.3]]}\n")
-                .substr(0, 48),
-            "agents.positions[1]: the body at (50, 60.3) over");
+  EXPECT_EQ(
+      placement_error("obstacles: [{circle: {center: [50, 50], radius: 10}}]\nagents: {positions: [[10, 10], [50, 60.3]]}\n").substr(0, 48),
+      "agents.positions[1]: the body at (50, 60.3) over");
   EXPECT_EQ(placement_error("agents: {positions: [[0.5, 10], [10, 10]], radius: 0.5}\n"), "no error");
   EXPECT_EQ(placement_error("agents: {positions: [[10, 10], [300, 10]]}\n"), "agents.positions[1]: point (300, 10) is outside the arena");
   EXPECT_EQ(placement_error("targets: {positions: [[2, 2]]}\n"),
@@ -154,7 +154,8 @@ TEST(LevyTarget, TrajectoryDoesNotDependOnAgentsOrController) {
 TEST(ObstacleIndex, ListsEveryObstacleWithinReach) {
   // Random circles and squares; every obstacle within the reach of a point
   // must be among the index's candidates for that point, in increasing order.
-  std::string yaml = "arena: {width: 500, height: 300}\nobstacles:\n";
+  // (preset paper: its wide obstacle reach gives long candidate lists.)
+  std::string yaml = "preset: paper\narena: {width: 500, height: 300}\nobstacles:\n";
   Rng rng(5);
   for (int k = 0; k < 80; ++k) {
     const double x = rng.uniform(20, 480), y = rng.uniform(20, 280);

@@ -28,8 +28,8 @@ namespace entrap {
 struct SceneSpec {
   std::string name = "scene";
   Preset preset = Preset::entrap;  // the defaults of unset keys (scenario key `preset`)
-  std::int64_t steps = 1000;  // default run length, >= 1
-  std::uint64_t seed = 1;     // default seed
+  std::int64_t steps = 1000;       // default run length, >= 1
+  std::uint64_t seed = 1;          // default seed
   Arena arena;
   std::vector<std::variant<Circle, Polygon>> obstacles;
   double control_period = 0.0;  // s per step (0: unitless steps); the differential model needs it
@@ -38,7 +38,7 @@ struct SceneSpec {
   TargetMotion target_motion;
   TargetPlacement target_placement;  // one TargetSpec per target
   SensingModel sensing;
-  FailureModel failures;  // agents that break down (none by default)
+  FailureModel failures;                         // agents that break down (none by default)
   std::shared_ptr<const Controller> controller;  // required: a registered factory's or a program's own
   std::shared_ptr<const SpecSource> source;      // for messages (null: "scene spec")
 };

@@ -363,12 +363,14 @@ LoadedScenario load_scenario(const std::string& name_or_path, const std::vector<
 std::string read_scenario_text(const std::string& path, const std::string& what) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (fs::is_directory(path, ec)) throw ScenarioError(path, 0, 0, "", "is a folder, not " + std::string(what == "overlay" ? "an " : "a ") + what + " file");
+  if (fs::is_directory(path, ec))
+    throw ScenarioError(path, 0, 0, "", "is a folder, not " + std::string(what == "overlay" ? "an " : "a ") + what + " file");
   const auto size = fs::file_size(path, ec);
   if (!ec && size > max_scenario_bytes)
     throw ScenarioError(path, 0, 0, "",
                         "is " + std::to_string(size / (1024 * 1024)) + " MiB; " + what + " files are limited to " +
-                            std::to_string(max_scenario_bytes / (1024 * 1024)) + " MiB (long lists of positions belong in fewer, larger obstacles or a generated scene)");
+                            std::to_string(max_scenario_bytes / (1024 * 1024)) +
+                            " MiB (long lists of positions belong in fewer, larger obstacles or a generated scene)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path, 0, 0, "", "cannot read the " + what + " file");
   std::ostringstream ss;

@@ -246,9 +246,8 @@ inline void add_queue_repulsion(const AgentParams& P, const Observation& o, Vec2
 inline bool near_obstacle(const Observation& o, double range) {
   const Vec2 p = o.position;
   bool near = false;
-  o.scene->for_each_obstacle_within(p, range, [&](const Obstacle& ob) {
-    near = near || (ob.box.distance(p) < range && closest_boundary_point(ob, p).distance < range);
-  });
+  o.scene->for_each_obstacle_within(
+      p, range, [&](const Obstacle& ob) { near = near || (ob.box.distance(p) < range && closest_boundary_point(ob, p).distance < range); });
   return near;
 }
 
@@ -365,8 +364,22 @@ inline void brake_all(const BatchTerms& T, const Observation* obs, int count, Co
     const double far2 = T.obstacle_range * T.obstacle_range * (1.0 + 1e-9);
     o.scene->for_each_obstacle_within(p, T.obstacle_range, [&](const Obstacle& ob) {
       if (ob.box.distance2(p) > far2 || ob.box.distance(p) >= T.obstacle_range) return;
-      const BoundaryPoint b = closest_boundary_point(ob, p);
-      if (b.distance < T.obstacle_range) near.emplace_back(b, false);
+      const auto* poly = std::get_if<Polygon>(&ob.shape);
+      if (!poly) {
+        const BoundaryPoint b = closest_boundary_point(ob, p);
+        if (b.distance < T.obstacle_range) near.emplace_back(b, false);
+        return;
+      }
+      // A polygon: every edge that faces the agent within reach (in a
+      // concave corner both walls brake, not only the nearer one).
+      const auto& vs = poly->vertices;
+      for (size_t k = 0, n = vs.size(); k < n; ++k) {
+        const Vec2 a = vs[k], b = vs[(k + 1) % n];
+        if (cross(b - a, p - a) > 0.0) continue;  // behind the edge's line (counter-clockwise: outside is to the right)
+        const Vec2 q = closest_point_on_segment(a, b, p);
+        const double d = norm(p - q);
+        if (d < T.obstacle_range && d > 0.0) near.emplace_back(BoundaryPoint{q, (p - q) / d, d}, false);
+      }
     });
     if (near.empty()) continue;
     auto brake = [&](Vec2 v) {
@@ -425,7 +438,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && near_obstacle(o, obstacle_range_))
         add_queue_repulsion(params_, o, o.targets[chosen[i]].position, v);  // Eq. 5, queued
       else
-        add_agent_repulsion(params_, o, v);  // Eq. 5
+        add_agent_repulsion(params_, o, v);   // Eq. 5
       add_target_repulsion(T, o, v);          // Eq. 4
       add_term(v, approach[i]);               // Eq. 2
       add_virtual_agents(T, o, reach[i], v);  // Eq. 6

@@ -56,9 +56,13 @@ AgentParams agent_defaults(Preset preset, double v_limit, double body_radius) {
 }
 
 std::unique_ptr<Controller> make_agent_controller(ParamReader& params, const Scene& scene) {
-  const AgentParams P = read_agent_params(params, agent_defaults(scene.preset, scene.agent.v_limit, scene.agent.radius));
-  // The graph is built once per scene, in O(nodes^3): keep it to scenes it suits.
+  // The graph is built once per scene, in O(nodes^3): keep it to scenes it
+  // suits (a default of geodesic is direct beyond them; asked for, it is
+  // an error).
   const int bound = navigation_corner_bound(scene);
+  AgentParams defaults = agent_defaults(scene.preset, scene.agent.v_limit, scene.agent.radius);
+  if (bound > max_navigation_corners) defaults.navigation = Navigation::direct;
+  const AgentParams P = read_agent_params(params, defaults);
   if (P.navigation == Navigation::geodesic && bound > max_navigation_corners)
     params.fail("navigation", "geodesic navigation handles scenes of up to " + std::to_string(max_navigation_corners) +
                                   " obstacle corners (polygon vertices + 8 per circle); this one has " + std::to_string(bound) +
