@@ -3,7 +3,8 @@
 
 Usage (after scripts/build.sh): PYTHONPATH=build/python /usr/bin/python3 experiments/narrow_doors.py [SEEDS [WIDTHS...]]
 CONTROLLERS="agent paper paper-geodesic grn" (the default) chooses the rows:
-agent (the defaults), paper (preset: paper), paper-geodesic (preset: paper
+agent (the defaults), agent-direct (the defaults with direct
+navigation), paper (preset: paper), paper-geodesic (preset: paper
 with geodesic navigation), grn.
 
 The scene: a 200 x 120 m arena cut by a 4 m thick wall at x = 98 to 102
@@ -48,6 +49,8 @@ def scene(width, controller):
         s["preset"] = "paper"
     if controller == "paper-geodesic":
         s["controller"]["agent"] = {"navigation": "geodesic"}
+    if controller == "agent-direct":
+        s["controller"]["agent"] = {"navigation": "direct"}
     return s
 
 
