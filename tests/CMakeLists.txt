@@ -14,6 +14,7 @@ set(ENTRAP_TESTS_LIST
   test_simulation
   test_robustness
   test_navigation
+  test_narrow
   test_target_index
   test_diff_drive
   test_trace

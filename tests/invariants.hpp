@@ -41,7 +41,7 @@ inline std::string first_violation(const std::shared_ptr<const Scene>& scene, st
   const DiffDriveParams& d = scene->agent.drive;
   const double v_limit = differential ? d.max_forward_speed() * scene->control_period * (1 + 6 * d.wheel_noise) : scene->agent.v_limit;
   const double a_max = differential ? 2 * v_limit : scene->agent.a_max;
-  const double body_radius = scene->agent.radius;
+  const double body_radius = scene->agent.swept_radius();
   std::vector<double> vx(sim.state().vx), vy(sim.state().vy);  // by agent id (all zero at the start)
   std::vector<Vec2> was(sim.state().agent_count()), target_was;
   for (int i = 0; i < sim.state().agent_count(); ++i) was[i] = sim.state().position_of(i);

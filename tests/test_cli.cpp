@@ -80,6 +80,7 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
       {"preset_type", "preset: [paper]\n", "", "s.yaml:1:9: preset:"},
       {"wall_form_value", "controller: {agent: {wall_form: brake}}\n", "",
        "controller.agent.wall_form: unknown value 'brake' (allowed: vasarhelyi, literal, braking)"},
+      {"extent_value", "agents: {extent: square}\n", "", "agents.extent: unknown value 'square' (allowed: disc, point)"},
       {"queue_type", "controller: {agent: {queue: 2}}\n", "", "controller.agent.queue:"},
       {"r_wall_negative", "controller: {agent: {obstacle: {r_wall: -1}}}\n", "", "controller.agent.obstacle.r_wall: must be >= 0, got -1"},
       // Failures and local information (issue 20).

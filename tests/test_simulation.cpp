@@ -25,12 +25,19 @@ void check_invariants(const std::shared_ptr<const Scene>& scene, std::uint64_t s
 class BuiltinProperties : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(BuiltinProperties, TwentySeedsOfAThousandSteps) {
+  // AGENT never needs the integrator's safety net (it brakes before every
+  // boundary); GRN does, but its bodies stay clear all the same.
   const LoadedScenario l = load_scenario(GetParam());
   for (std::uint64_t seed = 1; seed <= 20; ++seed) check_invariants(l.scene, seed, 1000);
+  std::vector<std::string> to_grn{"controller.name=grn"};
+  if (GetParam() == "epuck-arena") to_grn.push_back("controller.grn.speed=0.012");  // (within the robots' 0.0129 m/period)
+  const LoadedScenario grn = load_scenario(GetParam(), to_grn);
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) check_invariants(grn.scene, seed, 1000, false);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBuiltins, BuiltinProperties,
-                         ::testing::Values("paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "epuck-arena"),
+                         ::testing::Values("paper-two-targets", "scene1-obstacles", "scene2-passages", "open-arena", "epuck-arena",
+                                           "maze-rooms", "maze-serpentine", "maze-u-trap"),
                          [](const auto& param_info) {
                            std::string n = param_info.param;
                            for (auto& c : n)

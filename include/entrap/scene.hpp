@@ -75,10 +75,19 @@ enum class AgentKind {
   differential,  // two driven wheels (E-puck2): turns, then drives (diff_drive.hpp)
 };
 
+// What walls and obstacles stop of an agent (agents.extent).
+enum class AgentExtent {
+  disc,   // its whole body, a disc of the radius (preset entrap)
+  point,  // its centre only, as the paper's simulations (preset paper)
+};
+
 // How every agent moves, with a body radius.
 struct AgentModel {
   AgentKind kind = AgentKind::holonomic;
-  double radius = 0.5;    // body radius in metres, used for collision counting and placement
+  double radius = 0.5;  // body radius in metres, used for collision counting and placement
+  AgentExtent extent = AgentExtent::disc;
+  // The radius the moves are swept with, metres: the body's, or 0 for point agents.
+  double swept_radius() const { return extent == AgentExtent::disc ? radius : 0.0; }
   double v_limit = 4.0;   // speed limit in m/step (Eq. 8)
   double a_max = 1.0;     // largest velocity change per step in m/step^2 (holonomic only)
   DiffDriveParams drive;  // wheels, for AgentKind::differential

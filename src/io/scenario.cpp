@@ -163,6 +163,9 @@ void read_agents(ParamReader r, SceneSpec& s) {
     m.v_limit = r.number("v_limit", m.v_limit, Range::positive());
     m.a_max = r.number("a_max", m.a_max, Range::positive());
   }
+  // What walls stop: the body, or (preset paper) the centre as in the paper.
+  m.extent = r.choice("extent", s.preset == Preset::paper ? "point" : "disc", {"disc", "point"}) == "point" ? AgentExtent::point
+                                                                                                            : AgentExtent::disc;
   AgentPlacement& pl = s.agent_placement;
   const bool explicit_positions = r.has("positions");
   if (explicit_positions && r.has("count")) r.fail("count", "give either count (random placement) or positions, not both");

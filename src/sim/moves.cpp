@@ -7,7 +7,8 @@
 
 namespace entrap::stage {
 
-// Phase 2: every agent's move, its body (a disc of agents.radius) swept
+// Phase 2: every agent's move, its body (a disc of agents.radius; its
+// centre with agents.extent point) swept
 // against walls and obstacles (it stops at the first contact and slides;
 // after a contact the velocity is the displacement actually made). Each
 // slot touches only its own entries.
@@ -16,8 +17,9 @@ void move_agents(const StepContext& c, const VelocityChain& chain) {
   StepWorkspace& w = c.w;
   const Scene& scene = c.scene;
   const bool track_cells = c.use_grid;
+  const double swept_radius = scene.agent.swept_radius();
   auto settle = [&](int k, int tid, Vec2 p, Vec2 p_new, Vec2 v_new) __attribute__((always_inline)) {
-    const SweptMove m = scene.sweep(p, p_new, scene.agent.radius);
+    const SweptMove m = scene.sweep(p, p_new, swept_radius);
     if (m.contact) {
       ++w.contacts[tid];
       w.held[tid] += m.end == p;
