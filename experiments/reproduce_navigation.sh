@@ -18,7 +18,7 @@ for scene in maze-serpentine maze-rooms maze-u-trap paper-two-targets scene1-obs
     dir="$out/$scene-$motion"
     rm -rf "$dir"
     /usr/bin/time -f "$scene $motion: wall %e s" build/entrap sweep "$scene" --vary controller.agent.navigation=direct,geodesic \
-      --set targets.motion=$motion --controllers agent,grn --set grn:agents.a_max=8 --seeds "$seeds" --out "$dir" >/dev/null
+      --set preset=paper --set targets.motion=$motion --controllers agent,grn --set grn:agents.a_max=8 --seeds "$seeds" --out "$dir" >/dev/null
   done
 done
 /usr/bin/python3 experiments/navigation_table.py "$out" > "$out/summary.md"

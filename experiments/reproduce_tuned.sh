@@ -38,10 +38,10 @@ for c in agent grn; do
   else
     params=("${agent[@]}")
     [ "$c" = grn ] && params=("${grn[@]}")
-    build/entrap tune paper-two-targets --controller "$c" "${params[@]}" "${common[@]}" --out "$out/tune-$c"
+    build/entrap tune paper-two-targets --controller "$c" --set preset=paper "${params[@]}" "${common[@]}" --out "$out/tune-$c"
   fi
 done
-held_out=(--first-seed 1001 --seeds 100 --set grn:agents.a_max=8 --no-replay)
+held_out=(--first-seed 1001 --seeds 100 --set preset=paper --set grn:agents.a_max=8 --no-replay)
 build/entrap compare paper-two-targets "${held_out[@]}" --out "$out/compare-defaults"
 build/entrap compare paper-two-targets "${held_out[@]}" --overlay "$out/tune-agent/best.yaml" --overlay "$out/tune-grn/best.yaml" \
   --out "$out/compare-tuned"
