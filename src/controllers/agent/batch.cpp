@@ -422,7 +422,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     // Eqs. 9, 10 and 2: the decisions and the approaches, along the
     // shortest paths with geodesic navigation.
     // (The graph looked up once a chunk: every agent of a batch is in one scene.)
-    const NavigationGraph* graph = params_.navigation == Navigation::geodesic ? agent_navigation(*obs[0].scene) : nullptr;
+    // (Without obstacles every target is in sight: geodesic is direct, the same bits, at direct's cost.)
+    const NavigationGraph* graph =
+        params_.navigation == Navigation::geodesic && !obs[0].scene->obstacles.empty() ? agent_navigation(*obs[0].scene) : nullptr;
     const bool geodesic = graph != nullptr;
     if (geodesic) {
       for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, obs[i], chosen[i], approach[i]);
