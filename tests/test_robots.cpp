@@ -218,6 +218,7 @@ TEST(RobotsLoopback, TenFakeRobotsEntrapBothTargets) {
   EXPECT_EQ(lb.log["message"], "every target entrapped; every robot stopped");
   EXPECT_EQ(lb.log["malformed_datagrams"], 0);
   EXPECT_EQ(lb.log["reconnects"], 0);
+  EXPECT_EQ(lb.log["wall_holds"], 0);  // AGENT brakes before walls: the guard never acts
   const Json metrics = read_json(lb.dir / "log" / "metrics.json");
   EXPECT_TRUE(metrics["first_time_all_targets_entrapped_at_once_s"].is_number());
   for (int i = 0; i < robots; ++i) {
@@ -235,6 +236,22 @@ TEST(RobotsLoopback, TenFakeRobotsEntrapBothTargets) {
   std::int64_t rows = -1;
   for (std::string line; std::getline(in, line);) ++rows;
   EXPECT_EQ(rows, lb.log["commands_sent"].get<std::int64_t>());
+}
+
+TEST(RobotsLoopback, BodyGuardHoldsMovesThatWouldTouchAWall) {
+  // GRN drives the robots' centres up to the walls; the guard holds those
+  // moves (turning in place) and says so in the log.
+  Loopback lb("guard");
+  lb.run({}, {"--duration", "60", "--set", "controller.name=grn", "--set", "controller.grn.speed=0.012"});
+  ASSERT_EQ(lb.bridge_exit, 0) << lb.bridge_err;
+  EXPECT_GT(lb.log["wall_holds"].get<int>(), 0);
+  std::ifstream in(lb.dir / "log" / "commands.csv");
+  std::int64_t held = 0;
+  for (std::string line; std::getline(in, line);) held += line.find(",held-at-wall") != std::string::npos;
+  EXPECT_EQ(held, lb.log["wall_holds"].get<std::int64_t>());
+  std::ifstream ev(lb.dir / "log" / "events.csv");
+  const std::string events((std::istreambuf_iterator<char>(ev)), std::istreambuf_iterator<char>());
+  EXPECT_NE(events.find("forward motion held"), std::string::npos);
 }
 
 TEST(RobotsLoopback, DroppedRobotIsReconnectedWhileTheOthersGoOn) {

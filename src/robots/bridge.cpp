@@ -50,6 +50,7 @@ struct Link {
   std::vector<std::uint8_t> in;
   std::string last_error = "not tried yet";
   bool stale = false;  // stopped for an old pose (for the event on change)
+  bool held = false;   // forward motion held at a wall (for the event on change)
   EpuckSensors sensors;
 };
 
@@ -142,7 +143,8 @@ void Bridge::open_log() {
   // it (DIR-2, DIR-3, ...). One without data (a start-up that failed) is.
   if (fs::exists(dir) && !fs::is_empty(dir)) {
     if (!fs::exists(dir / "robots.json"))
-      throw std::runtime_error(o_.out.string() + ": exists and is not an earlier `entrap robots` log (no robots.json); choose another --out");
+      throw std::runtime_error(o_.out.string() +
+                               ": exists and is not an earlier `entrap robots` log (no robots.json); choose another --out");
     // The first of DIR, DIR-2, DIR-3, ... that is new, or a log without data.
     const fs::path first = dir;
     for (int k = 2; log_holds_data(dir); ++k) {
@@ -153,7 +155,8 @@ void Bridge::open_log() {
     if (dir != first) event("", first.string() + " holds an earlier session's log; this one goes to " + dir.string(), false);
     // A log without data: its files are replaced (anything else in it stays).
     if (fs::exists(dir / "robots.json"))
-      for (const char* f : {"run.json", "robots.json", "commands.csv", "poses.csv", "events.csv", "trace.csv", "metrics.csv", "metrics.json"})
+      for (const char* f :
+           {"run.json", "robots.json", "commands.csv", "poses.csv", "events.csv", "trace.csv", "metrics.csv", "metrics.json"})
         fs::remove(dir / f);
   }
   o_.out = dir;
@@ -455,9 +458,23 @@ void Bridge::control_tick() {
     if (!std::isfinite(cmd.velocity.x) || !std::isfinite(cmd.velocity.y))
       throw std::runtime_error("the controller answered a non-finite velocity for robot " + k.spec.id);
     committed_[i] = cmd.target;
-    const WheelSpeeds w =
+    WheelSpeeds w =
         wheels_for(scene_.agent.drive, twist_for(scene_.agent.drive, clip_norm(cmd.velocity, scene_.agent.v_limit), tr.now.heading, dt));
-    send_command(k, w.left, w.right, "run");
+    // The body guard: where these wheels take the robot's disc in one
+    // period, from its measured pose; a move that would touch a wall or an
+    // obstacle keeps only its turn (the robot turns in place, and drives on
+    // once its way is clear).
+    const Pose next = integrate({tr.now.position, tr.now.heading}, twist_of(scene_.agent.drive, w.left, w.right), dt);
+    const bool touches = scene_.sweep(tr.now.position, next.position, scene_.agent.radius).contact;
+    if (touches) {
+      ++r_.wall_holds;
+      const int turn = (w.right - w.left) / 2;
+      w = {static_cast<std::int16_t>(-turn), static_cast<std::int16_t>(turn)};
+    }
+    if (touches != k.held)
+      event(k.spec.id, touches ? "its next move would touch a wall or an obstacle: forward motion held" : "way clear: driving on");
+    k.held = touches;
+    send_command(k, w.left, w.right, touches ? "held-at-wall" : "run");
   }
   memory_.swap(next_memory_);
   // The trace and the indicators see the measured poses.
@@ -603,6 +620,7 @@ void Bridge::finish_log() {
   robots["truncated_replies"] = r_.truncated_replies;
   robots["reconnects"] = r_.reconnects;
   robots["stale_stops"] = r_.stale_stops;
+  robots["wall_holds"] = r_.wall_holds;
   robots["entrapped"] = r_.entrapped;
   for (const Link& k : links_)
     robots["robots"].push_back({{"id", k.spec.id},

@@ -54,6 +54,7 @@ struct BridgeResult {
   std::int64_t truncated_replies = 0;  // a link closed inside a reply
   std::int64_t reconnects = 0;         // connections after a robot's first
   std::int64_t stale_stops = 0;        // robot-periods stopped for an old pose
+  std::int64_t wall_holds = 0;         // robot-periods whose forward motion was held: its body would have touched a wall or obstacle
   bool entrapped = false;              // every target entrapped at once at some period
   std::filesystem::path out;           // the log folder written (BridgeOptions::out, or DIR-2, ... beside it)
 };
