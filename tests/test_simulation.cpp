@@ -90,9 +90,9 @@ TEST(Determinism, RecordedFinalStateHashes) {
   EXPECT_EQ(final_hash(load_scenario("epuck-arena", paper).scene, 2, 600), 0x1a08474eb0cc9f12ull);
   // The defaults (preset entrap).
   EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0x5f07e3671aae0294ull);
-  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0x8640c069cce7492full);
-  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0x1b7f3b1d759653efull);
-  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0x649a54380c9b7484ull);
+  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0xd9d877461683f530ull);
+  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0xf54a6d0485c4603full);
+  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0x73117e9fbb68be3eull);
 }
 
 TEST(Determinism, DifferentialAndSensingDoNotDependOnThreadsOrSearch) {

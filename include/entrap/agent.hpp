@@ -112,12 +112,13 @@ struct AgentParams {
   // The agents' body radius in metres (agents.radius), from which the
   // braking form measures its gaps.
   double body_radius = 0.0;
-  // Queues at obstacles (Eq. 5 changed; preset entrap): an agent whose
-  // body is within the obstacles' reach (virtual_agent_range of the
-  // obstacle block) of an obstacle is not repelled by the neighbours that
-  // are farther than itself from its target (ties: the higher id is
-  // farther); they queue behind it, it still pushes them. false: the
-  // paper's symmetric repulsion everywhere.
+  // Queues at obstacles (Eq. 5 changed; preset entrap): an agent on its
+  // way (farther than R_entrap + r_arep from its target) whose body is
+  // within the obstacles' reach (virtual_agent_range of the obstacle
+  // block) of an obstacle is not repelled by the neighbours that are
+  // farther than itself from its target (ties: the higher id is farther);
+  // they queue behind it, it still pushes them. false: the paper's
+  // symmetric repulsion everywhere.
   bool queue = false;
   // Eqs. 9, 10: the Seq decision, a weighted sum over named factors.
   double w_distance = 1.0;  // a: weight per metre of r_itn

@@ -413,6 +413,8 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
                      obstacle_range_,
                      corner_bound_,
                      target_index::disc_most().load(std::memory_order_relaxed)};
+  // Queues form only on the way: beyond the ring and the repulsion's reach from the target.
+  const double queue_from = params_.R_entrap + params_.r_arep, queue_from2 = queue_from * queue_from;
   Vec2 approach[chunk];
   Reach reach[chunk];
   int chosen[chunk];
@@ -437,7 +439,8 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
       Vec2 v{};
-      if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && near_obstacle(o, obstacle_range_))
+      if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() &&
+          norm2(o.targets[chosen[i]].position - o.position) > queue_from2 && near_obstacle(o, obstacle_range_))
         add_queue_repulsion(params_, o, o.targets[chosen[i]].position, v);  // Eq. 5, queued
       else
         add_agent_repulsion(params_, o, v);   // Eq. 5
