@@ -422,12 +422,70 @@ TEST(AgentDecision, RedecidingInTurnEndsTheCommittedFlipFlop) {
   EXPECT_GT(every, 12 * 100);   // about one switch per agent per step (measured: 3,588)
   EXPECT_LT(in_turn, 12 * 20);  // a few per agent in 300 steps (measured: 132)
   EXPECT_LT(10 * in_turn, every);
-  const auto l = load_scenario("paper-two-targets", {"controller.agent.decision.redecide=0.3", "agents.count=120",
-                                                     "agents.region.max=[120,120]"});
+  const auto l =
+      load_scenario("paper-two-targets", {"controller.agent.decision.redecide=0.3", "agents.count=120", "agents.region.max=[120,120]"});
   EXPECT_EQ(entrap::test::final_hash(l.scene, 2, 150, {1}), entrap::test::final_hash(l.scene, 2, 150, {2}));
   for (const char* bad : {"0", "1.5", "-1"}) {
     const std::string e = entrap::test::scenario_error(
         [&] { load_scenario("paper-two-targets", {std::string("controller.agent.decision.redecide=") + bad}); });
     EXPECT_NE(e.find("controller.agent.decision.redecide"), std::string::npos) << e;
+  }
+}
+
+// The share rule (decision.allocation: share, issue 36).
+
+namespace {
+
+// Committed agents per target after `steps` steps.
+std::vector<int> committed_after(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps, int threads = 1) {
+  SimulationOptions o;
+  o.threads = threads;
+  Simulation sim(scene, seed, o);
+  sim.run(steps);
+  std::vector<int> c(scene->target_count(), 0);
+  for (const std::int32_t t : sim.state().target)
+    if (t >= 0) ++c[t];
+  return c;
+}
+
+}  // namespace
+
+TEST(ShareRule, BreaksTheStableSplitOfStillTargets) {
+  // paper-two-targets with still targets: the paper's rule leaves stable
+  // uneven splits (7/5: five agents cannot fill six sectors); the share
+  // rule ends every seed at six each.
+  const auto seq = load_scenario("paper-two-targets", {"targets.motion=stationary"}).scene;
+  const auto share = load_scenario("paper-two-targets", {"targets.motion=stationary", "controller.agent.decision.allocation=share"}).scene;
+  // (share_hold: needed agents decide by Seq with that margin instead of being held.)
+  const auto hold = load_scenario("paper-two-targets", {"targets.motion=stationary", "controller.agent.decision.allocation=share",
+                                                        "controller.agent.decision.share_hold=40"})
+                        .scene;
+  int uneven = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const std::vector<int> a = committed_after(seq, seed, 400), b = committed_after(share, seed, 400), c = committed_after(hold, seed, 400);
+    uneven += a[0] != 6 || a[1] != 6;
+    EXPECT_EQ(b, (std::vector<int>{6, 6})) << "seed " << seed;
+    EXPECT_EQ(c, (std::vector<int>{6, 6})) << "share_hold, seed " << seed;
+  }
+  EXPECT_GT(uneven, 0) << "the paper's rule split every seed evenly: the test would not see the share rule's work";
+}
+
+TEST(ShareRule, FewerAgentsFillTargetsByPriorityThenId) {
+  // 10 agents, 3 still targets of 6 sectors: the most important target
+  // gets 6, the next 4, the last none.
+  const auto scene =
+      load_scenario("paper-two-targets", {"agents.count=10", "targets.count=3", "targets.priorities=[0, 2, 1]", "targets.motion=stationary",
+                                          "controller.agent.decision.allocation=share", "controller.agent.decision.weights.priority=20"})
+          .scene;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) EXPECT_EQ(committed_after(scene, seed, 600), (std::vector<int>{0, 6, 4})) << seed;
+}
+
+TEST(ShareRule, SameBytesAtAnyThreadCount) {
+  const auto scene = load_scenario("open-arena", {"agents.count=200", "agents.min_spacing=3", "targets.count=10",
+                                                  "controller.agent.decision.allocation=share"})
+                         .scene;
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    EXPECT_EQ(test::final_hash(scene, seed, 300), test::final_hash(scene, seed, 300, SimulationOptions{2}));
+    EXPECT_EQ(committed_after(scene, seed, 300), committed_after(scene, seed, 300, 2));
   }
 }

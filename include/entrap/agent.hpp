@@ -132,6 +132,24 @@ struct AgentParams {
   // spread over the steps instead of all being taken at once (the draw:
   // reconsiders() in src/controllers/agent/seq.hpp).
   double redecide = 1.0;
+  // The share rule (decision.allocation share; preset entrap), beside the
+  // Seq decision: each target needs a share of the swarm, an even one
+  // (floor(N / T) agents, N = agents.count, T = targets) when N >= sectors
+  // x T, else `sectors` each for as many targets as N fills, in the order
+  // of priority (then id), the rest for the next and none for the others.
+  // An agent committed to a target with no more agents than it needs keeps
+  // it; one at a target with k too many leaves with probability share_rate
+  // x k / committed in a step, for the nearest target that is short (or,
+  // when none is, to decide by Seq); an agent without a target decides by
+  // Seq. false (allocation seq, the default under both presets for now):
+  // the paper's rule alone.
+  bool share = false;
+  double share_rate = 0.5;  // (0, 1]
+  // > 0: a needed agent is not held but keeps its target unless another
+  // beats it by this much Seq (a hysteresis for needed agents only); 0: held.
+  double share_hold = 0.0;
+  int sectors = 6;  // the scene's metrics.sectors (set by the factory)
+  int agents = 0;   // agents.count (set by the factory)
   // Navigation: direct (the paper) or geodesic; the geodesic paths' nodes
   // sit navigation_clearance metres off the obstacles' convex corners.
   Navigation navigation = Navigation::direct;

@@ -195,6 +195,7 @@ enum class Preset { entrap, paper };
 struct Scene {
   std::string name;
   Preset preset = Preset::entrap;  // the defaults the scenario's unset keys took
+  int sectors = 6;                 // the sectors an entrapment fills (metrics.sectors), for controllers that aim at them
   Arena arena;
   std::vector<Obstacle> obstacles;
   AgentModel agent;

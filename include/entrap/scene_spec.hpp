@@ -28,6 +28,7 @@ namespace entrap {
 struct SceneSpec {
   std::string name = "scene";
   Preset preset = Preset::entrap;  // the defaults of unset keys (scenario key `preset`)
+  int sectors = 6;                 // metrics.sectors: the sectors an entrapment fills
   std::int64_t steps = 1000;       // default run length, >= 1
   std::uint64_t seed = 1;          // default seed
   Arena arena;

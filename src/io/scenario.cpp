@@ -316,7 +316,7 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
   read_agents(top.child("agents"), s);
   record_region(out.resolved["agents"]["region"], s.agent_placement.region);
   read_targets(top.child("targets"), s, out.resolved["targets"]);
-  read_controller(top.child("controller"), s);
+  // (The metrics before the controller: its share rule aims at the sectors.)
   {
     ParamReader m = top.child("metrics");
     IndicatorParams& ip = out.indicators;
@@ -328,6 +328,8 @@ LoadedScenario parse_scenario(const std::string& text, const std::string& file, 
     ip.failures = s.failures.active();
     m.finish();
   }
+  s.sectors = out.indicators.sectors;
+  read_controller(top.child("controller"), s);
   top.finish();
   out.scene = compile_scene(s);
   out.source = file;

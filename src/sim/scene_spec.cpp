@@ -51,6 +51,7 @@ Scene scene_fields(const SceneSpec& spec) {
   Scene s;
   s.name = spec.name;
   s.preset = spec.preset;
+  s.sectors = spec.sectors;
   s.steps = spec.steps;
   s.seed = spec.seed;
   s.arena = spec.arena;
@@ -124,9 +125,12 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
     fail("sensing.latency", "must be an integer in [0, 1000], got " + std::to_string(s.sensing.latency));
   check("sensing.loss", s.sensing.loss, {0.0, 1.0, false, true});
   // (Infinite: the default, every agent knows every target and count.)
-  if (!(s.sensing.target_range > 0.0)) fail("sensing.target_range", "must be a number > 0 (metres), got " + format_number(s.sensing.target_range));
-  if (!(s.sensing.comm_range > 0.0)) fail("sensing.comm_range", "must be a number > 0 (metres), got " + format_number(s.sensing.comm_range));
-  if (s.sensing.hops < 1 || s.sensing.hops > 1000) fail("sensing.hops", "must be an integer in [1, 1000], got " + std::to_string(s.sensing.hops));
+  if (!(s.sensing.target_range > 0.0))
+    fail("sensing.target_range", "must be a number > 0 (metres), got " + format_number(s.sensing.target_range));
+  if (!(s.sensing.comm_range > 0.0))
+    fail("sensing.comm_range", "must be a number > 0 (metres), got " + format_number(s.sensing.comm_range));
+  if (s.sensing.hops < 1 || s.sensing.hops > 1000)
+    fail("sensing.hops", "must be an integer in [1, 1000], got " + std::to_string(s.sensing.hops));
   check("sensing.search_speed", s.sensing.search_speed, Range::non_negative());
   if (s.sensing.local() && s.sensing.active())
     fail("sensing.target_range",
@@ -172,7 +176,8 @@ std::shared_ptr<const Scene> compile_scene(const SceneSpec& spec) {
       fail("agents.failures.ids[" + std::to_string(k) + "]",
            "must be an agent id in [0, " + std::to_string(agents - 1) + "], got " + std::to_string(fm.ids[k]));
     for (size_t j = 0; j < k; ++j)
-      if (fm.ids[j] == fm.ids[k]) fail("agents.failures.ids[" + std::to_string(k) + "]", "lists agent " + std::to_string(fm.ids[k]) + " twice");
+      if (fm.ids[j] == fm.ids[k])
+        fail("agents.failures.ids[" + std::to_string(k) + "]", "lists agent " + std::to_string(fm.ids[k]) + " twice");
   }
   check("agents.failures.fraction", fm.fraction, Range::closed(0.0, 1.0));
   check("agents.failures.probability", fm.probability, Range::closed(0.0, 1.0));

@@ -36,11 +36,13 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
   };
   SeqChoice c;
   NavigationGraph::Way best;
-  // Not reconsidering this step (decision.redecide): the way to its own
-  // target, while there is one.
+  // The share rule's target, or not reconsidering this step
+  // (decision.redecide): the way to that target, while there is one.
   bool keep = false;
-  if (!reconsiders(P, obs, own)) {
-    best = way_to(own);
+  const int shared = share_choice(P, obs, own);
+  const int kept = shared >= 0 ? shared : !reconsiders(P, obs, own) ? own : -1;
+  if (kept >= 0) {
+    best = way_to(kept);
     keep = std::isfinite(best.length);
   }
   for (int t = 0; t < nt && !keep; ++t) {
@@ -56,7 +58,7 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     c.offer(t, seq, own);
     if (c.best != before) best = w;
   }
-  chosen = keep ? own : c.decide(P, own);
+  chosen = keep ? kept : c.decide(decision_margin(P, obs, own), own);
   approach = {};
   if (chosen < 0) return;
   if (!keep && chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
@@ -120,8 +122,13 @@ inline void decide_all(const BatchTerms& T, const Observation* obs, int count, i
     const int nt = static_cast<int>(obs[i].targets.size());
     const int stride = padded_targets(nt);
     const int own = own_index(obs[i]);
+    // The share rule's answer, or not reconsidering this step: the search is skipped.
+    if (const int shared = share_choice(T.P, obs[i], own); shared >= 0) {
+      chosen[i] = shared;
+      continue;
+    }
     if (!reconsiders(T.P, obs[i], own)) {
-      chosen[i] = own;  // (not this step: the search is skipped)
+      chosen[i] = own;
       continue;
     }
     const target_index::Grid grid = grid_of(obs[i], T.corner_bound);
@@ -140,7 +147,7 @@ inline void decide_all(const BatchTerms& T, const Observation* obs, int count, i
                                                 : scan_targets<true, false>(W, obs[i], own, stride))
                            : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
                                                 : scan_targets<false, false>(W, obs[i], own, stride));
-    chosen[i] = choice.decide(T.P, own);
+    chosen[i] = choice.decide(decision_margin(T.P, obs[i], own), own);
   }
 }
 
@@ -439,8 +446,8 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
       Vec2 v{};
-      if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() &&
-          norm2(o.targets[chosen[i]].position - o.position) > queue_from2 && near_obstacle(o, obstacle_range_))
+      if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && norm2(o.targets[chosen[i]].position - o.position) > queue_from2 &&
+          near_obstacle(o, obstacle_range_))
         add_queue_repulsion(params_, o, o.targets[chosen[i]].position, v);  // Eq. 5, queued
       else
         add_agent_repulsion(params_, o, v);   // Eq. 5

@@ -49,6 +49,7 @@ AgentParams agent_defaults(Preset preset, double v_limit, double body_radius) {
   if (preset == Preset::paper) return P;
   P.wall_form = WallForm::braking;
   P.queue = true;
+  // (The share rule stays an option: measured, issue 36, docs/reference/agent.md.)
   P.wall.r_wall = P.obstacle.r_wall = entrap_r_wall;
   P.navigation = Navigation::geodesic;
   P.navigation_clearance = 0.0;  // from the body and the obstacles' r_wall, once read
@@ -61,6 +62,8 @@ std::unique_ptr<Controller> make_agent_controller(ParamReader& params, const Sce
   // an error).
   const int bound = navigation_corner_bound(scene);
   AgentParams defaults = agent_defaults(scene.preset, scene.agent.v_limit, scene.agent.radius);
+  defaults.sectors = scene.sectors;
+  defaults.agents = scene.agent_count();
   if (bound > max_navigation_corners) defaults.navigation = Navigation::direct;
   const AgentParams P = read_agent_params(params, defaults);
   if (P.navigation == Navigation::geodesic && bound > max_navigation_corners)
@@ -105,6 +108,13 @@ AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults) {
   P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
   P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
   P.redecide = d.number("redecide", P.redecide, Range{0.0, 1.0, true, false});
+  P.share = d.choice("allocation", P.share ? "share" : "seq", {"seq", "share"}) == "share";
+  if (P.share) {
+    P.share_rate = d.number("share_rate", P.share_rate, Range{0.0, 1.0, true, false});
+    P.share_hold = d.number("share_hold", P.share_hold, Range::non_negative());
+  } else
+    for (const char* key : {"share_rate", "share_hold"})
+      if (d.has(key)) d.fail(key, "applies to allocation: share only");
   d.finish();
   P.navigation = r.choice("navigation", P.navigation == Navigation::geodesic ? "geodesic" : "direct", {"direct", "geodesic"}) == "geodesic"
                      ? Navigation::geodesic
