@@ -34,22 +34,22 @@ def rect(x0, y0, x1, y1):
     return poly([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
 
 
-def door(w):
+def passage(kind, w, x0, x1, width, target_x, what):
+    """A wall block from x0 to x1 across a width x 120 m arena with a gap of w m at y = 60."""
     lo, hi = 60 - w / 2, 60 + w / 2
-    return ("name: door-%g\ndescription: Narrow scenes (issue 35) - a 4 m wall with one door %g m wide, 12 agents on the left, "
-            "one still target 58 m behind it\nsteps: 1000\nseed: 1\narena: {width: 200, height: 120}\nobstacles:\n" % (w, w)
-            + rect(98, 0, 102, lo) + rect(98, hi, 102, 120)
+    return ("name: %s-%g\ndescription: Narrow scenes (issue 35) - %s, 12 agents on the left, one still target %g m behind it\n"
+            "steps: 1000\nseed: 1\narena: {width: %g, height: 120}\nobstacles:\n" % (kind, w, what % w, target_x - x1, width)
+            + rect(x0, 0, x1, lo) + rect(x0, hi, x1, 120)
             + "agents:\n" + AGENTS % (10, 20, 60, 100)
-            + "targets:\n  positions: [[160, 60]]\n  motion: stationary\ncontroller:\n  name: agent\n")
+            + "targets:\n  positions: [[%g, 60]]\n  motion: stationary\ncontroller:\n  name: agent\n" % target_x)
+
+
+def door(w):
+    return passage("door", w, 98, 102, 200, 160, "a 4 m wall with one door %g m wide")
 
 
 def corridor(w):
-    lo, hi = 60 - w / 2, 60 + w / 2
-    return ("name: corridor-%g\ndescription: Narrow scenes (issue 35) - a corridor 40 m long and %g m wide, 12 agents on the left, "
-            "one still target 60 m past its end\nsteps: 1000\nseed: 1\narena: {width: 240, height: 120}\nobstacles:\n" % (w, w)
-            + rect(100, 0, 140, lo) + rect(100, hi, 140, 120)
-            + "agents:\n" + AGENTS % (10, 20, 60, 100)
-            + "targets:\n  positions: [[200, 60]]\n  motion: stationary\ncontroller:\n  name: agent\n")
+    return passage("corridor", w, 100, 140, 240, 200, "a corridor 40 m long and %g m wide")
 
 
 def serpentine(w):

@@ -1,5 +1,5 @@
 name: corridor-20
-description: Narrow scenes (issue 35) - a corridor 40 m long and 20 m wide, 12 agents on the left, one still target 60 m past its end
+description: Narrow scenes (issue 35) - a corridor 40 m long and 20 m wide, 12 agents on the left, one still target 60 m behind it
 steps: 1000
 seed: 1
 arena: {width: 240, height: 120}

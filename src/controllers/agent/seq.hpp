@@ -82,17 +82,25 @@ struct SeqChoice {
 // observes of itself and of its target (its id, position, velocity, its
 // target's position and counts), in the frozen snapshot: the same at any
 // thread count, new whenever any of them changes, and uniform in [0, 1).
-inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
-  if (!(P.redecide < 1.0) || own < 0) return true;
-  const TargetView& t = o.targets[own];
-  std::uint64_t h = static_cast<std::uint64_t>(o.id) * 0x9e3779b97f4a7c15ull;
+// A uniform draw in [0, 1) from the agent's observation of itself and of
+// target t, `start` for the hash's first word and `counts` for its last.
+inline double observation_draw(const Observation& o, const TargetView& t, std::uint64_t start, std::uint64_t counts) {
+  std::uint64_t h = start;
   for (const double v : {o.position.x, o.position.y, o.velocity.x, o.velocity.y, t.position.x, t.position.y}) {
     std::uint64_t b;
     std::memcpy(&b, &v, sizeof b);
     h = splitmix64(h ^ b);
   }
-  h = splitmix64(h ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.committed)) << 32 | static_cast<std::uint32_t>(t.nearby)));
-  return static_cast<double>(h >> 11) * 0x1.0p-53 < P.redecide;
+  h = splitmix64(h ^ counts);
+  return static_cast<double>(h >> 11) * 0x1.0p-53;
+}
+
+inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
+  if (!(P.redecide < 1.0) || own < 0) return true;
+  const TargetView& t = o.targets[own];
+  const std::uint64_t counts =
+      static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.committed)) << 32 | static_cast<std::uint32_t>(t.nearby);
+  return observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0x9e3779b97f4a7c15ull, counts) < P.redecide;
 }
 
 // The share rule (AgentParams::share): how many committed agents each
@@ -144,14 +152,8 @@ inline int share_choice(const AgentParams& P, const Observation& o, int own) {
   const std::vector<int>& need = share_needs(P, o);
   const TargetView& t = o.targets[own];
   if (t.committed <= need[own]) return P.share_hold > 0.0 ? -1 : own;  // needed here (held, or the Seq with share_hold)
-  std::uint64_t h = static_cast<std::uint64_t>(o.id) * 0xd1b54a32d192ed03ull ^ 0x5bd1e995ull;
-  for (const double v : {o.position.x, o.position.y, o.velocity.x, o.velocity.y, t.position.x, t.position.y}) {
-    std::uint64_t b;
-    std::memcpy(&b, &v, sizeof b);
-    h = splitmix64(h ^ b);
-  }
-  h = splitmix64(h ^ static_cast<std::uint32_t>(t.committed));
-  const double u = static_cast<double>(h >> 11) * 0x1.0p-53;
+  const double u = observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0xd1b54a32d192ed03ull ^ 0x5bd1e995ull,
+                                    static_cast<std::uint32_t>(t.committed));
   if (!(u < P.share_rate * (t.committed - need[own]) / t.committed)) return own;  // stays this step
   // Released: to the nearest target that is short (lowest index on ties).
   int best = -1;
