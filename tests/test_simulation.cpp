@@ -91,7 +91,7 @@ TEST(Determinism, RecordedFinalStateHashes) {
   // The defaults (preset entrap).
   EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0x5f07e3671aae0294ull);
   EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0xd9d877461683f530ull);
-  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0xf54a6d0485c4603full);
+  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0xaa1f207c27a4840aull);
   EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0x73117e9fbb68be3eull);
 }
 

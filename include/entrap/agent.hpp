@@ -250,7 +250,7 @@ AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults);
 // AGENT's defaults under a preset, for agents of v_limit m/step and
 // body_radius metres: paper, the published form (AgentParams{}); entrap,
 // the braking form with r_wall 1 m from the body's surface and geodesic
-// navigation whose paths keep the body, r_wall and a margin off every
+// navigation whose paths keep the body, r_wall and one more radius off every
 // corner (docs/reference/agent.md).
 AgentParams agent_defaults(Preset preset, double v_limit, double body_radius);
 

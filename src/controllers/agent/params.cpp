@@ -21,10 +21,9 @@ AgentController::AgentController(AgentParams params, int corner_bound)
 
 namespace {
 
-// The entrap preset's safe distance from a body's surface, metres, and the
-// navigation paths' margin beyond it (docs/reference/agent.md).
+// The entrap preset's safe distance from a body's surface, metres
+// (docs/reference/agent.md).
 constexpr double entrap_r_wall = 1.0;
-constexpr double entrap_path_margin = 0.5;
 
 VirtualAgentParams read_virtual(ParamReader r, const VirtualAgentParams& d) {
   VirtualAgentParams v;
@@ -119,8 +118,9 @@ AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults) {
   P.navigation = r.choice("navigation", P.navigation == Navigation::geodesic ? "geodesic" : "direct", {"direct", "geodesic"}) == "geodesic"
                      ? Navigation::geodesic
                      : Navigation::direct;
-  // (0 in the defaults: the body's radius, the obstacles' r_wall and a margin.)
-  if (P.navigation_clearance == 0.0) P.navigation_clearance = P.body_radius + P.obstacle.r_wall + entrap_path_margin;
+  // (0 in the defaults: the body's radius, the obstacles' r_wall and a margin of one radius.)
+  // (A body's radius of margin: 2 m for the 0.5 m agents, 0.166 m for E-puck2 robots.)
+  if (P.navigation_clearance == 0.0) P.navigation_clearance = 2.0 * P.body_radius + P.obstacle.r_wall;
   if (P.navigation == Navigation::geodesic)
     // (> 0: with 0 the nodes sit on the corners, touch the obstacles and are dropped.)
     P.navigation_clearance = r.number("navigation_clearance", P.navigation_clearance, Range::positive());
