@@ -67,7 +67,9 @@ TEST(Narrow, DifferentialRobotsPassADoorOfSixBodyDiameters) {
   // The door scene at E-puck2 scale (x 0.012, epuck-arena's similarity):
   // 10 robots of radius 0.037 m, a door of 0.444 m, epuck-arena's AGENT
   // and its tracker noise, latency and packet loss.
-  std::vector<std::string> o = {"arena.width=2.4", "arena.height=1.44",
+  std::vector<std::string> o = {"agents.radius=0.037",
+                                "arena.width=2.4",
+                                "arena.height=1.44",
                                 "obstacles=[{polygon: [[1.176, 0], [1.224, 0], [1.224, 0.498], [1.176, 0.498]]}, "
                                 "{polygon: [[1.176, 0.942], [1.224, 0.942], [1.224, 1.44], [1.176, 1.44]]}]",
                                 "agents.region={min: [0.12, 0.24], max: [0.72, 1.2]}",
