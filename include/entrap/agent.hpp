@@ -132,13 +132,9 @@ struct AgentParams {
   // spread over the steps instead of all being taken at once (the draw:
   // reconsiders() in src/controllers/agent/seq.hpp).
   double redecide = 1.0;
-  // The share rule (decision.allocation share; preset entrap), beside the
-  // Seq decision: each target needs a share of the swarm, an even one
-  // (floor(N / T) agents, N = agents.count, T = targets) when N >= sectors
-  // x T, else `sectors` each for as many targets as N fills, in the order
-  // of priority (then id), the rest for the next and none for the others.
-  // An agent committed to a target with no more agents than it needs keeps
-  // it; one at a target with k too many leaves with probability share_rate
+  // The share rule (decision.allocation share), beside the Seq decision:
+  // each target needs a share of the swarm (share_needs below). An agent
+  // committed to a target with no more agents than it needs keeps it; one at a target with k too many leaves with probability share_rate
   // x k / committed in a step, for the nearest target that is short (or,
   // when none is, to decide by Seq); an agent without a target decides by
   // Seq. false (allocation seq, the default under both presets for now):
@@ -148,8 +144,6 @@ struct AgentParams {
   // > 0: a needed agent is not held but keeps its target unless another
   // beats it by this much Seq (a hysteresis for needed agents only); 0: held.
   double share_hold = 0.0;
-  int sectors = 6;  // the scene's metrics.sectors (set by the factory)
-  int agents = 0;   // agents.count (set by the factory)
   // Navigation: direct (the paper) or geodesic; the geodesic paths' nodes
   // sit navigation_clearance metres off the obstacles' convex corners.
   Navigation navigation = Navigation::direct;
@@ -191,13 +185,23 @@ void seq_values(const AgentParams& P, const Observation& obs, std::span<double> 
 // kept when within the hysteresis margin. -1 when there are no targets.
 int seq_decision(const AgentParams& P, const Observation& obs);
 
-// The shortest paths among a scene's obstacles that AGENT's geodesic
-// navigation follows: built once per scene (AgentController::prepare_scene),
-// kept in Scene::controller_data.
+// What AGENT keeps per scene (AgentController::prepare_scene, kept in
+// Scene::controller_data): the shortest paths among the obstacles that
+// geodesic navigation follows, and the share rule's needs.
 struct AgentSceneData final : ControllerSceneData {
-  explicit AgentSceneData(std::shared_ptr<const NavigationGraph> g) : navigation(std::move(g)) {}
-  std::shared_ptr<const NavigationGraph> navigation;
+  std::shared_ptr<const NavigationGraph> navigation;  // null without geodesic navigation
+  std::vector<int> share_need;                        // by target id; empty without the share rule
 };
+
+// The share rule's needs (AgentParams::share) by target id: an even share,
+// floor(N / T) of the N = agents.count agents for each of the T targets,
+// when N >= sectors x T (sectors: metrics.sectors); else `sectors` each for
+// as many targets as N fills, in the order of priority (then id), the rest
+// for the next and none for the others. Fixed for a scene.
+std::vector<int> share_needs(const Scene& scene);
+// The share rule's needs of `scene` (empty when its controller is not
+// AGENT with the share rule).
+std::span<const int> agent_share_needs(const Scene& scene);
 
 // The navigation graph of `scene` when its controller is AGENT with
 // geodesic navigation, else null.
@@ -233,8 +237,8 @@ class AgentController final : public Controller {
 
  private:
   // The geodesic mode's decision and approach for one agent.
-  void geodesic_choice(const NavigationGraph& g, const agent_detail::SeqWeights& W, const Observation& obs, int& chosen,
-                       Vec2& approach) const;
+  void geodesic_choice(const NavigationGraph& g, const agent_detail::SeqWeights& W, std::span<const int> share_need, const Observation& obs,
+                       int& chosen, Vec2& approach) const;
   int corner_bound_ = 0;
   void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;

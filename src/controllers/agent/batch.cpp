@@ -16,8 +16,8 @@ namespace entrap {
 
 using namespace agent_detail;
 
-void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights& W, const Observation& obs, int& chosen,
-                                      Vec2& approach) const {
+void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights& W, std::span<const int> need, const Observation& obs,
+                                      int& chosen, Vec2& approach) const {
   const AgentParams& P = params_;
   const Scene& scene = *obs.scene;
   const int nt = static_cast<int>(obs.targets.size());
@@ -39,7 +39,7 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
   // The share rule's target, or not reconsidering this step
   // (decision.redecide): the way to that target, while there is one.
   bool keep = false;
-  const int shared = share_choice(P, obs, own);
+  const int shared = share_choice(P, need, obs, own);
   const int kept = shared >= 0 ? shared : !reconsiders(P, obs, own) ? own : -1;
   if (kept >= 0) {
     best = way_to(kept);
@@ -58,7 +58,7 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     c.offer(t, seq, own);
     if (c.best != before) best = w;
   }
-  chosen = keep ? kept : c.decide(decision_margin(P, obs, own), own);
+  chosen = keep ? kept : c.decide(decision_margin(P, need, obs, own), own);
   approach = {};
   if (chosen < 0) return;
   if (!keep && chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
@@ -116,14 +116,14 @@ constexpr int chunk = 16;
 // Eqs. 9, 10: the Seq decision of each agent of the chunk, as an index into
 // its targets' span (-1: none). (The own target's index is its id when
 // every target is known, as in the paper.)
-inline void decide_all(const BatchTerms& T, const Observation* obs, int count, int* chosen) {
+inline void decide_all(const BatchTerms& T, std::span<const int> need, const Observation* obs, int count, int* chosen) {
   const SeqWeights& W = T.W;
   for (int i = 0; i < count; ++i) {
     const int nt = static_cast<int>(obs[i].targets.size());
     const int stride = padded_targets(nt);
     const int own = own_index(obs[i]);
     // The share rule's answer, or not reconsidering this step: the search is skipped.
-    if (const int shared = share_choice(T.P, obs[i], own); shared >= 0) {
+    if (const int shared = share_choice(T.P, need, obs[i], own); shared >= 0) {
       chosen[i] = shared;
       continue;
     }
@@ -147,7 +147,7 @@ inline void decide_all(const BatchTerms& T, const Observation* obs, int count, i
                                                 : scan_targets<true, false>(W, obs[i], own, stride))
                            : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
                                                 : scan_targets<false, false>(W, obs[i], own, stride));
-    chosen[i] = choice.decide(decision_margin(T.P, obs[i], own), own);
+    chosen[i] = choice.decide(decision_margin(T.P, need, obs[i], own), own);
   }
 }
 
@@ -249,15 +249,6 @@ inline void add_queue_repulsion(const AgentParams& P, const Observation& o, Vec2
   }
 }
 
-// The agent's body is within `range` metres of an obstacle (not a wall).
-inline bool near_obstacle(const Observation& o, double range) {
-  const Vec2 p = o.position;
-  bool near = false;
-  o.scene->for_each_obstacle_within(
-      p, range, [&](const Obstacle& ob) { near = near || (ob.box.distance(p) < range && closest_boundary_point(ob, p).distance < range); });
-  return near;
-}
-
 // Eq. 4 for every target closer than r_trep, in id order.
 inline void add_target_repulsion(const BatchTerms& T, const Observation& o, Vec2& v) {
   const AgentParams& P = T.P;
@@ -349,62 +340,71 @@ inline void clip_all(const AgentParams& P, Command* out, int count) {
   for (; i < count; ++i) out[i].velocity = clip_norm(out[i].velocity, P.v_limit);
 }
 
-// The braking form: each command's speed toward every wall and obstacle
-// within reach cut to the braking curve of its gap (walls first, then the
-// obstacles in id order), in passes until none cuts (at most four: a cut
-// toward one side of a passage can add speed toward the other). For a
-// holonomic agent the command is then kept within the velocity change that
-// a_max allows (as the agent model will clip it) and cut again, up to eight
-// times, so that the model's clip does not undo the braking (alternating
-// projections onto the a_max disc, the v_limit disc and the half-planes).
-inline void brake_all(const BatchTerms& T, const Observation* obs, int count, Command* out) {
+// A wall's or an obstacle's point near an agent (gather_boundaries).
+struct Boundary {
+  BoundaryPoint point;
+  bool wall;
+};
+
+// The boundary points within the reach of the walls' and the obstacles'
+// terms (wall_range, obstacle_range) of the agent of `o`, appended to
+// `near`: the four walls' feet, each circle's closest point and, for a
+// polygon, the closest point of every edge that faces the agent (in a
+// concave corner both walls count, not only the nearer one). What the
+// braking form limits and the queue rule looks for.
+inline void gather_boundaries(const BatchTerms& T, const Observation& o, std::vector<Boundary>& near) {
+  const Vec2 p = o.position;
+  const Arena& arena = o.scene->arena;
+  if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < T.wall_range)
+    for (const BoundaryPoint& b : arena.wall_points(p))
+      if (b.distance < T.wall_range) near.push_back({b, true});
+  const double far2 = T.obstacle_range * T.obstacle_range * (1.0 + 1e-9);
+  o.scene->for_each_obstacle_within(p, T.obstacle_range, [&](const Obstacle& ob) {
+    if (ob.box.distance2(p) > far2 || ob.box.distance(p) >= T.obstacle_range) return;
+    const auto* poly = std::get_if<Polygon>(&ob.shape);
+    if (!poly) {
+      const BoundaryPoint b = closest_boundary_point(ob, p);
+      if (b.distance < T.obstacle_range) near.push_back({b, false});
+      return;
+    }
+    const auto& vs = poly->vertices;
+    for (size_t k = 0, n = vs.size(); k < n; ++k) {
+      const Vec2 a = vs[k], b = vs[(k + 1) % n];
+      if (cross(b - a, p - a) > 0.0) continue;  // behind the edge's line (counter-clockwise: outside is to the right)
+      const Vec2 q = closest_point_on_segment(a, b, p);
+      const double d = norm(p - q);
+      if (d < T.obstacle_range && d > 0.0) near.push_back({BoundaryPoint{q, (p - q) / d, d}, false});
+    }
+  });
+}
+
+// The braking form for one agent of velocity `v0` (m/step) near the
+// boundary points `near`: the command's speed toward each cut to the
+// braking curve of its gap (walls first, then the obstacles in id order),
+// in passes until none cuts (at most four: a cut toward one side of a
+// passage can add speed toward the other). For a holonomic agent the
+// command is then kept within the velocity change that a_max allows (as
+// the agent model will clip it) and cut again, up to eight times, so that
+// the model's clip does not undo the braking (alternating projections onto
+// the a_max disc, the v_limit disc and the half-planes).
+inline Vec2 brake(const BatchTerms& T, const Observation& o, std::span<const Boundary> near, Vec2 command) {
   const AgentParams& P = T.P;
-  thread_local std::vector<std::pair<BoundaryPoint, bool>> near;  // (the point, a wall's); kept between calls
-  for (int i = 0; i < count; ++i) {
-    const Observation& o = obs[i];
-    const Vec2 p = o.position;
-    const Arena& arena = o.scene->arena;
-    near.clear();
-    if (std::min({p.x, arena.width - p.x, p.y, arena.height - p.y}) < T.wall_range)
-      for (const BoundaryPoint& b : arena.wall_points(p))
-        if (b.distance < T.wall_range) near.emplace_back(b, true);
-    const double far2 = T.obstacle_range * T.obstacle_range * (1.0 + 1e-9);
-    o.scene->for_each_obstacle_within(p, T.obstacle_range, [&](const Obstacle& ob) {
-      if (ob.box.distance2(p) > far2 || ob.box.distance(p) >= T.obstacle_range) return;
-      const auto* poly = std::get_if<Polygon>(&ob.shape);
-      if (!poly) {
-        const BoundaryPoint b = closest_boundary_point(ob, p);
-        if (b.distance < T.obstacle_range) near.emplace_back(b, false);
-        return;
-      }
-      // A polygon: every edge that faces the agent within reach (in a
-      // concave corner both walls brake, not only the nearer one).
-      const auto& vs = poly->vertices;
-      for (size_t k = 0, n = vs.size(); k < n; ++k) {
-        const Vec2 a = vs[k], b = vs[(k + 1) % n];
-        if (cross(b - a, p - a) > 0.0) continue;  // behind the edge's line (counter-clockwise: outside is to the right)
-        const Vec2 q = closest_point_on_segment(a, b, p);
-        const double d = norm(p - q);
-        if (d < T.obstacle_range && d > 0.0) near.emplace_back(BoundaryPoint{q, (p - q) / d, d}, false);
-      }
-    });
-    if (near.empty()) continue;
-    auto brake = [&](Vec2 v) {
-      for (int pass = 0; pass < 4; ++pass) {
-        const Vec2 before = v;
-        for (const auto& [b, wall] : near)
-          v = wall ? brake_with(P.wall, T.wall_curve, b, P.body_radius, v) : brake_with(P.obstacle, T.obstacle_curve, b, P.body_radius, v);
-        if (v == before) break;
-      }
-      return v;
-    };
-    Vec2 v = brake(out[i].velocity);
-    const AgentModel& model = o.scene->agent;
-    if (model.kind == AgentKind::holonomic)
-      for (int k = 0; k < 8 && norm2(v - o.velocity) > model.a_max * model.a_max; ++k)
-        v = brake(clip_norm(o.velocity + clip_norm(v - o.velocity, model.a_max), P.v_limit));
-    out[i].velocity = v;
-  }
+  auto cut = [&](Vec2 v) {
+    for (int pass = 0; pass < 4; ++pass) {
+      const Vec2 before = v;
+      for (const Boundary& b : near)
+        v = b.wall ? brake_with(P.wall, T.wall_curve, b.point, P.body_radius, v)
+                   : brake_with(P.obstacle, T.obstacle_curve, b.point, P.body_radius, v);
+      if (v == before) break;
+    }
+    return v;
+  };
+  Vec2 v = cut(command);
+  const AgentModel& model = o.scene->agent;
+  if (model.kind == AgentKind::holonomic)
+    for (int k = 0; k < 8 && norm2(v - o.velocity) > model.a_max * model.a_max; ++k)
+      v = cut(clip_norm(o.velocity + clip_norm(v - o.velocity, model.a_max), P.v_limit));
+  return v;
 }
 
 }  // namespace
@@ -421,7 +421,11 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
                      corner_bound_,
                      target_index::disc_most().load(std::memory_order_relaxed)};
   // Queues form only on the way: beyond the ring and the repulsion's reach from the target.
+  const std::span<const int> need = params_.share && !batch.empty() ? agent_share_needs(*batch[0].scene) : std::span<const int>{};
   const double queue_from = params_.R_entrap + params_.r_arep, queue_from2 = queue_from * queue_from;
+  const bool braking = params_.wall_form == WallForm::braking, gather = braking || params_.queue;
+  thread_local std::vector<Boundary> near;  // the chunk's boundaries, agent after agent (kept between calls)
+  std::size_t from[chunk + 1] = {};
   Vec2 approach[chunk];
   Reach reach[chunk];
   int chosen[chunk];
@@ -436,18 +440,32 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         params_.navigation == Navigation::geodesic && !obs[0].scene->obstacles.empty() ? agent_navigation(*obs[0].scene) : nullptr;
     const bool geodesic = graph != nullptr;
     if (geodesic) {
-      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, obs[i], chosen[i], approach[i]);
+      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, need, obs[i], chosen[i], approach[i]);
     } else {
-      decide_all(T, obs, count, chosen);
+      decide_all(T, need, obs, count, chosen);
       approach_all(T, obs, 0, count, chosen, approach);
     }
     for (int i = 0; i < count; ++i) reach[i] = reach_of(T, obs[i]);
+    // The boundaries near each agent, once, for the braking form and the queues.
+    if (gather) {
+      near.clear();
+      for (int i = 0; i < count; ++i) {
+        from[i] = near.size();
+        gather_boundaries(T, obs[i], near);
+      }
+      from[count] = near.size();
+    }
+    auto near_of = [&](int i) { return std::span<const Boundary>(near.data() + from[i], from[i + 1] - from[i]); };
     // The sums, in the order of the paper's equations.
     for (int i = 0; i < count; ++i) {
       const Observation& o = obs[i];
       Vec2 v{};
+      const auto at_obstacle = [&] {
+        const auto b = near_of(i);
+        return std::any_of(b.begin(), b.end(), [](const Boundary& x) { return !x.wall; });
+      };
       if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && norm2(o.targets[chosen[i]].position - o.position) > queue_from2 &&
-          near_obstacle(o, obstacle_range_))
+          at_obstacle())
         add_queue_repulsion(params_, o, o.targets[chosen[i]].position, v);  // Eq. 5, queued
       else
         add_agent_repulsion(params_, o, v);   // Eq. 5
@@ -458,7 +476,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       out[first + i].target = chosen[i] < 0 ? -1 : o.targets[chosen[i]].id;
     }
     clip_all(params_, out.data() + first, count);  // Eq. 8
-    if (params_.wall_form == WallForm::braking) brake_all(T, obs, count, out.data() + first);
+    if (braking)
+      for (int i = 0; i < count; ++i)
+        if (from[i + 1] > from[i]) out[first + i].velocity = brake(T, obs[i], near_of(i), out[first + i].velocity);
   }
 }
 

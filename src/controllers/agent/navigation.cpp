@@ -1,6 +1,6 @@
-// AGENT's geodesic navigation (controller.agent.navigation: geodesic): the
-// graph of shortest paths among the obstacles that it builds once per scene
-// and keeps in Scene::controller_data, and the paths it shows for pictures.
+// What AGENT keeps per scene in Scene::controller_data: geodesic
+// navigation's graph of shortest paths among the obstacles (and the paths
+// it shows for pictures), and the share rule's needs.
 // (The Seq decision and the approach along these paths are in batch.cpp.)
 #include <algorithm>
 
@@ -15,9 +15,35 @@ const NavigationGraph* agent_navigation(const Scene& scene) {
   return data ? data->navigation.get() : nullptr;
 }
 
+std::span<const int> agent_share_needs(const Scene& scene) {
+  const auto* data = dynamic_cast<const AgentSceneData*>(scene.controller_data.get());
+  return data ? std::span<const int>(data->share_need) : std::span<const int>{};
+}
+
+std::vector<int> share_needs(const Scene& scene) {
+  const int nt = scene.target_count(), n = std::max(scene.agent_count(), 0), s = std::max(scene.sectors, 1);
+  if (nt == 0) return {};
+  if (n >= s * nt) return std::vector<int>(nt, n / nt);
+  // Fewer agents than sectors: whole targets first, by priority then id.
+  std::vector<int> order(nt), need(nt, 0);
+  for (int k = 0; k < nt; ++k) order[k] = k;
+  const auto& targets = scene.target_placement.targets;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return targets[a].priority > targets[b].priority; });
+  int left = n;
+  for (const int k : order) {
+    need[k] = std::min(s, left);
+    left -= need[k];
+  }
+  return need;
+}
+
 std::shared_ptr<const ControllerSceneData> AgentController::prepare_scene(const Scene& scene) const {
-  if (params_.navigation != Navigation::geodesic) return nullptr;
-  return std::make_shared<const AgentSceneData>(std::make_shared<const NavigationGraph>(scene, params_.navigation_clearance));
+  const bool geodesic = params_.navigation == Navigation::geodesic;
+  if (!geodesic && !params_.share) return nullptr;
+  auto data = std::make_shared<AgentSceneData>();
+  if (geodesic) data->navigation = std::make_shared<const NavigationGraph>(scene, params_.navigation_clearance);
+  if (params_.share) data->share_need = share_needs(scene);
+  return data;
 }
 
 std::vector<Vec2> AgentController::path(const Scene& scene, Vec2 from, Vec2 to) const {

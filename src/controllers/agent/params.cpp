@@ -61,8 +61,6 @@ std::unique_ptr<Controller> make_agent_controller(ParamReader& params, const Sce
   // an error).
   const int bound = navigation_corner_bound(scene);
   AgentParams defaults = agent_defaults(scene.preset, scene.agent.v_limit, scene.agent.radius);
-  defaults.sectors = scene.sectors;
-  defaults.agents = scene.agent_count();
   if (bound > max_navigation_corners) defaults.navigation = Navigation::direct;
   const AgentParams P = read_agent_params(params, defaults);
   if (P.navigation == Navigation::geodesic && bound > max_navigation_corners)

@@ -103,63 +103,23 @@ inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
   return observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0x9e3779b97f4a7c15ull, counts) < P.redecide;
 }
 
-// The share rule (AgentParams::share): how many committed agents each
-// target of `o` needs, by index, into `need` (recomputed only when the
-// targets' span changes: every agent of a step usually sees the same).
-inline const std::vector<int>& share_needs(const AgentParams& P, const Observation& o) {
-  thread_local std::vector<int> need;
-  thread_local const TargetView* seen = nullptr;
-  thread_local std::size_t seen_size = 0;
-  thread_local std::vector<std::int64_t> seen_counts;
-  const int nt = static_cast<int>(o.targets.size());
-  // (Keyed on the span and the committed counts, which change each step.)
-  bool same = seen == o.targets.data() && seen_size == o.targets.size();
-  for (int k = 0; same && k < nt; ++k) same = seen_counts[k] == (static_cast<std::int64_t>(o.targets[k].committed) << 32 | o.targets[k].id);
-  if (same) return need;
-  seen = o.targets.data();
-  seen_size = o.targets.size();
-  seen_counts.resize(nt);
-  for (int k = 0; k < nt; ++k) seen_counts[k] = static_cast<std::int64_t>(o.targets[k].committed) << 32 | o.targets[k].id;
-  need.assign(nt, 0);
-  if (nt == 0) return need;
-  const int n = std::max(P.agents, 0), s = std::max(P.sectors, 1);
-  if (n >= s * nt) {
-    need.assign(nt, n / nt);
-    return need;
-  }
-  // Fewer agents than sectors: whole targets first, by priority then id.
-  thread_local std::vector<int> order;
-  order.resize(nt);
-  for (int k = 0; k < nt; ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    const TargetView &ta = o.targets[a], &tb = o.targets[b];
-    return ta.priority != tb.priority ? ta.priority > tb.priority : ta.id < tb.id;
-  });
-  int left = n;
-  for (const int k : order) {
-    need[k] = std::min(s, left);
-    left -= need[k];
-  }
-  return need;
-}
-
 // The share rule's answer for the agent of `o`, committed to target index
-// `own`: the target index it commits to, or -1 when the Seq decision
+// `own`, with the scene's needs by target id (agent_share_needs; empty: no
+// share rule): the target index it commits to, or -1 when the Seq decision
 // chooses (no target yet, or released with no target short). The release
 // draw hashes what reconsiders() hashes, with another salt.
-inline int share_choice(const AgentParams& P, const Observation& o, int own) {
-  if (!P.share || own < 0) return -1;
-  const std::vector<int>& need = share_needs(P, o);
+inline int share_choice(const AgentParams& P, std::span<const int> need, const Observation& o, int own) {
+  if (need.empty() || own < 0) return -1;
   const TargetView& t = o.targets[own];
-  if (t.committed <= need[own]) return P.share_hold > 0.0 ? -1 : own;  // needed here (held, or the Seq with share_hold)
+  if (t.committed <= need[t.id]) return P.share_hold > 0.0 ? -1 : own;  // needed here (held, or the Seq with share_hold)
   const double u = observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0xd1b54a32d192ed03ull ^ 0x5bd1e995ull,
                                     static_cast<std::uint32_t>(t.committed));
-  if (!(u < P.share_rate * (t.committed - need[own]) / t.committed)) return own;  // stays this step
+  if (!(u < P.share_rate * (t.committed - need[t.id]) / t.committed)) return own;  // stays this step
   // Released: to the nearest target that is short (lowest index on ties).
   int best = -1;
   double best_d2 = 0.0;
   for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
-    if (o.targets[k].committed >= need[k]) continue;
+    if (o.targets[k].committed >= need[o.targets[k].id]) continue;
     const double d2 = norm2(o.targets[k].position - o.position);
     if (best < 0 || d2 < best_d2) {
       best = k;
@@ -171,9 +131,10 @@ inline int share_choice(const AgentParams& P, const Observation& o, int own) {
 
 // The Seq margin an agent's choice must beat its own target by: the
 // hysteresis, or share_hold for an agent its target needs (share rule).
-inline double decision_margin(const AgentParams& P, const Observation& o, int own) {
-  if (!P.share || !(P.share_hold > 0.0) || own < 0) return P.hysteresis;
-  return o.targets[own].committed <= share_needs(P, o)[own] ? std::max(P.hysteresis, P.share_hold) : P.hysteresis;
+inline double decision_margin(const AgentParams& P, std::span<const int> need, const Observation& o, int own) {
+  if (need.empty() || !(P.share_hold > 0.0) || own < 0) return P.hysteresis;
+  const TargetView& t = o.targets[own];
+  return t.committed <= need[t.id] ? std::max(P.hysteresis, P.share_hold) : P.hysteresis;
 }
 
 // Targets are processed in pairs (one pair per vector register); the step
