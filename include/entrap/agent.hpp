@@ -247,7 +247,8 @@ class AgentController final : public Controller {
   double obstacle_range_;
 };
 
-// Reads AgentParams from the scenario block `controller.agent`.
+// Reads AgentParams from the scenario block `controller.agent`, the unset
+// keys taking preset paper's defaults (agents of v_limit m/step, radius 0).
 AgentParams read_agent_params(ParamReader& r, double v_limit);
 // The same, the unset keys taking `defaults` (agent_defaults).
 AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults);
