@@ -91,6 +91,10 @@ struct AgentModel {
   double v_limit = 4.0;   // speed limit in m/step (Eq. 8)
   double a_max = 1.0;     // largest velocity change per step in m/step^2 (holonomic only)
   DiffDriveParams drive;  // wheels, for AgentKind::differential
+  // The velocity a holonomic agent at velocity v takes for a wish (m/step):
+  // the wish within v_limit, the change within a_max, the result within
+  // v_limit (the simulation's phase 1; a controller may anticipate it).
+  Vec2 accelerate(Vec2 v, Vec2 wish) const { return clip_norm(v + clip_norm(clip_norm(wish, v_limit) - v, a_max), v_limit); }
 };
 
 // What an agent's received poses suffer on their way from the tracker

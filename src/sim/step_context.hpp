@@ -101,8 +101,7 @@ struct VelocityChain {
   // Holonomic agents: the new velocity (acceleration, then speed limit),
   // written over the wish it came from.
   [[gnu::always_inline]] void accelerate(int k, int tid) const {
-    const Vec2 v = c.s.velocity(k);
-    c.w.desired[k] = clip_norm(v + clip_norm(wish(k, tid) - v, a_max), v_limit);
+    c.w.desired[k] = c.scene.agent.accelerate(c.s.velocity(k), finite_wish(k, tid));
   }
   // The same for the batch's slots [k0, k1): a short loop of chains (three
   // roots and divisions each), which the processor overlaps.

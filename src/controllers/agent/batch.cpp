@@ -403,7 +403,7 @@ inline Vec2 brake(const BatchTerms& T, const Observation& o, std::span<const Bou
   const AgentModel& model = o.scene->agent;
   if (model.kind == AgentKind::holonomic)
     for (int k = 0; k < 8 && norm2(v - o.velocity) > model.a_max * model.a_max; ++k)
-      v = cut(clip_norm(o.velocity + clip_norm(v - o.velocity, model.a_max), P.v_limit));
+      v = cut(model.accelerate(o.velocity, v));
   return v;
 }
 
