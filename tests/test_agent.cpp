@@ -403,8 +403,9 @@ TEST(AgentCommand, WallActsAtTheAgentsActualSpeedAboveVLimit) {
 // 1 is the paper (every step, the recorded hashes); bad values are one line.
 TEST(AgentDecision, RedecidingInTurnEndsTheCommittedFlipFlop) {
   auto switches = [](const std::string& redecide) {
-    const auto l = load_scenario("paper-two-targets", {"steps=300", "controller.agent.decision.count_mode=committed",
-                                                       "controller.agent.decision.redecide=" + redecide});
+    const auto l = load_scenario("paper-two-targets",
+                                 {"steps=300", "controller.agent.decision.allocation=seq", "controller.agent.decision.count_mode=committed",
+                                  "controller.agent.decision.damping=0", "controller.agent.decision.redecide=" + redecide});
     Simulation sim(l.scene, 4);
     std::int64_t changes = 0;
     std::vector<std::int32_t> last(sim.state().agent_count(), -1);
@@ -454,12 +455,10 @@ TEST(ShareRule, BreaksTheStableSplitOfStillTargets) {
   // paper-two-targets with still targets: the paper's rule leaves stable
   // uneven splits (7/5: five agents cannot fill six sectors); the share
   // rule ends every seed at six each.
-  const auto seq = load_scenario("paper-two-targets", {"targets.motion=stationary"}).scene;
-  const auto share = load_scenario("paper-two-targets", {"targets.motion=stationary", "controller.agent.decision.allocation=share"}).scene;
-  // (share_hold: needed agents decide by Seq with that margin instead of being held.)
-  const auto hold = load_scenario("paper-two-targets", {"targets.motion=stationary", "controller.agent.decision.allocation=share",
-                                                        "controller.agent.decision.share_hold=40"})
-                        .scene;
+  const auto seq = load_scenario("paper-two-targets", {"targets.motion=stationary", "controller.agent.decision.allocation=seq"}).scene;
+  const auto share = load_scenario("paper-two-targets", {"targets.motion=stationary", "controller.agent.decision.share_hold=0"}).scene;
+  // (The default share_hold: needed agents decide by Seq with a margin of 2.5 agents instead of being held.)
+  const auto hold = load_scenario("paper-two-targets", {"targets.motion=stationary"}).scene;
   int uneven = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const std::vector<int> a = committed_after(seq, seed, 400), b = committed_after(share, seed, 400), c = committed_after(hold, seed, 400);
@@ -488,4 +487,77 @@ TEST(ShareRule, SameBytesAtAnyThreadCount) {
     EXPECT_EQ(test::final_hash(scene, seed, 300), test::final_hash(scene, seed, 300, SimulationOptions{2}));
     EXPECT_EQ(committed_after(scene, seed, 300), committed_after(scene, seed, 300, 2));
   }
+}
+
+// Damped switching (decision.damping, issue 36): count_mode committed
+// flip-flops because every agent of a crowded target reads the same counts
+// and leaves at once; a hysteresis cannot stop a herd (each agent's gain is
+// many agents' worth). Damped, a herd sends about damping x gain agents.
+namespace {
+
+// Decision switches per agent per 100 steps over `steps` steps.
+double switch_rate(const std::shared_ptr<const Scene>& scene, std::uint64_t seed, int steps) {
+  Simulation sim(scene, seed);
+  std::int64_t changes = 0;
+  std::vector<std::int32_t> last(sim.state().agent_count(), -1);
+  for (int k = 0; k < steps; ++k) {
+    sim.step();
+    for (int i = 0; i < sim.state().agent_count(); ++i) {
+      const std::int32_t t = sim.state().target_of(i);
+      changes += last[i] >= 0 && t != last[i];
+      last[i] = t;
+    }
+  }
+  return 100.0 * static_cast<double>(changes) / (static_cast<double>(sim.state().agent_count()) * steps);
+}
+
+}  // namespace
+
+TEST(AgentDecision, DampedSwitchingEndsTheCommittedFlipFlop) {
+  const std::string committed = "controller.agent.decision.count_mode=committed", hysteresis = "controller.agent.decision.hysteresis=40";
+  const std::string seq = "controller.agent.decision.allocation=seq";
+  const auto herd = load_scenario("paper-two-targets", {seq, committed, hysteresis, "controller.agent.decision.damping=0"}).scene;
+  // (0.5: the default with committed counts.)
+  const auto damped = load_scenario("paper-two-targets", {seq, committed, hysteresis}).scene;
+  int flip_flops = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    flip_flops += switch_rate(herd, seed, 300) > 50.0;
+    // (Measured: 0.05 switches per agent per 100 steps over 1000 steps, 20 seeds.)
+    EXPECT_LT(switch_rate(damped, seed, 300), 2.0) << "seed " << seed;
+  }
+  EXPECT_GE(flip_flops, 15) << "the undamped rule did not flip-flop: the test would not see the damping's work";
+  // A crowd: the herd of a target is 20 agents, and the damping needs no
+  // other value (redecide did: 0.5 still let 38 switches through).
+  const std::vector<std::string> crowd = {"agents.count=200",
+                                          "agents.region.max=[200,200]",
+                                          "arena.width=500",
+                                          "arena.height=500",
+                                          "targets.count=10",
+                                          "targets.region.min=[100,100]",
+                                          "targets.region.max=[400,400]",
+                                          seq,
+                                          committed};
+  const auto l = load_scenario("paper-two-targets", crowd);
+  EXPECT_LT(switch_rate(l.scene, 1, 300), 2.0);
+  EXPECT_EQ(entrap::test::final_hash(l.scene, 2, 150, {1}), entrap::test::final_hash(l.scene, 2, 150, {2}));
+  for (const char* bad : {"-1", "nan", "x"}) {
+    const std::string e = entrap::test::scenario_error(
+        [&] { load_scenario("paper-two-targets", {std::string("controller.agent.decision.damping=") + bad}); });
+    EXPECT_NE(e.find("controller.agent.decision.damping"), std::string::npos) << e;
+  }
+}
+
+TEST(ShareRule, ChoosesTheFarTargetOnUnevenPaths) {
+  // Two still targets 50 m and 180 m from the serpentine maze's last gap:
+  // Seq (path length + 20 per agent counted) sends the far one too few
+  // agents to fill its six sectors; the share rule gives each its six.
+  const std::string scene = std::string(ENTRAP_SOURCE_DIR) + "/scenarios/allocation/serpentine-near-far.yaml";
+  const auto seq = load_scenario(scene, {"controller.agent.decision.allocation=seq", "controller.agent.decision.damping=0"}).scene;
+  const auto share = load_scenario(scene, {"controller.agent.decision.allocation=share"}).scene;
+  int short_far = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    short_far += committed_after(seq, seed, 1500)[1] < 6;
+    EXPECT_EQ(committed_after(share, seed, 1500), (std::vector<int>{6, 6})) << "seed " << seed;
+  }
+  EXPECT_GE(short_far, 7) << "Seq filled the far target: the test would not see the share rule's work";
 }

@@ -85,10 +85,12 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
        "controller.agent.decision.allocation: unknown value 'market' (allowed: seq, share)"},
       {"share_rate_zero", "controller: {agent: {decision: {allocation: share, share_rate: 0}}}\n", "",
        "controller.agent.decision.share_rate: must be in (0, 1], got 0"},
-      {"share_rate_seq", "controller: {agent: {decision: {share_rate: 0.5}}}\n", "",
+      {"share_rate_seq", "controller: {agent: {decision: {allocation: seq, share_rate: 0.5}}}\n", "",
        "controller.agent.decision.share_rate: applies to allocation: share only"},
       {"share_hold_negative", "controller: {agent: {decision: {allocation: share, share_hold: -1}}}\n", "",
        "controller.agent.decision.share_hold: must be >= 0, got -1"},
+      {"damping_negative", "controller: {agent: {decision: {damping: -0.5}}}\n", "",
+       "controller.agent.decision.damping: must be >= 0, got -0.5"},
       {"queue_type", "controller: {agent: {queue: 2}}\n", "", "controller.agent.queue:"},
       {"r_wall_negative", "controller: {agent: {obstacle: {r_wall: -1}}}\n", "", "controller.agent.obstacle.r_wall: must be >= 0, got -1"},
       // Failures and local information (issue 20).

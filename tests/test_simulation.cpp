@@ -88,11 +88,11 @@ TEST(Determinism, RecordedFinalStateHashes) {
   EXPECT_EQ(final_hash(load_scenario("paper-two-targets", paper).scene, 1, 1000), 0xadcbc35b67d86fb5ull);
   EXPECT_EQ(final_hash(load_scenario("scene1-obstacles", paper).scene, 3, 500), 0x8681b17c580a27bdull);
   EXPECT_EQ(final_hash(load_scenario("epuck-arena", paper).scene, 2, 600), 0x1a08474eb0cc9f12ull);
-  // The defaults (preset entrap).
-  EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0x5f07e3671aae0294ull);
+  // The defaults (preset entrap; the share rule since issue 36).
+  EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0x5b2c8651d6122769ull);
   EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0xd9d877461683f530ull);
-  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0xaa1f207c27a4840aull);
-  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0x73117e9fbb68be3eull);
+  EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0x6289e06d3b092ac7ull);
+  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0x1d01b4ec23fe1354ull);
 }
 
 TEST(Determinism, DifferentialAndSensingDoNotDependOnThreadsOrSearch) {

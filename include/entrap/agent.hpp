@@ -142,8 +142,14 @@ struct AgentParams {
   bool share = false;
   double share_rate = 0.5;  // (0, 1]
   // > 0: a needed agent is not held but keeps its target unless another
-  // beats it by this much Seq (a hysteresis for needed agents only); 0: held.
-  double share_hold = 0.0;
+  // beats it by the Seq of this many agents (share_hold x |w_count|: a
+  // hysteresis for needed agents only); 0: held.
+  double share_hold = 0.0;  // agents
+  // Damped switching (> 0): an agent whose Seq choice leaves its target
+  // switches with probability min(1, damping x gain / committed), the gain
+  // in agents of Seq (damped() in src/controllers/agent/seq.hpp); 0: every
+  // such choice is taken (the paper).
+  double damping = 0.0;
   // Navigation: direct (the paper) or geodesic; the geodesic paths' nodes
   // sit navigation_clearance metres off the obstacles' convex corners.
   Navigation navigation = Navigation::direct;

@@ -58,7 +58,7 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     c.offer(t, seq, own);
     if (c.best != before) best = w;
   }
-  chosen = keep ? kept : c.decide(decision_margin(P, need, obs, own), own);
+  chosen = keep ? kept : share_filter(need, obs, own, damped(P, obs, own, c, c.decide(decision_margin(P, need, obs, own), own)));
   approach = {};
   if (chosen < 0) return;
   if (!keep && chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
@@ -147,7 +147,8 @@ inline void decide_all(const BatchTerms& T, std::span<const int> need, const Obs
                                                 : scan_targets<true, false>(W, obs[i], own, stride))
                            : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
                                                 : scan_targets<false, false>(W, obs[i], own, stride));
-    chosen[i] = choice.decide(decision_margin(T.P, need, obs[i], own), own);
+    chosen[i] =
+        share_filter(need, obs[i], own, damped(T.P, obs[i], own, choice, choice.decide(decision_margin(T.P, need, obs[i], own), own)));
   }
 }
 
@@ -402,8 +403,7 @@ inline Vec2 brake(const BatchTerms& T, const Observation& o, std::span<const Bou
   Vec2 v = cut(command);
   const AgentModel& model = o.scene->agent;
   if (model.kind == AgentKind::holonomic)
-    for (int k = 0; k < 8 && norm2(v - o.velocity) > model.a_max * model.a_max; ++k)
-      v = cut(model.accelerate(o.velocity, v));
+    for (int k = 0; k < 8 && norm2(v - o.velocity) > model.a_max * model.a_max; ++k) v = cut(model.accelerate(o.velocity, v));
   return v;
 }
 

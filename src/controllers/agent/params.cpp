@@ -48,7 +48,14 @@ AgentParams agent_defaults(Preset preset, double v_limit, double body_radius) {
   if (preset == Preset::paper) return P;
   P.wall_form = WallForm::braking;
   P.queue = true;
-  // (The share rule stays an option: measured, issue 36, docs/reference/agent.md.)
+  // The share rule, needed agents kept within 2.5 agents' worth of Seq
+  // (docs/reference/agent.md, "The share rule": chosen by a tune across
+  // scenes and the paper scene's intervals); damped switching in count mode
+  // committed only (the sentinel, resolved once count_mode is read).
+  P.share = true;
+  P.share_rate = 0.5;
+  P.share_hold = 2.5;
+  P.damping = -1.0;
   P.wall.r_wall = P.obstacle.r_wall = entrap_r_wall;
   P.navigation = Navigation::geodesic;
   P.navigation_clearance = 0.0;  // from the body and the obstacles' r_wall, once read
@@ -105,6 +112,9 @@ AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults) {
   P.count_radius = d.number("count_radius", P.count_radius, Range::positive());
   P.hysteresis = d.number("hysteresis", P.hysteresis, Range::non_negative());
   P.redecide = d.number("redecide", P.redecide, Range{0.0, 1.0, true, false});
+  // (-1 in the defaults: 0.5 with committed counts, whose herds it damps; 0 with radius counts, which do not flip-flop.)
+  if (P.damping < 0.0) P.damping = P.count_mode == CountMode::committed ? 0.5 : 0.0;
+  P.damping = d.number("damping", P.damping, Range::non_negative());
   P.share = d.choice("allocation", P.share ? "share" : "seq", {"seq", "share"}) == "share";
   if (P.share) {
     P.share_rate = d.number("share_rate", P.share_rate, Range{0.0, 1.0, true, false});

@@ -49,7 +49,13 @@ int seq_decision(const AgentParams& P, const Observation& obs) {
     if (obs.targets[i].id == obs.target && !reconsiders(P, obs, static_cast<int>(i))) return obs.target;
   SeqChoice c;
   for (const TargetView& t : obs.targets) c.offer(t.id, seq_one(P, obs, t), obs.target);
-  return c.decide(P, obs.target);
+  const int chosen = c.decide(P, obs.target);
+  // (Damped switching takes indices into the targets' span.)
+  const int own = own_index(obs);
+  if (own < 0 || chosen == obs.target) return chosen;
+  for (size_t i = 0; i < obs.targets.size(); ++i)
+    if (obs.targets[i].id == chosen) return obs.targets[damped(P, obs, own, c, static_cast<int>(i))].id;
+  return chosen;
 }
 
 std::size_t AgentController::step_values_size(int targets) const {

@@ -130,11 +130,51 @@ inline int share_choice(const AgentParams& P, std::span<const int> need, const O
 }
 
 // The Seq margin an agent's choice must beat its own target by: the
-// hysteresis, or share_hold for an agent its target needs (share rule).
+// hysteresis, or share_hold agents' worth of Seq (share_hold x the count
+// weight) for an agent its target needs (share rule).
 inline double decision_margin(const AgentParams& P, std::span<const int> need, const Observation& o, int own) {
   if (need.empty() || !(P.share_hold > 0.0) || own < 0) return P.hysteresis;
   const TargetView& t = o.targets[own];
-  return t.committed <= need[t.id] ? std::max(P.hysteresis, P.share_hold) : P.hysteresis;
+  return t.committed <= need[t.id] ? std::max(P.hysteresis, P.share_hold * std::abs(P.w_count)) : P.hysteresis;
+}
+
+// The share rule on a Seq choice `chosen` of the agent of `o` (committed
+// to index `own`): a target the rule gives no agents (need 0: fewer agents
+// than sectors over all targets) is not taken; the agent keeps its own, or
+// without one takes the nearest target that needs agents (lowest index on
+// ties).
+inline int share_filter(std::span<const int> need, const Observation& o, int own, int chosen) {
+  if (need.empty() || chosen < 0 || chosen == own || need[o.targets[chosen].id] > 0) return chosen;
+  if (own >= 0) return own;
+  int best = chosen;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
+    const double d2 = norm2(o.targets[k].position - o.position);
+    if (need[o.targets[k].id] > 0 && d2 < best_d2) {
+      best = k;
+      best_d2 = d2;
+    }
+  }
+  return best;
+}
+
+// Damped switching (decision.damping > 0): the target `chosen` (an index
+// into the targets' span) after an agent's Seq choice `c`, committed to
+// index `own`, has picked `chosen`. A switch is taken with probability
+// min(1, damping x g / N), g the gain in agents ((Seq of the own target -
+// best Seq) / |count weight|; 1 without a count weight) and N the agents
+// committed to the own target, so that a herd that reads the same counts
+// sends about damping x g of its agents, whatever its size, instead of
+// all of them (docs/reference/agent.md, "Damped switching"). The draw
+// hashes what reconsiders() hashes, with its own salt.
+inline int damped(const AgentParams& P, const Observation& o, int own, const SeqChoice& c, int chosen) {
+  if (!(P.damping > 0.0) || own < 0 || chosen < 0 || chosen == own) return chosen;
+  const TargetView& t = o.targets[own];
+  const double gain = P.w_count != 0.0 ? (c.current_seq - c.best_seq) / std::abs(P.w_count) : 1.0;
+  const double n = std::max(1, t.committed);
+  const double u = observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0x94d049bb133111ebull ^ 0x2545f491ull,
+                                    static_cast<std::uint32_t>(t.committed));
+  return u < P.damping * gain / n ? chosen : own;
 }
 
 // Targets are processed in pairs (one pair per vector register); the step
