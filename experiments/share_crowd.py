@@ -7,8 +7,9 @@ Usage (after scripts/build.sh):
 bench/crowd-200-10.yaml (200 agents, 10 Levy targets, 500 m arena) by
 default; with AGENTS and TARGETS other than 200 and 10 the arena, the
 agents' region and the targets' region grow with the square root of the
-count (707 m for 400 agents). For allocation seq, share, and share with
-share_hold 40, over SEEDS
+count (707 m for 400 agents). For allocation seq, the share rule with
+needed agents held (share_hold 0), and the defaults (the share rule,
+share_hold 2.5 agents), over SEEDS
 seeds (default 3), prints: the committed agents per target every 50 steps
 from step 750 on, how many of those samples lie within the even share +-
 4 and their range; the fraction of steps with every target entrapped per
@@ -37,8 +38,8 @@ def main(argv):
                 "targets.region": {"min": [100 * g, 100 * g], "max": [400 * g, 400 * g]}}
     share = agents // targets
     variants = {"seq": {"controller.agent.decision.allocation": "seq"},
-                "share": {"controller.agent.decision.allocation": "share"},
-                "share, hold 40": {"controller.agent.decision.allocation": "share", "controller.agent.decision.share_hold": 40}}
+                "share, held": {"controller.agent.decision.share_hold": 0},
+                "defaults (share, hold 2.5)": {}}
     for alloc, keys in variants.items():
         inside = total = 0
         lo, hi = math.inf, 0

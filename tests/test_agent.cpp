@@ -561,3 +561,31 @@ TEST(ShareRule, ChoosesTheFarTargetOnUnevenPaths) {
   }
   EXPECT_GE(short_far, 7) << "Seq filled the far target: the test would not see the share rule's work";
 }
+
+TEST(ShareRule, CrowdSharesStayNearTheEvenShare) {
+  // 200 agents, 10 Levy targets (bench/crowd-200-10.yaml): the Seq decision
+  // alone lets the committed counts wander far from the even 20 (0 to 40
+  // measured); the defaults keep them within 20 +- 4 in most samples
+  // (92 % over 100 seeds: experiments/allocation_table.py).
+  const std::string scene = std::string(ENTRAP_SOURCE_DIR) + "/bench/crowd-200-10.yaml";
+  auto within = [&](const std::vector<std::string>& keys) {
+    const auto s = load_scenario(scene, keys).scene;
+    int in = 0, all = 0;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      Simulation sim(s, seed);
+      sim.run(750);
+      for (int k = 0; k < 5; ++k) {
+        sim.run(50);
+        std::vector<int> c(10, 0);
+        for (const std::int32_t t : sim.state().target)
+          if (t >= 0) ++c[t];
+        for (const int n : c) in += n >= 16 && n <= 24;
+        all += 10;
+      }
+    }
+    return static_cast<double>(in) / all;
+  };
+  const double seq = within({"controller.agent.decision.allocation=seq"}), share = within({});
+  EXPECT_GE(share, 0.85);
+  EXPECT_LT(seq, share - 0.1);
+}

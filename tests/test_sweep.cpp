@@ -174,6 +174,12 @@ TEST(Mpi, CompareSweepAndTuneGiveTheSameBytesOnAnyNumberOfRanks) {
   ASSERT_EQ(run_cli(sweep + (dir / "sweep0").string()).status, 0);
   ASSERT_EQ(run_cli(compare + (dir / "compare0").string()).status, 0);
   ASSERT_EQ(run_cli(tune + (dir / "tune0").string()).status, 0);
+  // (Across scenes, the share rule's keys: issue 36.)
+  const std::string across =
+      "tune paper-two-targets --scene open-arena --param controller.agent.decision.share_hold=0:6 "
+      "--maximize 'mean(fraction_of_steps_all_targets_entrapped)' --seeds 3 --steps 100 --budget 16 "
+      "--population 8 --holdout 2 -q --out ";
+  ASSERT_EQ(run_cli(across + (dir / "across0").string()).status, 0);
   for (const int k : {2, 3}) {
     const std::string n = std::to_string(k);
     Result r = shell(mpirun(k) + sweep + (dir / ("sweep" + n)).string());
@@ -188,6 +194,10 @@ TEST(Mpi, CompareSweepAndTuneGiveTheSameBytesOnAnyNumberOfRanks) {
     ASSERT_EQ(r.status, 0) << r.output;
     for (const char* f : {"evaluations.csv", "runs.csv", "best.yaml", "holdout.csv", "result.json"})
       EXPECT_EQ(read(dir / "tune0" / f), read(dir / ("tune" + n) / f)) << f << " at " << k << " ranks";
+    r = shell(mpirun(k) + across + (dir / ("across" + n)).string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (const char* f : {"evaluations.csv", "runs.csv", "best.yaml", "holdout.csv", "result.json"})
+      EXPECT_EQ(read(dir / "across0" / f), read(dir / ("across" + n) / f)) << f << " across scenes at " << k << " ranks";
   }
   // Bad input under mpirun: one line from rank 0, exit 2, the workers released.
   const Result bad = shell(mpirun(2) + "sweep --vary agents.cuont=1 --out " + (dir / "bad").string());

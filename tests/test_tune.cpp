@@ -257,9 +257,10 @@ TEST(Overlay, MergedOverTheScenarioAndItsErrorsNameIt) {
 // run is of, result.json names them, --resume keeps them.
 TEST(Tune, AcrossScenariosNamesEachRunsScenario) {
   const fs::path dir = entrap::test::scratch("entrap-tune-", "across");
-  const std::string common = " tune paper-two-targets --scene open-arena --across worst --param controller.agent.v_f=0.5:2 --minimize "
-                             "'mean(mean_grouping_imbalance)' --seeds 2 --steps 60 --budget 16 --holdout 2 -q --out " +
-                             (dir / "t").string();
+  const std::string common =
+      " tune paper-two-targets --scene open-arena --across worst --param controller.agent.v_f=0.5:2 --minimize "
+      "'mean(mean_grouping_imbalance)' --seeds 2 --steps 60 --budget 16 --holdout 2 -q --out " +
+      (dir / "t").string();
   const entrap::test::CliResult r = entrap::test::shell(std::string(ENTRAP_BIN) + common);
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream runs(dir / "t" / "runs.csv");
@@ -271,7 +272,41 @@ TEST(Tune, AcrossScenariosNamesEachRunsScenario) {
   const entrap::Json j = entrap::test::read_json(dir / "t" / "result.json");
   EXPECT_EQ(j["scenarios"], entrap::Json::array({"paper-two-targets", "open-arena"}));
   EXPECT_EQ(j["across"], "worst");
-  const entrap::test::CliResult again = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "t").string() + " --scene open-arena");
+  const entrap::test::CliResult again =
+      entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "t").string() + " --scene open-arena");
   EXPECT_EQ(again.status, 2);
   EXPECT_NE(again.output.find("--scene cannot be changed"), std::string::npos) << again.output;
+}
+
+// A tune across scenes (the allocation defaults' kind: several scenarios,
+// the share rule's keys) is tested like the single-scene one: the same
+// bytes at 1 and 2 threads, and the same result after an interrupted run
+// is resumed (under MPI: tests/test_sweep.cpp).
+TEST(Tune, AcrossScenesSameBytesAtAnyThreadCountAndAfterResume) {
+  const fs::path dir = entrap::test::scratch("entrap-tune-", "across-bytes");
+  const std::string still = std::string(ENTRAP_SOURCE_DIR) + "/scenarios/allocation/paper-still.yaml";
+  const std::string args = " tune paper-two-targets --scene " + still +
+                           " --across mean --param controller.agent.decision.share_rate=0.05:1 "
+                           "--param controller.agent.decision.share_hold=0:6 --maximize 'mean(fraction_of_steps_all_targets_entrapped)' "
+                           "--seeds 3 --steps 150 --budget 32 --population 8 --holdout 2 -q --out ";
+  const std::vector<std::string> files = {"evaluations.csv", "runs.csv", "best.yaml", "holdout.csv", "holdout-runs.csv", "result.json"};
+  for (const char* t : {"1", "2"}) {
+    const entrap::test::CliResult r = entrap::test::shell(std::string(ENTRAP_BIN) + args + (dir / t).string() + " --threads " + t);
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  for (const auto& f : files) EXPECT_EQ(read(dir / "1" / f), read(dir / "2" / f)) << f;
+  // Cut after 12 evaluations (each 3 seeds x 2 scenes = 6 runs), then resumed.
+  fs::copy(dir / "1", dir / "cut");
+  {
+    const auto ev = lines(read(dir / "cut" / "evaluations.csv"));
+    const auto runs = lines(read(dir / "cut" / "runs.csv"));
+    std::ofstream e(dir / "cut" / "evaluations.csv", std::ios::binary | std::ios::trunc);
+    for (size_t i = 0; i <= 12; ++i) e << ev[i] << '\n';
+    std::ofstream r(dir / "cut" / "runs.csv", std::ios::binary | std::ios::trunc);
+    for (size_t i = 0; i <= 12 * 6 + 2; ++i) r << runs[i] << '\n';
+    for (const char* f : {"best.yaml", "holdout.csv", "holdout-runs.csv", "result.json"}) fs::remove(dir / "cut" / f);
+  }
+  const entrap::test::CliResult resumed = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "cut").string() + " -q");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  for (const auto& f : files) EXPECT_EQ(read(dir / "1" / f), read(dir / "cut" / f)) << f;
 }

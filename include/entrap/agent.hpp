@@ -244,7 +244,7 @@ class AgentController final : public Controller {
  private:
   // The geodesic mode's decision and approach for one agent.
   void geodesic_choice(const NavigationGraph& g, const agent_detail::SeqWeights& W, std::span<const int> share_need, const Observation& obs,
-                       int& chosen, Vec2& approach) const;
+                       int& chosen, Vec2& approach, Vec2& toward) const;
   int corner_bound_ = 0;
   void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;

@@ -17,7 +17,7 @@ namespace entrap {
 using namespace agent_detail;
 
 void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights& W, std::span<const int> need, const Observation& obs,
-                                      int& chosen, Vec2& approach) const {
+                                      int& chosen, Vec2& approach, Vec2& toward) const {
   const AgentParams& P = params_;
   const Scene& scene = *obs.scene;
   const int nt = static_cast<int>(obs.targets.size());
@@ -58,13 +58,14 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     c.offer(t, seq, own);
     if (c.best != before) best = w;
   }
-  chosen = keep ? kept : share_filter(need, obs, own, damped(P, obs, own, c, c.decide(decision_margin(P, need, obs, own), own)));
+  chosen = keep ? kept : share_filter(P, need, obs, own, damped(P, obs, own, c, c.decide(decision_margin(P, need, obs, own), own)));
   approach = {};
   if (chosen < 0) return;
   if (!keep && chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
   // Eq. 2 toward the way's first point, at the speed of the whole path's
   // length: the straight approach when the target is in sight.
   const Vec2 aim = best.direct ? best.waypoint : obs.position + unit_or(best.waypoint - obs.position, Vec2{1, 0}) * best.length;
+  toward = best.waypoint;
   approach = approach_with(P, approach_curve_, obs.position, aim, obs.id);
   if (P.clip_approach) approach = clip_norm(approach, P.v_limit);
 }
@@ -148,7 +149,7 @@ inline void decide_all(const BatchTerms& T, std::span<const int> need, const Obs
                            : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
                                                 : scan_targets<false, false>(W, obs[i], own, stride));
     chosen[i] =
-        share_filter(need, obs[i], own, damped(T.P, obs[i], own, choice, choice.decide(decision_margin(T.P, need, obs[i], own), own)));
+        share_filter(T.P, need, obs[i], own, damped(T.P, obs[i], own, choice, choice.decide(decision_margin(T.P, need, obs[i], own), own)));
   }
 }
 
@@ -238,8 +239,8 @@ inline void add_agent_repulsion(const AgentParams& P, const Observation& o, Vec2
 }
 
 // The queue rule (AgentParams::queue): Eq. 5 from the neighbours that are
-// no farther than the agent from its target `t` (ties: lower ids), one
-// after the other in the neighbours' order.
+// no farther than the agent from `t`, the first point of its way (ties:
+// lower ids), one after the other in the neighbours' order.
 inline void add_queue_repulsion(const AgentParams& P, const Observation& o, Vec2 t, Vec2& v) {
   const Vec2 p = o.position;
   const double own = norm2(t - p);
@@ -429,6 +430,11 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   Vec2 approach[chunk];
   Reach reach[chunk];
   int chosen[chunk];
+  // Where each agent's queue runs to: the first point of its way (its
+  // target, or with geodesic navigation the next corner of its path), so
+  // that agents bound for different targets through one passage queue in
+  // one order (docs/reference/agent.md, "Queues").
+  Vec2 toward[chunk];
   for (size_t first = 0; first < batch.size(); first += chunk) {
     const int count = static_cast<int>(std::min<size_t>(chunk, batch.size() - first));
     const Observation* obs = batch.data() + first;
@@ -440,10 +446,12 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         params_.navigation == Navigation::geodesic && !obs[0].scene->obstacles.empty() ? agent_navigation(*obs[0].scene) : nullptr;
     const bool geodesic = graph != nullptr;
     if (geodesic) {
-      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, need, obs[i], chosen[i], approach[i]);
+      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, need, obs[i], chosen[i], approach[i], toward[i]);
     } else {
       decide_all(T, need, obs, count, chosen);
       approach_all(T, obs, 0, count, chosen, approach);
+      for (int i = 0; i < count; ++i)
+        if (chosen[i] >= 0) toward[i] = obs[i].targets[chosen[i]].position;
     }
     for (int i = 0; i < count; ++i) reach[i] = reach_of(T, obs[i]);
     // The boundaries near each agent, once, for the braking form and the queues.
@@ -466,7 +474,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       };
       if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && norm2(o.targets[chosen[i]].position - o.position) > queue_from2 &&
           at_obstacle())
-        add_queue_repulsion(params_, o, o.targets[chosen[i]].position, v);  // Eq. 5, queued
+        add_queue_repulsion(params_, o, toward[i], v);  // Eq. 5, queued
       else
         add_agent_repulsion(params_, o, v);   // Eq. 5
       add_target_repulsion(T, o, v);          // Eq. 4

@@ -143,8 +143,13 @@ inline double decision_margin(const AgentParams& P, std::span<const int> need, c
 // than sectors over all targets) is not taken; the agent keeps its own, or
 // without one takes the nearest target that needs agents (lowest index on
 // ties).
-inline int share_filter(std::span<const int> need, const Observation& o, int own, int chosen) {
-  if (need.empty() || chosen < 0 || chosen == own || need[o.targets[chosen].id] > 0) return chosen;
+inline int share_filter(const AgentParams& P, std::span<const int> need, const Observation& o, int own, int chosen) {
+  if (need.empty() || chosen < 0 || chosen == own) return chosen;
+  if (own >= 0 && o.targets[own].committed <= need[o.targets[own].id]) {
+    const double local = P.R_entrap + P.r_arep;
+    if (norm2(o.targets[chosen].position - o.position) > local * local) return own;
+  }
+  if (need[o.targets[chosen].id] > 0) return chosen;
   if (own >= 0) return own;
   int best = chosen;
   double best_d2 = std::numeric_limits<double>::infinity();
