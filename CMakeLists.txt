@@ -122,6 +122,7 @@ entrap_library(entrap_core core
   src/controllers/registry.cpp
   src/controllers/agent/equations.cpp
   src/controllers/agent/seq.cpp
+  src/controllers/agent/network.cpp
   src/controllers/agent/batch.cpp
   src/controllers/agent/params.cpp
   src/controllers/agent/navigation.cpp

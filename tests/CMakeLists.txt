@@ -15,6 +15,7 @@ set(ENTRAP_TESTS_LIST
   test_robustness
   test_navigation
   test_narrow
+  test_network
   test_target_index
   test_diff_drive
   test_trace

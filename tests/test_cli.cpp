@@ -91,6 +91,10 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
        "controller.agent.decision.share_hold: must be >= 0, got -1"},
       {"damping_negative", "controller: {agent: {decision: {damping: -0.5}}}\n", "",
        "controller.agent.decision.damping: must be >= 0, got -0.5"},
+      {"mlp_shape", "controller: {agent: {decision: {model: mlp, mlp: {factors: [distance], weights: [1, 2, 3]}}}}\n", "",
+       "controller.agent.decision.mlp.weights: expected 2 weights for the layers 1 -> 1"},
+      {"mlp_factor", "controller: {agent: {decision: {model: mlp, mlp: {factors: [speed], weights: [1, 0]}}}}\n", "",
+       "controller.agent.decision.mlp.factors[0]: unknown value 'speed'"},
       {"queue_type", "controller: {agent: {queue: 2}}\n", "", "controller.agent.queue:"},
       {"r_wall_negative", "controller: {agent: {obstacle: {r_wall: -1}}}\n", "", "controller.agent.obstacle.r_wall: must be >= 0, got -1"},
       // Failures and local information (issue 20).

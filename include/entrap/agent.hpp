@@ -21,8 +21,9 @@ namespace entrap {
 
 class NavigationGraph;
 namespace agent_detail {
-struct SeqWeights;  // (private: src/controllers/agent/seq.hpp)
-}
+struct SeqWeights;   // (private: src/controllers/agent/seq.hpp)
+struct NetworkPlan;  // (private: src/controllers/agent/network.hpp)
+}  // namespace agent_detail
 
 // Eq. 1: the braking curve D(r, a, p), in m/step. r in metres (distance to
 // the stopping point), a the preferred acceleration (m/step^2), p the gain
@@ -85,6 +86,36 @@ enum class CountMode {
 enum class Navigation {
   direct,    // the straight line (the paper)
   geodesic,  // the shortest collision-free path (agent_navigation(scene))
+};
+
+// How the Seq decision scores a target (decision.model).
+enum class DecisionModel {
+  linear,  // Eq. 10: the weighted sum of the factors (the paper)
+  mlp,     // a small network over the normalised factors (SeqNetwork)
+};
+
+// The factors a SeqNetwork can take, per target n, each divided by its
+// scale (docs/reference/agent.md, "A learned decision"):
+//   distance  r_itn, metres (the path length with geodesic navigation) / count_radius
+//   count     N_itn, the other agents counted at n (count_mode) / 8
+//   deficit   what n needs (share_needs) minus the other agents committed to it / 8
+//   priority  -P_n / 1
+//   own       1 for the agent's own target, else 0
+const std::vector<std::string>& seq_network_factors();
+
+// A multilayer perceptron from the factors of one target to its score (the
+// agent commits to the lowest, as to the lowest Seq). Layers: the factors,
+// each hidden layer (activation relu or tanh), one linear output.
+struct SeqNetwork {
+  std::vector<std::string> factors;  // inputs, in order (names of seq_network_factors())
+  std::vector<int> hidden;           // hidden layer widths, 1 to max_width each, at most max_layers
+  bool tanh = false;                 // activation: false relu, true tanh
+  // Layer after layer: the weight matrix (outputs x inputs, row by row),
+  // then the biases (outputs).
+  std::vector<double> weights;
+  static constexpr int max_width = 64, max_layers = 4;
+  // The number of weights the shape needs: sum of (in x out + out).
+  std::size_t size() const;
 };
 
 struct AgentParams {
@@ -150,6 +181,11 @@ struct AgentParams {
   // in agents of Seq (damped() in src/controllers/agent/seq.hpp); 0: every
   // such choice is taken (the paper).
   double damping = 0.0;
+  // The decision's model: the linear Eq. 10 (the weights above), or a
+  // network (then the weights above score nothing but the damping's gain
+  // is still in count-weight units).
+  DecisionModel model = DecisionModel::linear;
+  SeqNetwork network;
   // Navigation: direct (the paper) or geodesic; the geodesic paths' nodes
   // sit navigation_clearance metres off the obstacles' convex corners.
   Navigation navigation = Navigation::direct;
@@ -197,6 +233,7 @@ int seq_decision(const AgentParams& P, const Observation& obs);
 struct AgentSceneData final : ControllerSceneData {
   std::shared_ptr<const NavigationGraph> navigation;  // null without geodesic navigation
   std::vector<int> share_need;                        // by target id; empty without the share rule
+  std::vector<int> network_need;                      // share_needs, by target id, for a network's deficit factor
 };
 
 // The share rule's needs (AgentParams::share) by target id: an even share,
@@ -208,6 +245,10 @@ std::vector<int> share_needs(const Scene& scene);
 // The share rule's needs of `scene` (empty when its controller is not
 // AGENT with the share rule).
 std::span<const int> agent_share_needs(const Scene& scene);
+
+// The needs a network's deficit factor reads (share_needs; empty when the
+// scene's controller is not AGENT with decision.model mlp).
+std::span<const int> agent_network_needs(const Scene& scene);
 
 // The navigation graph of `scene` when its controller is AGENT with
 // geodesic navigation, else null.
@@ -243,8 +284,9 @@ class AgentController final : public Controller {
 
  private:
   // The geodesic mode's decision and approach for one agent.
-  void geodesic_choice(const NavigationGraph& g, const agent_detail::SeqWeights& W, std::span<const int> share_need, const Observation& obs,
-                       int& chosen, Vec2& approach, Vec2& toward) const;
+  void geodesic_choice(const NavigationGraph& g, const agent_detail::SeqWeights& W, const agent_detail::NetworkPlan* network,
+                       std::span<const int> network_need, std::span<const int> share_need, const Observation& obs, int& chosen,
+                       Vec2& approach, Vec2& toward) const;
   int corner_bound_ = 0;
   void batch_commands(std::span<const Observation> batch, std::span<Command> out) const;
   AgentParams params_;

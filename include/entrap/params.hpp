@@ -86,6 +86,8 @@ class ParamReader {
   std::vector<Vec2> points(std::string_view key);
   // A list of numbers in `range`.
   std::vector<double> numbers(std::string_view key, Range range);
+  // A list of words, each one of `allowed` (empty when absent).
+  std::vector<std::string> words(std::string_view key, const std::vector<std::string>& allowed);
 
   // True when the key is present; the key counts as known either way.
   bool has(std::string_view key);
@@ -118,8 +120,7 @@ struct KeyAssignment {
   std::vector<std::string> keys;
   std::string value;
 };
-KeyAssignment parse_key_assignment(const std::string& option, const std::string& spec, const std::string& form,
-                                   const std::string& example);
+KeyAssignment parse_key_assignment(const std::string& option, const std::string& spec, const std::string& form, const std::string& example);
 
 }  // namespace entrap
 

@@ -2,8 +2,8 @@
 
 #include "internal/param_front.hpp"
 
-#include <cctype>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -24,7 +24,6 @@ std::string format_error(const std::string& file, int line, int column, const st
   os << message;
   return os.str();
 }
-
 
 // A quoted scalar ("12", '12') is text, whatever it spells.
 bool quoted(const YAML::Node& n) { return n.IsScalar() && n.Tag() == "!"; }
@@ -223,6 +222,7 @@ struct ParamReader::Impl {
   Vec2 point(std::string_view key);
   std::vector<Vec2> points(std::string_view key);
   std::vector<double> numbers(std::string_view key, Range range);
+  std::vector<std::string> words(std::string_view key, const std::vector<std::string>& allowed);
   bool has(std::string_view key);
   ParamReader child(std::string_view key);
   std::vector<ParamReader> children(std::string_view key);
@@ -264,6 +264,9 @@ std::string ParamReader::choice(std::string_view key, std::string def, const std
 Vec2 ParamReader::point(std::string_view key) { return impl_->point(key); }
 std::vector<Vec2> ParamReader::points(std::string_view key) { return impl_->points(key); }
 std::vector<double> ParamReader::numbers(std::string_view key, Range range) { return impl_->numbers(key, range); }
+std::vector<std::string> ParamReader::words(std::string_view key, const std::vector<std::string>& allowed) {
+  return impl_->words(key, allowed);
+}
 bool ParamReader::has(std::string_view key) { return impl_->has(key); }
 ParamReader ParamReader::child(std::string_view key) { return impl_->child(key); }
 std::vector<ParamReader> ParamReader::children(std::string_view key) { return impl_->children(key); }
@@ -463,6 +466,26 @@ std::vector<double> ParamReader::Impl::numbers(std::string_view key, Range range
   for (size_t i = 0; i < n.size(); ++i) vs.push_back(as_number(n[i], std::string(key) + "[" + std::to_string(i) + "]", range));
   if (out_) (*out_)[std::string(key)] = vs;
   return vs;
+}
+
+std::vector<std::string> ParamReader::Impl::words(std::string_view key, const std::vector<std::string>& allowed) {
+  const YAML::Node n = value(key);
+  std::vector<std::string> ws;
+  if (!n.IsDefined() || n.IsNull()) return ws;
+  if (!n.IsSequence()) fail_at(n, key, "expected a list of " + join(allowed) + ", got " + shown(n));
+  for (size_t i = 0; i < n.size(); ++i) {
+    const std::string at = std::string(key) + "[" + std::to_string(i) + "]";
+    if (!n[i].IsScalar()) fail_at(n[i], at, "expected one of " + join(allowed) + ", got " + shown(n[i]));
+    const std::string v = n[i].Scalar();
+    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      const std::string near = closest_word(v, allowed);
+      fail_at(n[i], at,
+              "unknown value '" + v + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (allowed: " + join(allowed) + ")");
+    }
+    ws.push_back(v);
+  }
+  if (out_) (*out_)[std::string(key)] = ws;
+  return ws;
 }
 
 ParamReader ParamReader::Impl::child(std::string_view key) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "controllers/agent/equations.hpp"
+#include "controllers/agent/network.hpp"
 #include "controllers/agent/seq.hpp"
 #include "entrap/navigation.hpp"
 #include "entrap/scene.hpp"
@@ -16,8 +17,9 @@ namespace entrap {
 
 using namespace agent_detail;
 
-void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights& W, std::span<const int> need, const Observation& obs,
-                                      int& chosen, Vec2& approach, Vec2& toward) const {
+void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights& W, const NetworkPlan* network,
+                                      std::span<const int> network_need, std::span<const int> need, const Observation& obs, int& chosen,
+                                      Vec2& approach, Vec2& toward) const {
   const AgentParams& P = params_;
   const Scene& scene = *obs.scene;
   const int nt = static_cast<int>(obs.targets.size());
@@ -53,7 +55,10 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     // step's count does (by its straight distance).
     const double r2 = norm2(obs.targets[t].position - obs.position);
     const bool self = W.committed ? own == t : r2 < W.count_radius2;
-    const double seq = (W.distance != 0.0 ? W.distance * w.length : 0.0) + values[(self ? 3 : 2) * stride + t];
+    const double seq =
+        network
+            ? network_score(*network, network_inputs(P, obs, own, t, w.length, network_need.empty() ? 0 : network_need[obs.targets[t].id]))
+            : (W.distance != 0.0 ? W.distance * w.length : 0.0) + values[(self ? 3 : 2) * stride + t];
     const int before = c.best;
     c.offer(t, seq, own);
     if (c.best != before) best = w;
@@ -108,7 +113,9 @@ struct BatchTerms {
   const BrakingCurve& obstacle_curve;
   double wall_range, obstacle_range;  // m
   int corner_bound;
-  double disc_most;  // target_index::disc_most(), read once a batch
+  double disc_most;                      // target_index::disc_most(), read once a batch
+  const NetworkPlan* network = nullptr;  // decision.model mlp
+  std::span<const int> network_need;     // its deficit factor's needs
 };
 
 // Agents a batch takes through its stages together.
@@ -117,6 +124,18 @@ constexpr int chunk = 16;
 // Eqs. 9, 10: the Seq decision of each agent of the chunk, as an index into
 // its targets' span (-1: none). (The own target's index is its id when
 // every target is known, as in the paper.)
+// The network's choice (decision.model mlp): every target's score, the
+// lowest kept (lowest index on ties), as scan_targets keeps Seq.
+inline SeqChoice network_scan(const BatchTerms& T, const Observation& o, int own) {
+  SeqChoice c;
+  for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
+    const double r = norm(o.targets[t].position - o.position);
+    const int need = T.network_need.empty() ? 0 : T.network_need[o.targets[t].id];
+    c.offer(t, network_score(*T.network, network_inputs(T.P, o, own, t, r, need)), own);
+  }
+  return c;
+}
+
 inline void decide_all(const BatchTerms& T, std::span<const int> need, const Observation* obs, int count, int* chosen) {
   const SeqWeights& W = T.W;
   for (int i = 0; i < count; ++i) {
@@ -132,8 +151,14 @@ inline void decide_all(const BatchTerms& T, std::span<const int> need, const Obs
       chosen[i] = own;
       continue;
     }
-    const target_index::Grid grid = grid_of(obs[i], T.corner_bound);
     SeqChoice choice;
+    if (T.network) {
+      choice = network_scan(T, obs[i], own);
+      chosen[i] = share_filter(T.P, need, obs[i], own,
+                               damped(T.P, obs[i], own, choice, choice.decide(decision_margin(T.P, need, obs[i], own), own)));
+      continue;
+    }
+    const target_index::Grid grid = grid_of(obs[i], T.corner_bound);
     const target_index::RunGrid runs = grid && W.distance > 0.0 ? run_grid_of(obs[i], T.corner_bound) : target_index::RunGrid{};
     if (runs && (W.committed ? disc_targets<true>(W, obs[i], own, stride, runs, grid, T.disc_most, choice)
                              : disc_targets<false>(W, obs[i], own, stride, runs, grid, T.disc_most, choice))) {
@@ -412,6 +437,10 @@ inline Vec2 brake(const BatchTerms& T, const Observation& o, std::span<const Bou
 
 ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Observation> batch, std::span<Command> out) const {
   const SeqWeights W = seq_weights(params_);
+  // (The network's plan, once a batch: it points into params_.)
+  const bool networked = params_.model == DecisionModel::mlp;
+  const NetworkPlan plan = networked ? plan_network(params_) : NetworkPlan{};
+  const std::span<const int> network_need = networked && !batch.empty() ? agent_network_needs(*batch[0].scene) : std::span<const int>{};
   const BatchTerms T{params_,
                      W,
                      approach_curve_,
@@ -420,7 +449,9 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
                      wall_range_,
                      obstacle_range_,
                      corner_bound_,
-                     target_index::disc_most().load(std::memory_order_relaxed)};
+                     target_index::disc_most().load(std::memory_order_relaxed),
+                     networked ? &plan : nullptr,
+                     network_need};
   // Queues form only on the way: beyond the ring and the repulsion's reach from the target.
   const std::span<const int> need = params_.share && !batch.empty() ? agent_share_needs(*batch[0].scene) : std::span<const int>{};
   const double queue_from = params_.R_entrap + params_.r_arep, queue_from2 = queue_from * queue_from;
@@ -446,7 +477,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
         params_.navigation == Navigation::geodesic && !obs[0].scene->obstacles.empty() ? agent_navigation(*obs[0].scene) : nullptr;
     const bool geodesic = graph != nullptr;
     if (geodesic) {
-      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, need, obs[i], chosen[i], approach[i], toward[i]);
+      for (int i = 0; i < count; ++i) geodesic_choice(*graph, W, T.network, network_need, need, obs[i], chosen[i], approach[i], toward[i]);
     } else {
       decide_all(T, need, obs, count, chosen);
       approach_all(T, obs, 0, count, chosen, approach);

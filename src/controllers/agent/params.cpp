@@ -1,6 +1,7 @@
 // AGENT's parameters: read from the scenario's controller.agent block
 // (docs/reference/scenarios.md lists the keys), and the controller built from them.
 #include <algorithm>
+#include <cmath>
 
 #include "entrap/agent.hpp"
 #include "entrap/navigation.hpp"
@@ -34,6 +35,39 @@ VirtualAgentParams read_virtual(ParamReader r, const VirtualAgentParams& d) {
   v.v_shill = r.number("v_shill", d.v_shill, Range::non_negative());
   r.finish();
   return v;
+}
+
+// decision.mlp: the network's factors, hidden widths, activation and
+// weights, checked against each other.
+SeqNetwork read_network(ParamReader m, const SeqNetwork& d) {
+  SeqNetwork net = d;
+  const auto& names = seq_network_factors();
+  if (m.has("factors")) net.factors = m.words("factors", names);
+  if (net.factors.empty()) net.factors = names;
+  for (size_t i = 0; i < net.factors.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (net.factors[i] == net.factors[j]) m.fail("factors", "the factor '" + net.factors[i] + "' is given twice; give each once");
+  if (m.has("hidden")) {
+    net.hidden.clear();
+    for (const double h : m.numbers("hidden", Range{1.0, static_cast<double>(SeqNetwork::max_width)}))
+      if (h != std::floor(h))
+        m.fail("hidden", "expected whole numbers of neurons, got " + std::to_string(h));
+      else
+        net.hidden.push_back(static_cast<int>(h));
+  }
+  if (net.hidden.size() > static_cast<size_t>(SeqNetwork::max_layers))
+    m.fail("hidden", "at most " + std::to_string(SeqNetwork::max_layers) + " hidden layers, got " + std::to_string(net.hidden.size()));
+  net.tanh = m.choice("activation", net.tanh ? "tanh" : "relu", {"relu", "tanh"}) == "tanh";
+  if (!m.has("weights") && net.weights.empty()) m.fail("weights", "is required: the network's weights, layer after layer");
+  if (m.has("weights")) net.weights = m.numbers("weights", Range::any());
+  if (net.weights.size() != net.size()) {
+    std::string shape = std::to_string(net.factors.size());
+    for (const int h : net.hidden) shape += " -> " + std::to_string(h);
+    m.fail("weights", "expected " + std::to_string(net.size()) + " weights for the layers " + shape +
+                          " -> 1 (each layer: inputs x outputs, then outputs biases), got " + std::to_string(net.weights.size()));
+  }
+  m.finish();
+  return net;
 }
 
 }  // namespace
@@ -122,6 +156,12 @@ AgentParams read_agent_params(ParamReader& r, const AgentParams& defaults) {
   } else
     for (const char* key : {"share_rate", "share_hold"})
       if (d.has(key)) d.fail(key, "applies to allocation: share only");
+  P.model = d.choice("model", P.model == DecisionModel::mlp ? "mlp" : "linear", {"linear", "mlp"}) == "mlp" ? DecisionModel::mlp
+                                                                                                            : DecisionModel::linear;
+  if (P.model == DecisionModel::mlp)
+    P.network = read_network(d.child("mlp"), P.network);
+  else if (d.has("mlp"))
+    d.fail("mlp", "applies to model: mlp only");
   d.finish();
   P.navigation = r.choice("navigation", P.navigation == Navigation::geodesic ? "geodesic" : "direct", {"direct", "geodesic"}) == "geodesic"
                      ? Navigation::geodesic
