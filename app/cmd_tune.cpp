@@ -15,6 +15,7 @@
 #include <pagmo/problems/unconstrain.hpp>
 #include <pagmo/utils/multi_objective.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +30,7 @@
 #include "cluster.hpp"
 #include "commands.hpp"
 #include "entrap/run_folder.hpp"
+#include "entrap/scenario.hpp"
 #include "entrap/tuning.hpp"
 #include "entrap/version.hpp"
 #include "options.hpp"
@@ -47,6 +49,7 @@ struct TuneOptions : BatchOptions {
   std::string across = "mean";      // mean or worst
   std::string controller;
   std::vector<std::string> params, minimize, maximize, constraints, never;
+  std::vector<std::string> param_vectors;  // --param-vector: every item of a list
   std::int64_t budget = 200;
   std::string algorithm;  // "" : cmaes for one objective, nsga2 for more
   std::int64_t population = 0;
@@ -70,6 +73,7 @@ Json options_json(const TuneOptions& o) {
           {"across", o.across},
           {"controller", o.controller},
           {"params", o.params},
+          {"param_vectors", o.param_vectors},
           {"minimize", o.minimize},
           {"maximize", o.maximize},
           {"constraints", o.constraints},
@@ -96,6 +100,7 @@ TuneOptions options_from_json(const Json& j) {
   o.scenes = j.value("scenes", std::vector<std::string>{});
   o.across = j.value("across", std::string("mean"));
   o.controller = j.at("controller").get<std::string>();
+  o.param_vectors = j.value("param_vectors", std::vector<std::string>{});
   for (auto [key, field] : {std::pair{"params", &o.params},
                             {"minimize", &o.minimize},
                             {"maximize", &o.maximize},
@@ -133,6 +138,26 @@ TuneSpec make_spec(const TuneOptions& o) {
   s.controller = o.controller;
   if (!o.controller.empty()) check_controller(o.controller, "--controller");
   for (const auto& p : o.params) s.parameters.push_back(parse_tune_parameter(p));
+  // --param-vector KEY=LO:HI: one parameter per item of the list of numbers
+  // the scenario (with its overlays and sets) holds at KEY.
+  for (const auto& v : o.param_vectors) {
+    const TuneParameter base = parse_tune_parameter(v);
+    std::vector<std::string> sets = s.sets;
+    if (!s.controller.empty()) sets.push_back("controller.name=" + s.controller);
+    const LoadedScenario l = load_scenario(o.scenario, sets, o.overlays);
+    const Json* at = &l.resolved;
+    std::stringstream keys(base.key);
+    for (std::string k; std::getline(keys, k, '.') && at;) at = at->is_object() && at->contains(k) ? &(*at)[k] : nullptr;
+    if (!at || !at->is_array() || at->empty() || !std::all_of(at->begin(), at->end(), [](const Json& x) { return x.is_number(); }))
+      throw ScenarioError("--param-vector " + base.key, 0, 0, "",
+                          "the scenario holds no list of numbers there; give the list (its length is the number of tuned values), "
+                          "for example with --overlay");
+    for (size_t i = 0; i < at->size(); ++i) {
+      TuneParameter p = base;
+      p.key = base.key + "." + std::to_string(i);
+      s.parameters.push_back(p);
+    }
+  }
   const auto known = tunable_indicators();
   for (const auto& m : o.minimize) s.objectives.push_back({parse_run_statistic(m, known, "--minimize"), false});
   for (const auto& m : o.maximize) s.objectives.push_back({parse_run_statistic(m, known, "--maximize"), true});
@@ -339,7 +364,8 @@ class Evaluator {
   void write(std::int64_t index, const TuneEvaluation& e, const pagmo::vector_double& x) {
     const auto& spec = problem_.spec();
     for (size_t k = 0; k < e.runs.size(); ++k) {
-      const std::int64_t scene = static_cast<std::int64_t>(k) / spec.seeds, seed = spec.first_seed + static_cast<std::int64_t>(k) % spec.seeds;
+      const std::int64_t scene = static_cast<std::int64_t>(k) / spec.seeds,
+                         seed = spec.first_seed + static_cast<std::int64_t>(k) % spec.seeds;
       runs_ << index;
       if (!spec.more_scenarios.empty()) runs_ << ',' << scene;
       runs_ << ',' << seed;
@@ -423,10 +449,21 @@ std::string overlay_text(const std::vector<std::pair<std::string, std::string>>&
     n->value = value;
   }
   std::string out = comment;
+  // (A node whose keys are 0, 1, ... in order: a list, from --param-vector.)
+  const auto is_list = [](const Node& n) {
+    if (n.children.empty()) return false;
+    for (size_t i = 0; i < n.children.size(); ++i)
+      if (n.children[i].first != std::to_string(i) || !n.children[i].second.children.empty()) return false;
+    return true;
+  };
   std::function<void(const Node&, int)> emit = [&](const Node& n, int depth) {
     for (const auto& [k, c] : n.children) {
       out += std::string(2 * depth, ' ') + k + ":";
-      if (c.children.empty()) {
+      if (is_list(c)) {
+        out += " [";
+        for (size_t i = 0; i < c.children.size(); ++i) out += (i ? ", " : "") + c.children[i].second.value;
+        out += "]\n";
+      } else if (c.children.empty()) {
         out += " ";
         out += c.value + "\n";
       } else {
@@ -856,6 +893,9 @@ std::function<int()> add_tune(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"mean", "worst"}));
   many("--param", o->params, "A tuned key and its bounds: key.path=LO:HI[:log][:int] (repeatable)");
+  many("--param-vector", o->param_vectors,
+       "Every item of the list of numbers at key.path, each within LO:HI (the list's length from the scenario; e.g. a network's "
+       "weights): key.path=LO:HI (repeatable)");
   many("--minimize", o->minimize, "An objective to minimise: STAT(indicator), STAT mean, median, min, max or pNN (repeatable)");
   many("--maximize", o->maximize, "An objective to maximise, as --minimize (objectives: the --minimize ones, then the --maximize ones)");
   many("--constraint", o->constraints, "'STAT(indicator) >= X' or '<= X' (repeatable)");

@@ -51,6 +51,10 @@ const std::vector<BenchScene>& bench_scenes() {
       {"paper_geodesic", "paper-two-targets, AGENT geodesic navigation", false},
       {"maze_direct", "maze-serpentine: 12 agents, 2 Levy targets, AGENT direct", false},
       {"maze_geodesic", "maze-serpentine: 12 agents, 2 Levy targets, AGENT geodesic", false},
+      // The learned decision (issue 41) against the linear rule it replaces:
+      // bench/crowd-200-10.yaml with the Seq decision alone.
+      {"crowd_linear", "crowd-200-10: 200 agents, 10 targets, the Seq decision alone (linear)", false},
+      {"crowd_mlp", "crowd-200-10 with decision.model mlp: five factors, 8 relu neurons", false},
   };
   return scenes;
 }
@@ -69,6 +73,15 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
   if (name == "paper_geodesic") return load_scenario("paper-two-targets", with({"controller.agent.navigation=geodesic"}));
   if (name == "maze_direct") return load_scenario("maze-serpentine", with({"controller.agent.navigation=direct"}));
   if (name == "maze_geodesic") return load_scenario("maze-serpentine", with({"controller.agent.navigation=geodesic"}));
+  const std::string crowd = ENTRAP_BENCH_DIR "/crowd-200-10.yaml";
+  if (name == "crowd_linear") return load_scenario(crowd, with({"controller.agent.decision.allocation=seq"}));
+  if (name == "crowd_mlp") {
+    // (Weights that do not matter for the cost: 5 x 8 + 8 + 8 + 1.)
+    std::string w;
+    for (int k = 0; k < 57; ++k) w += (k ? ", " : "") + std::to_string((k % 7 - 3) / 4.0);
+    return load_scenario(crowd, with({"controller.agent.decision.allocation=seq", "controller.agent.decision.model=mlp",
+                                      "controller.agent.decision.mlp={hidden: [8], weights: [" + w + "]}"}));
+  }
   std::string allowed;
   for (const BenchScene& b : bench_scenes()) allowed.append(allowed.empty() ? "" : ", ").append(b.name);
   throw std::runtime_error(std::string("unknown bench scene '").append(name).append("' (allowed: ").append(allowed).append(")"));

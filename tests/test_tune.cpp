@@ -310,3 +310,48 @@ TEST(Tune, AcrossScenesSameBytesAtAnyThreadCountAndAfterResume) {
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   for (const auto& f : files) EXPECT_EQ(read(dir / "1" / f), read(dir / "cut" / f)) << f;
 }
+
+// --param-vector: every item of a list (a network's weights, issue 41) is a
+// tuned value; best.yaml writes the list, which --overlay takes over the
+// shape; --resume keeps the vectors; a key without a list is one line.
+TEST(Tune, ParamVectorTunesEveryItemOfAList) {
+  const fs::path dir = entrap::test::scratch("entrap-tune-", "vector");
+  std::ofstream(dir / "shape.yaml") << "controller: {agent: {decision: {allocation: seq, model: mlp, mlp: {factors: [distance, count], "
+                                       "hidden: [2], weights: [0, 0, 0, 0, 0, 0, 0, 0, 0]}}}}\n";
+  const std::string args = " tune paper-two-targets --overlay " + (dir / "shape.yaml").string() +
+                           " --param-vector controller.agent.decision.mlp.weights=-1:1 --maximize "
+                           "'mean(fraction_of_steps_all_targets_entrapped)' --seeds 2 --steps 100 --budget 24 --population 8 "
+                           "--holdout 2 -q --out ";
+  entrap::test::CliResult r = entrap::test::shell(std::string(ENTRAP_BIN) + args + (dir / "t").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string header = lines(read(dir / "t" / "evaluations.csv"))[0];
+  EXPECT_NE(header.find("controller.agent.decision.mlp.weights.8"), std::string::npos) << header;
+  const std::string best = read(dir / "t" / "best.yaml");
+  EXPECT_NE(best.find("weights: ["), std::string::npos) << best;
+  r = entrap::test::shell(std::string(ENTRAP_BIN) + " run paper-two-targets --steps 20 -q --overlay " + (dir / "shape.yaml").string() +
+                          " --overlay " + (dir / "t" / "best.yaml").string() + " --out " + (dir / "run").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  // Cut, then resumed: the same result.
+  fs::copy(dir / "t", dir / "cut");
+  {
+    const auto ev = lines(read(dir / "cut" / "evaluations.csv"));
+    std::ofstream e(dir / "cut" / "evaluations.csv", std::ios::binary | std::ios::trunc);
+    for (size_t i = 0; i <= 10; ++i) e << ev[i] << '\n';
+    const auto runs = lines(read(dir / "cut" / "runs.csv"));
+    std::ofstream rr(dir / "cut" / "runs.csv", std::ios::binary | std::ios::trunc);
+    for (size_t i = 0; i <= 10 * 2; ++i) rr << runs[i] << '\n';
+    for (const char* f : {"best.yaml", "holdout.csv", "holdout-runs.csv", "result.json"}) fs::remove(dir / "cut" / f);
+  }
+  r = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "cut").string() + " -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"evaluations.csv", "best.yaml", "result.json"}) EXPECT_EQ(read(dir / "t" / f), read(dir / "cut" / f)) << f;
+  r = entrap::test::shell(std::string(ENTRAP_BIN) +
+                          " tune paper-two-targets --param-vector controller.agent.decision.mlp.weights=-1:1 --maximize "
+                          "'mean(fraction_of_steps_all_targets_entrapped)' --out " +
+                          (dir / "none").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--param-vector controller.agent.decision.mlp.weights: the scenario holds no list of numbers there"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir / "none" / "evaluations.csv"));
+}
