@@ -12,7 +12,9 @@ SEEDS seeds per scene and variant (default 100) from FIRST_SEED (default
   seq       the entrap defaults with the Seq decision alone (allocation seq,
             no damping: the defaults before issue 36)
   defaults  the entrap defaults (no key set)
-  grn       GRN (agents.a_max 8, as in docs/results/experiments.md)
+  grn       GRN (agents.a_max 8, as in docs/results/experiments.md; not
+            on the E-puck2 arena, which has no GRN setting, nor on the
+            1000-agent crowd, where one run takes minutes)
 More variants (AGENT with other keys) from the environment:
   ALLOCATION_VARIANTS='{"name": {"key.path": value, ...}, ...}'
 and ONLY=name,name to run only those variants.
@@ -77,8 +79,18 @@ def shares(scenario, controller, keys, seeds, first, share):
     return pairs_in, pairs, samples_in, samples
 
 
+# GRN is left out where one run takes minutes (crowd-1000-50: 239 s per run
+# on this machine, 100 seeds about 3.3 hours on 2 cores).
+SLOW_FOR_GRN = {"crowd-1000-50"}
+
+
 def row(name, scenario, share, variant, seeds, first):
     controller, keys = VARIANTS[variant]
+    if controller == "grn" and name in SLOW_FOR_GRN:
+        return f"| {name} | {variant} | not run (239 s per run) | | | | | |"
+    if controller == "grn" and name == "epuck-arena":
+        # (GRN has no E-puck2 setting: its speed is above the robots' v_limit.)
+        return f"| {name} | {variant} | not run (no E-puck2 setting of GRN) | | | | | |"
     c = entrap.compare(scenario, controllers=(controller,), seeds=seeds, first_seed=first, set=keys)
     a = {k: v[controller] for k, v in c["aggregate"].items()}
     at_once = a["first_step_all_targets_entrapped_at_once"]
