@@ -59,7 +59,7 @@ TEST(SeqNetwork, FactorsAreNormalisedAsDocumented) {
   o.target = 0;
   o.targets = std::span<const TargetView>(targets, 2);
   const int own = 0;
-  for (int f = 0; f < factor_count; ++f) {
+  for (int f = 0; f < network_factor_count; ++f) {
     P.network.weights.assign(P.network.size(), 0.0);
     P.network.weights[f] = 1.0;
     const NetworkPlan N = plan_network(P);
@@ -67,12 +67,12 @@ TEST(SeqNetwork, FactorsAreNormalisedAsDocumented) {
     // its 9 nearby and counts 8 others; committed elsewhere, so all 4
     // committed are others (need 6: deficit 2).
     const double s = network_score(N, network_inputs(P, o, own, 1, 30.0, 6));
-    const double expected[factor_count] = {30.0 / 40.0, 8.0 / 8.0, (6.0 - 4.0) / 8.0, -0.5, 0.0};
+    const double expected[network_factor_count] = {30.0 / 40.0, 8.0 / 8.0, (6.0 - 4.0) / 8.0, -0.5, 0.0};
     EXPECT_DOUBLE_EQ(s, expected[f]) << seq_network_factors()[f];
     // Target 0, its own: itself left out of the committed count; 100 m is
     // beyond the count radius, so the nearby count is all 3.
     const double s0 = network_score(N, network_inputs(P, o, own, 0, 100.0, 6));
-    const double expected0[factor_count] = {100.0 / 40.0, 3.0 / 8.0, (6.0 - 6.0) / 8.0, -2.0, 1.0};
+    const double expected0[network_factor_count] = {100.0 / 40.0, 3.0 / 8.0, (6.0 - 6.0) / 8.0, -2.0, 1.0};
     EXPECT_DOUBLE_EQ(s0, expected0[f]) << seq_network_factors()[f];
   }
   // A hidden layer: relu and tanh.
@@ -123,4 +123,39 @@ TEST(SeqNetwork, BadNetworksAreOneLineNamingTheKey) {
   const std::string e = test::scenario_error(
       [&] { load_scenario("paper-two-targets", {"controller.agent.decision.mlp={factors: [own], weights: [1, 0]}"}); });
   EXPECT_NE(e.find("controller.agent.decision.mlp: applies to model: mlp only"), std::string::npos) << e;
+}
+
+TEST(SeqNetwork, TheStepsPrefixScoresAsTheWholeNetwork) {
+  // With hidden layers, a target other than the agent's own is scored from
+  // the first layer's target-only sums that prepare_step leaves in the step
+  // values: the same score as the whole network, up to the order of the
+  // sums' roundings, the agent counted at the target or not.
+  std::string w;
+  for (int k = 0; k < 5 * 4 + 4 + 4 * 3 + 3 + 3 + 1; ++k) w += (k ? ", " : "") + std::to_string(((k * 29) % 17 - 8) / 7.0);
+  const auto l =
+      load_scenario("paper-two-targets",
+                    {"targets.count=6", model, "controller.agent.decision.mlp={hidden: [4, 3], activation: tanh, weights: [" + w + "]}"});
+  const Scene& scene = *l.scene;
+  const auto& ctl = dynamic_cast<const AgentController&>(*scene.controller);
+  const NetworkPlan N = plan_network(ctl.params());
+  const std::span<const int> need = agent_network_needs(scene);
+  ASSERT_EQ(need.size(), 6u);
+  std::vector<TargetView> targets;
+  for (int t = 0; t < 6; ++t) targets.push_back({t, {40.0 + 30 * t, 100.0 + 7 * t}, {}, 0.5 * t, t % 3, (t * 5) % 4});
+  std::vector<double> values(ctl.step_values_size(6));
+  ctl.prepare_step(scene, targets, values);
+  for (const Vec2 p : {Vec2{50, 110}, Vec2{120, 90}, Vec2{200, 140}}) {
+    Observation o{};
+    o.id = 1;
+    o.position = p;
+    o.target = 2;
+    o.targets = targets;
+    o.scene = &scene;
+    o.step_values = values;
+    for (int t = 0; t < 6; ++t) {
+      const double r = norm(targets[t].position - p);
+      const double whole = network_score(N, network_inputs(ctl.params(), o, 2, t, r, need[t]));
+      EXPECT_NEAR(network_score_of(ctl.params(), N, o, 2, t, r, need, 0), whole, 1e-12 * (1 + std::abs(whole))) << t;
+    }
+  }
 }

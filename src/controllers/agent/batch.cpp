@@ -55,10 +55,8 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     // step's count does (by its straight distance).
     const double r2 = norm2(obs.targets[t].position - obs.position);
     const bool self = W.committed ? own == t : r2 < W.count_radius2;
-    const double seq =
-        network
-            ? network_score(*network, network_inputs(P, obs, own, t, w.length, network_need.empty() ? 0 : network_need[obs.targets[t].id]))
-            : (W.distance != 0.0 ? W.distance * w.length : 0.0) + values[(self ? 3 : 2) * stride + t];
+    const double seq = network ? network_score_of(P, *network, obs, own, t, w.length, network_need, corner_bound_)
+                               : (W.distance != 0.0 ? W.distance * w.length : 0.0) + values[(self ? 3 : 2) * stride + t];
     const int before = c.best;
     c.offer(t, seq, own);
     if (c.best != before) best = w;
@@ -128,11 +126,8 @@ constexpr int chunk = 16;
 // lowest kept (lowest index on ties), as scan_targets keeps Seq.
 inline SeqChoice network_scan(const BatchTerms& T, const Observation& o, int own) {
   SeqChoice c;
-  for (int t = 0; t < static_cast<int>(o.targets.size()); ++t) {
-    const double r = norm(o.targets[t].position - o.position);
-    const int need = T.network_need.empty() ? 0 : T.network_need[o.targets[t].id];
-    c.offer(t, network_score(*T.network, network_inputs(T.P, o, own, t, r, need)), own);
-  }
+  for (int t = 0; t < static_cast<int>(o.targets.size()); ++t)
+    c.offer(t, network_score_of(T.P, *T.network, o, own, t, norm(o.targets[t].position - o.position), T.network_need, T.corner_bound), own);
   return c;
 }
 

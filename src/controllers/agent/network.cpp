@@ -24,8 +24,11 @@ NetworkPlan plan_network(const AgentParams& P) {
   NetworkPlan N;
   const SeqNetwork& net = P.network;
   const auto& names = seq_network_factors();
-  for (const std::string& f : net.factors)
-    N.inputs[N.input_count++] = static_cast<int>(std::find(names.begin(), names.end(), f) - names.begin());
+  for (const std::string& f : net.factors) {
+    const int k = static_cast<int>(std::find(names.begin(), names.end(), f) - names.begin());
+    if (k == nf_distance) N.distance_input = N.input_count;
+    N.inputs[N.input_count++] = k;
+  }
   N.widths[0] = N.input_count;
   for (const int h : net.hidden) N.widths[++N.layers] = h;
   N.widths[++N.layers] = 1;

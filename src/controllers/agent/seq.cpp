@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "controllers/agent/network.hpp"
 #include "controllers/agent/seq.hpp"
 #include "entrap/navigation.hpp"
 #include "entrap/scene.hpp"
@@ -59,7 +60,7 @@ int seq_decision(const AgentParams& P, const Observation& obs) {
 }
 
 std::size_t AgentController::step_values_size(int targets) const {
-  return run_offset(targets, corner_bound_) + target_index::run_size(targets, 2);
+  return network_offset(targets, corner_bound_) + network_prefix_size(params_, targets);
 }
 
 // The step values: four arrays indexed like the targets' span (by target
@@ -104,6 +105,23 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   target_index::run_build(
       nt, params_.r_trep, [&](int i) { return targets[i].position; }, 2, [&](int j, int i) { return v[(2 + j) * stride + i]; },
       values.subspan(run_offset(nt, corner_bound_)));
+  // A network's first layer without the distance, per target, the agent
+  // counted there and not (network.hpp).
+  if (network_prefix_size(params_, nt) > 0 && values.size() >= step_values_size(nt)) {
+    const NetworkPlan N = plan_network(params_);
+    const std::span<const int> need = agent_network_needs(scene);
+    double* pre = values.data() + network_offset(nt, corner_bound_);
+    for (int i = 0; i < nt; ++i)
+      for (int counted = 0; counted < 2; ++counted) {
+        const TargetView& t = targets[i];
+        NetworkInputs raw{};
+        raw.v[nf_count] = (params_.count_mode == CountMode::committed ? t.committed : t.nearby) - counted;
+        raw.v[nf_deficit] = (need.empty() ? 0 : need[t.id]) - t.committed;
+        raw.v[nf_priority] = -t.priority;
+        raw.v[nf_own] = 0.0;
+        network_prefix(N, raw, pre + (2 * static_cast<std::size_t>(i) + counted) * N.widths[1]);
+      }
+  }
 }
 
 }  // namespace entrap
