@@ -90,9 +90,9 @@ TEST(Determinism, RecordedFinalStateHashes) {
   EXPECT_EQ(final_hash(load_scenario("epuck-arena", paper).scene, 2, 600), 0x1a08474eb0cc9f12ull);
   // The defaults (preset entrap; the share rule and the queues to the way's next point since issue 36).
   EXPECT_EQ(final_hash(load_scenario("paper-two-targets").scene, 1, 1000), 0xb8df23370d9edc50ull);
-  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0x6cfb4a1c9a1acfd3ull);
+  EXPECT_EQ(final_hash(load_scenario("scene1-obstacles").scene, 3, 500), 0xd9d877461683f530ull);
   EXPECT_EQ(final_hash(load_scenario("epuck-arena").scene, 2, 600), 0x313b362789b3df41ull);
-  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0xa6ae8df9da4cedf1ull);
+  EXPECT_EQ(final_hash(load_scenario("maze-rooms").scene, 1, 800), 0xdde559b7de81e63ull);
 }
 
 TEST(Determinism, DifferentialAndSensingDoNotDependOnThreadsOrSearch) {

@@ -261,12 +261,16 @@ inline void add_agent_repulsion(const AgentParams& P, const Observation& o, Vec2
 // The queue rule (AgentParams::queue): Eq. 5 from the neighbours that are
 // no farther than the agent from `t`, the first point of its way (ties:
 // lower ids), one after the other in the neighbours' order.
-inline void add_queue_repulsion(const AgentParams& P, const Observation& o, Vec2 t, Vec2& v) {
+inline void add_queue_repulsion(const AgentParams& P, const Observation& o, int target, Vec2 t, Vec2 way, Vec2& v) {
   const Vec2 p = o.position;
-  const double own = norm2(t - p);
+  const double own = norm2(t - p), own_way = norm2(way - p);
   for (const NeighbourView& n : o.neighbours) {
-    const double theirs = norm2(t - n.position);
-    if (theirs > own || (theirs == own && n.id > o.id)) continue;  // behind in the queue
+    // (A neighbour bound for the same target queues by the distance to it;
+    // one bound elsewhere by the distance to the way's next point, which
+    // both share in a passage.)
+    const bool same = n.target == target;
+    const double theirs = norm2((same ? t : way) - n.position), mine = same ? own : own_way;
+    if (theirs > mine || (theirs == mine && n.id > o.id)) continue;  // behind in the queue
     add_term(v, repel_agent(P, p, n.position, o.id, n.id));
   }
 }
@@ -500,7 +504,7 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
       };
       if (params_.queue && chosen[i] >= 0 && !o.neighbours.empty() && norm2(o.targets[chosen[i]].position - o.position) > queue_from2 &&
           at_obstacle())
-        add_queue_repulsion(params_, o, toward[i], v);  // Eq. 5, queued
+        add_queue_repulsion(params_, o, o.targets[chosen[i]].id, o.targets[chosen[i]].position, toward[i], v);  // Eq. 5, queued
       else
         add_agent_repulsion(params_, o, v);   // Eq. 5
       add_target_repulsion(T, o, v);          // Eq. 4
