@@ -259,8 +259,9 @@ inline void add_agent_repulsion(const AgentParams& P, const Observation& o, Vec2
 }
 
 // The queue rule (AgentParams::queue): Eq. 5 from the neighbours that are
-// no farther than the agent from `t`, the first point of its way (ties:
-// lower ids), one after the other in the neighbours' order.
+// ahead of the agent (ties: lower ids), one after the other in the
+// neighbours' order: nearer its target `t` for one bound there too, nearer
+// `way`, the first point of its way, for one bound elsewhere.
 inline void add_queue_repulsion(const AgentParams& P, const Observation& o, int target, Vec2 t, Vec2 way, Vec2& v) {
   const Vec2 p = o.position;
   const double own = norm2(t - p), own_way = norm2(way - p);
