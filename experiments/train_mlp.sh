@@ -17,7 +17,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 budget=${1:-600} hidden=${2:-8} seeds=${3:-10}
 out=runs/train-mlp
-mkdir -p runs
+mkdir -p runs scenarios/models
 n=$(( 5 * hidden + hidden + hidden + 1 ))
 shape=$(mktemp --suffix=.yaml)
 trap 'rm -f "$shape"' EXIT
@@ -44,15 +44,14 @@ start=$(date +%s)
 end=$(date +%s)
 # The model: the shape with the best weights, one overlay.
 /usr/bin/python3 - "$shape" "$out/best.yaml" scenarios/models/agent-mlp.yaml "$budget" "$hidden" "$seeds" $((end - start)) <<'PY'
-import sys, yaml
+import json, re, sys
 shape, best, dest, budget, hidden, seeds, secs = sys.argv[1:]
-model = yaml.safe_load(open(shape))
-weights = yaml.safe_load(open(best))["controller"]["agent"]["decision"]["mlp"]["weights"]
-model["controller"]["agent"]["decision"]["mlp"]["weights"] = [float(w) for w in weights]
+# (best.yaml writes the list on one line: "weights: [w0, w1, ...]".)
+weights = json.loads(re.search(r"weights: (\[.*\])", open(best).read()).group(1))
+text = re.sub(r"weights: \[.*\]", "weights: " + json.dumps(weights), open(shape).read())
 with open(dest, "w") as f:
     f.write(f"# The learned Seq decision (issue 41): experiments/train_mlp.sh {budget} {hidden} {seeds}\n"
-            f"# ({secs} s on this 2-core machine). Use: entrap run|compare SCENARIO --overlay {dest}\n")
-    yaml.safe_dump(model, f, default_flow_style=None, sort_keys=False, width=120)
+            f"# ({secs} s on this 2-core machine). Use: entrap run|compare SCENARIO --overlay {dest}\n" + text)
 print(f"wrote {dest} ({len(weights)} weights)")
 PY
 echo "train_mlp.sh: wall $((end - start)) s"
