@@ -127,7 +127,7 @@ inline double network_score_of(const AgentParams& P, const NetworkPlan& N, const
   const int nt = static_cast<int>(o.targets.size());
   const std::size_t at = network_offset(nt, corner_bound);
   if (t == own || N.layers < 2 || o.step_values.size() < at + network_prefix_size(P, nt))
-    return network_score(N, network_inputs(P, o, own, t, r, need.empty() ? 0 : need[o.targets[t].id]));
+    return network_score(N, network_inputs(P, o, own, t, r, need_of(need, o.targets[t].id)));
   const bool counted = P.count_mode == CountMode::radius && norm2(o.targets[t].position - o.position) < P.count_radius * P.count_radius;
   return network_score_from(N, o.step_values.data() + at + (2 * static_cast<std::size_t>(t) + (counted ? 1 : 0)) * N.widths[1], r);
 }

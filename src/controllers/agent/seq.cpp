@@ -116,7 +116,7 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
         const TargetView& t = targets[i];
         NetworkInputs raw{};
         raw.v[nf_count] = (params_.count_mode == CountMode::committed ? t.committed : t.nearby) - counted;
-        raw.v[nf_deficit] = (need.empty() ? 0 : need[t.id]) - t.committed;
+        raw.v[nf_deficit] = need_of(need, t.id) - t.committed;
         raw.v[nf_priority] = -t.priority;
         raw.v[nf_own] = 0.0;
         network_prefix(N, raw, pre + (2 * static_cast<std::size_t>(i) + counted) * N.widths[1]);

@@ -103,6 +103,10 @@ inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
   return observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0x9e3779b97f4a7c15ull, counts) < P.redecide;
 }
 
+// Target id's entry of `need` (0 for an id it does not hold: an observation
+// made in code may name targets the scene has not).
+inline int need_of(std::span<const int> need, int id) { return id >= 0 && static_cast<std::size_t>(id) < need.size() ? need[id] : 0; }
+
 // The share rule's answer for the agent of `o`, committed to target index
 // `own`, with the scene's needs by target id (agent_share_needs; empty: no
 // share rule): the target index it commits to, or -1 when the Seq decision
@@ -111,15 +115,15 @@ inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
 inline int share_choice(const AgentParams& P, std::span<const int> need, const Observation& o, int own) {
   if (need.empty() || own < 0) return -1;
   const TargetView& t = o.targets[own];
-  if (t.committed <= need[t.id]) return P.share_hold > 0.0 ? -1 : own;  // needed here (held, or the Seq with share_hold)
+  if (t.committed <= need_of(need, t.id)) return P.share_hold > 0.0 ? -1 : own;  // needed here (held, or the Seq with share_hold)
   const double u = observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0xd1b54a32d192ed03ull ^ 0x5bd1e995ull,
                                     static_cast<std::uint32_t>(t.committed));
-  if (!(u < P.share_rate * (t.committed - need[t.id]) / t.committed)) return own;  // stays this step
+  if (!(u < P.share_rate * (t.committed - need_of(need, t.id)) / t.committed)) return own;  // stays this step
   // Released: to the nearest target that is short (lowest index on ties).
   int best = -1;
   double best_d2 = 0.0;
   for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
-    if (o.targets[k].committed >= need[o.targets[k].id]) continue;
+    if (o.targets[k].committed >= need_of(need, o.targets[k].id)) continue;
     const double d2 = norm2(o.targets[k].position - o.position);
     if (best < 0 || d2 < best_d2) {
       best = k;
@@ -135,7 +139,7 @@ inline int share_choice(const AgentParams& P, std::span<const int> need, const O
 inline double decision_margin(const AgentParams& P, std::span<const int> need, const Observation& o, int own) {
   if (need.empty() || !(P.share_hold > 0.0) || own < 0) return P.hysteresis;
   const TargetView& t = o.targets[own];
-  return t.committed <= need[t.id] ? std::max(P.hysteresis, P.share_hold * std::abs(P.w_count)) : P.hysteresis;
+  return t.committed <= need_of(need, t.id) ? std::max(P.hysteresis, P.share_hold * std::abs(P.w_count)) : P.hysteresis;
 }
 
 // The share rule on a Seq choice `chosen` of the agent of `o` (committed
@@ -145,17 +149,17 @@ inline double decision_margin(const AgentParams& P, std::span<const int> need, c
 // ties).
 inline int share_filter(const AgentParams& P, std::span<const int> need, const Observation& o, int own, int chosen) {
   if (need.empty() || chosen < 0 || chosen == own) return chosen;
-  if (own >= 0 && o.targets[own].committed <= need[o.targets[own].id]) {
+  if (own >= 0 && o.targets[own].committed <= need_of(need, o.targets[own].id)) {
     const double local = P.R_entrap + P.r_arep;
     if (norm2(o.targets[chosen].position - o.position) > local * local) return own;
   }
-  if (need[o.targets[chosen].id] > 0) return chosen;
+  if (need_of(need, o.targets[chosen].id) > 0) return chosen;
   if (own >= 0) return own;
   int best = chosen;
   double best_d2 = std::numeric_limits<double>::infinity();
   for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
     const double d2 = norm2(o.targets[k].position - o.position);
-    if (need[o.targets[k].id] > 0 && d2 < best_d2) {
+    if (need_of(need, o.targets[k].id) > 0 && d2 < best_d2) {
       best = k;
       best_d2 = d2;
     }
