@@ -138,7 +138,7 @@ TEST(SeqNetwork, TheStepsPrefixScoresAsTheWholeNetwork) {
   const Scene& scene = *l.scene;
   const auto& ctl = dynamic_cast<const AgentController&>(*scene.controller);
   const NetworkPlan N = plan_network(ctl.params());
-  const std::span<const int> need = agent_network_needs(scene);
+  const std::span<const int> need = agent_share_needs(scene);
   ASSERT_EQ(need.size(), 6u);
   std::vector<TargetView> targets;
   for (int t = 0; t < 6; ++t) targets.push_back({t, {40.0 + 30 * t, 100.0 + 7 * t}, {}, 0.5 * t, t % 3, (t * 5) % 4});

@@ -232,8 +232,7 @@ int seq_decision(const AgentParams& P, const Observation& obs);
 // geodesic navigation follows, and the share rule's needs.
 struct AgentSceneData final : ControllerSceneData {
   std::shared_ptr<const NavigationGraph> navigation;  // null without geodesic navigation
-  std::vector<int> share_need;                        // by target id; empty without the share rule
-  std::vector<int> network_need;                      // share_needs, by target id, for a network's deficit factor
+  std::vector<int> share_need;                        // share_needs by target id; empty without the share rule or a network
 };
 
 // The share rule's needs (AgentParams::share) by target id: an even share,
@@ -242,13 +241,10 @@ struct AgentSceneData final : ControllerSceneData {
 // as many targets as N fills, in the order of priority (then id), the rest
 // for the next and none for the others. Fixed for a scene.
 std::vector<int> share_needs(const Scene& scene);
-// The share rule's needs of `scene` (empty when its controller is not
-// AGENT with the share rule).
+// The share rule's needs of `scene`, also what a network's deficit factor
+// reads (empty when its controller is not AGENT with the share rule or
+// decision.model mlp).
 std::span<const int> agent_share_needs(const Scene& scene);
-
-// The needs a network's deficit factor reads (share_needs; empty when the
-// scene's controller is not AGENT with decision.model mlp).
-std::span<const int> agent_network_needs(const Scene& scene);
 
 // The navigation graph of `scene` when its controller is AGENT with
 // geodesic navigation, else null.

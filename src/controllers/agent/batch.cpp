@@ -61,7 +61,7 @@ void AgentController::geodesic_choice(const NavigationGraph& g, const SeqWeights
     c.offer(t, seq, own);
     if (c.best != before) best = w;
   }
-  chosen = keep ? kept : share_filter(P, need, obs, own, damped(P, obs, own, c, c.decide(decision_margin(P, need, obs, own), own)));
+  chosen = keep ? kept : settle(P, need, obs, own, c);
   approach = {};
   if (chosen < 0) return;
   if (!keep && chosen != c.best) best = way_to(chosen);  // kept by the hysteresis
@@ -149,8 +149,7 @@ inline void decide_all(const BatchTerms& T, std::span<const int> need, const Obs
     SeqChoice choice;
     if (T.network) {
       choice = network_scan(T, obs[i], own);
-      chosen[i] = share_filter(T.P, need, obs[i], own,
-                               damped(T.P, obs[i], own, choice, choice.decide(decision_margin(T.P, need, obs[i], own), own)));
+      chosen[i] = settle(T.P, need, obs[i], own, choice);
       continue;
     }
     const target_index::Grid grid = grid_of(obs[i], T.corner_bound);
@@ -168,8 +167,7 @@ inline void decide_all(const BatchTerms& T, std::span<const int> need, const Obs
                                                 : scan_targets<true, false>(W, obs[i], own, stride))
                            : (W.distance != 0.0 ? scan_targets<false, true>(W, obs[i], own, stride)
                                                 : scan_targets<false, false>(W, obs[i], own, stride));
-    chosen[i] =
-        share_filter(T.P, need, obs[i], own, damped(T.P, obs[i], own, choice, choice.decide(decision_margin(T.P, need, obs[i], own), own)));
+    chosen[i] = settle(T.P, need, obs[i], own, choice);
   }
 }
 
@@ -440,7 +438,10 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
   // (The network's plan, once a batch: it points into params_.)
   const bool networked = params_.model == DecisionModel::mlp;
   const NetworkPlan plan = networked ? plan_network(params_) : NetworkPlan{};
-  const std::span<const int> network_need = networked && !batch.empty() ? agent_network_needs(*batch[0].scene) : std::span<const int>{};
+  // (The scene's needs: the share rule's, and a network's deficit factor's.)
+  const std::span<const int> needs = batch.empty() ? std::span<const int>{} : agent_share_needs(*batch[0].scene);
+  const std::span<const int> need = params_.share ? needs : std::span<const int>{};
+  const std::span<const int> network_need = networked ? needs : std::span<const int>{};
   const BatchTerms T{params_,
                      W,
                      approach_curve_,
@@ -453,7 +454,6 @@ ENTRAP_BATCH_ATTRIBUTES void AgentController::batch_commands(std::span<const Obs
                      networked ? &plan : nullptr,
                      network_need};
   // Queues form only on the way: beyond the ring and the repulsion's reach from the target.
-  const std::span<const int> need = params_.share && !batch.empty() ? agent_share_needs(*batch[0].scene) : std::span<const int>{};
   const double queue_from = params_.R_entrap + params_.r_arep, queue_from2 = queue_from * queue_from;
   const bool braking = params_.wall_form == WallForm::braking, gather = braking || params_.queue;
   thread_local std::vector<Boundary> near;  // the chunk's boundaries, agent after agent (kept between calls)

@@ -43,14 +43,9 @@ std::shared_ptr<const ControllerSceneData> AgentController::prepare_scene(const 
   if (!geodesic && !params_.share && !network) return nullptr;
   auto data = std::make_shared<AgentSceneData>();
   if (geodesic) data->navigation = std::make_shared<const NavigationGraph>(scene, params_.navigation_clearance);
-  if (params_.share) data->share_need = share_needs(scene);
-  if (network) data->network_need = share_needs(scene);
+  // (One list for the share rule and a network's deficit factor.)
+  if (params_.share || network) data->share_need = share_needs(scene);
   return data;
-}
-
-std::span<const int> agent_network_needs(const Scene& scene) {
-  const auto* data = dynamic_cast<const AgentSceneData*>(scene.controller_data.get());
-  return data ? std::span<const int>(data->network_need) : std::span<const int>{};
 }
 
 std::vector<Vec2> AgentController::path(const Scene& scene, Vec2 from, Vec2 to) const {

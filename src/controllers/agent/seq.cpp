@@ -109,7 +109,7 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   // counted there and not (network.hpp).
   if (network_prefix_size(params_, nt) > 0 && values.size() >= step_values_size(nt)) {
     const NetworkPlan N = plan_network(params_);
-    const std::span<const int> need = agent_network_needs(scene);
+    const std::span<const int> need = agent_share_needs(scene);
     double* pre = values.data() + network_offset(nt, corner_bound_);
     for (int i = 0; i < nt; ++i)
       for (int counted = 0; counted < 2; ++counted) {

@@ -107,6 +107,23 @@ inline bool reconsiders(const AgentParams& P, const Observation& o, int own) {
 // made in code may name targets the scene has not).
 inline int need_of(std::span<const int> need, int id) { return id >= 0 && static_cast<std::size_t>(id) < need.size() ? need[id] : 0; }
 
+// The index of the target nearest the agent of `o` among those `which`
+// accepts (lowest index on ties; -1: none).
+template <typename Which>
+inline int nearest_target(const Observation& o, Which which) {
+  int best = -1;
+  double best_d2 = 0.0;
+  for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
+    if (!which(o.targets[k])) continue;
+    const double d2 = norm2(o.targets[k].position - o.position);
+    if (best < 0 || d2 < best_d2) {
+      best = k;
+      best_d2 = d2;
+    }
+  }
+  return best;
+}
+
 // The share rule's answer for the agent of `o`, committed to target index
 // `own`, with the scene's needs by target id (agent_share_needs; empty: no
 // share rule): the target index it commits to, or -1 when the Seq decision
@@ -119,18 +136,8 @@ inline int share_choice(const AgentParams& P, std::span<const int> need, const O
   const double u = observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0xd1b54a32d192ed03ull ^ 0x5bd1e995ull,
                                     static_cast<std::uint32_t>(t.committed));
   if (!(u < P.share_rate * (t.committed - need_of(need, t.id)) / t.committed)) return own;  // stays this step
-  // Released: to the nearest target that is short (lowest index on ties).
-  int best = -1;
-  double best_d2 = 0.0;
-  for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
-    if (o.targets[k].committed >= need_of(need, o.targets[k].id)) continue;
-    const double d2 = norm2(o.targets[k].position - o.position);
-    if (best < 0 || d2 < best_d2) {
-      best = k;
-      best_d2 = d2;
-    }
-  }
-  return best;
+  // Released: to the nearest target that is short.
+  return nearest_target(o, [&](const TargetView& k) { return k.committed < need_of(need, k.id); });
 }
 
 // The Seq margin an agent's choice must beat its own target by: the
@@ -155,16 +162,8 @@ inline int share_filter(const AgentParams& P, std::span<const int> need, const O
   }
   if (need_of(need, o.targets[chosen].id) > 0) return chosen;
   if (own >= 0) return own;
-  int best = chosen;
-  double best_d2 = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < static_cast<int>(o.targets.size()); ++k) {
-    const double d2 = norm2(o.targets[k].position - o.position);
-    if (need_of(need, o.targets[k].id) > 0 && d2 < best_d2) {
-      best = k;
-      best_d2 = d2;
-    }
-  }
-  return best;
+  const int needed = nearest_target(o, [&](const TargetView& k) { return need_of(need, k.id) > 0; });
+  return needed >= 0 ? needed : chosen;
 }
 
 // Damped switching (decision.damping > 0): the target `chosen` (an index
@@ -184,6 +183,13 @@ inline int damped(const AgentParams& P, const Observation& o, int own, const Seq
   const double u = observation_draw(o, t, static_cast<std::uint64_t>(o.id) * 0x94d049bb133111ebull ^ 0x2545f491ull,
                                     static_cast<std::uint32_t>(t.committed));
   return u < P.damping * gain / n ? chosen : own;
+}
+
+// The Seq choice `c` of the agent of `o` (own target index `own`) made
+// final: the margin (hysteresis, or the share rule's for a needed agent),
+// damped switching, then the share rule's filter.
+inline int settle(const AgentParams& P, std::span<const int> need, const Observation& o, int own, const SeqChoice& c) {
+  return share_filter(P, need, o, own, damped(P, o, own, c, c.decide(decision_margin(P, need, o, own), own)));
 }
 
 // Targets are processed in pairs (one pair per vector register); the step
