@@ -54,7 +54,7 @@ const std::vector<BenchScene>& bench_scenes() {
       // The learned decision (issue 41) against the linear rule it replaces:
       // bench/crowd-200-10.yaml with the Seq decision alone.
       {"crowd_linear", "crowd-200-10: 200 agents, 10 targets, the Seq decision alone (linear)", false},
-      {"crowd_mlp", "crowd-200-10 with decision.model mlp: five factors, 8 relu neurons", false},
+      {"crowd_mlp", "crowd-200-10 with decision.model mlp: five factors, 8 relu neurons, deciding as crowd_linear", false},
   };
   return scenes;
 }
@@ -76,11 +76,18 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
   const std::string crowd = ENTRAP_BENCH_DIR "/crowd-200-10.yaml";
   if (name == "crowd_linear") return load_scenario(crowd, with({"controller.agent.decision.allocation=seq"}));
   if (name == "crowd_mlp") {
-    // (Weights that do not matter for the cost: 5 x 8 + 8 + 8 + 1.)
-    std::string w;
-    for (int k = 0; k < 57; ++k) w += (k ? ", " : "") + std::to_string((k % 7 - 3) / 4.0);
+    // A network that decides as the linear rule (a r + b N, a = 1, b = 20)
+    // does, so that both runs move alike and the difference is the
+    // decision's cost: neuron 0 is 1000 + a r + b N (32 x r / 32, 160 x
+    // N / 8), the output that neuron less 1000; the other seven neurons are
+    // computed and weighted 0. 5 x 8 + 8 + 8 + 1 = 57 weights.
+    std::vector<double> w(57, 0.0);
+    w[0] = 32.0, w[1] = 160.0, w[40] = 1000.0, w[48] = 1.0, w[56] = -1000.0;
+    for (int k = 5; k < 40; ++k) w[k] = (k % 7 - 3) / 4.0;
+    std::string list;
+    for (const double v : w) list += (list.empty() ? "" : ", ") + std::to_string(v);
     return load_scenario(crowd, with({"controller.agent.decision.allocation=seq", "controller.agent.decision.model=mlp",
-                                      "controller.agent.decision.mlp={hidden: [8], weights: [" + w + "]}"}));
+                                      "controller.agent.decision.mlp={hidden: [8], weights: [" + list + "]}"}));
   }
   std::string allowed;
   for (const BenchScene& b : bench_scenes()) allowed.append(allowed.empty() ? "" : ", ").append(b.name);

@@ -159,3 +159,41 @@ TEST(SeqNetwork, TheStepsPrefixScoresAsTheWholeNetwork) {
     }
   }
 }
+
+TEST(SeqNetwork, TheBatchsBlocksScoreAsTargetAfterTarget) {
+  // One relu hidden layer: the batch scores network_lanes targets a lane
+  // each (network_block), with the sums of network_score_of in its order:
+  // the same doubles, for the agent's own target, one it counts itself at
+  // and the rest, with radius and committed counts.
+  std::string w;
+  for (int k = 0; k < 5 * 6 + 6 + 6 + 1; ++k) w += (k ? ", " : "") + std::to_string(((k * 31) % 23 - 11) / 6.0);
+  for (const std::string mode : {"radius", "committed"}) {
+    const auto l = load_scenario("paper-two-targets", {"targets.count=7", model, "controller.agent.decision.count_mode=" + mode,
+                                                       "controller.agent.decision.mlp={hidden: [6], weights: [" + w + "]}"});
+    const Scene& scene = *l.scene;
+    const auto& ctl = dynamic_cast<const AgentController&>(*scene.controller);
+    const NetworkPlan N = plan_network(ctl.params());
+    ASSERT_TRUE(N.single_relu);
+    const std::span<const int> need = agent_share_needs(scene);
+    std::vector<TargetView> targets;
+    for (int t = 0; t < 7; ++t) targets.push_back({t, {40.0 + 25 * t, 100.0 + 9 * t}, {}, 0.5 * t, t % 4, (t * 3) % 5});
+    std::vector<double> values(ctl.step_values_size(7));
+    ctl.prepare_step(scene, targets, values);
+    const std::size_t stride = network_stride(7);
+    const double* rows = values.data() + network_offset(7, 0);
+    // (At target 3, its own; 22 m from target 4; far from every target.)
+    for (const Vec2 p : {Vec2{115, 127}, Vec2{150, 116}, Vec2{300, 20}}) {
+      Observation o{};
+      o.id = 1;
+      o.position = p;
+      o.target = 3;
+      o.targets = targets;
+      o.scene = &scene;
+      o.step_values = values;
+      double r2[8], score[8];
+      network_block<2>(ctl.params(), N, rows, stride, 0, p, 3, r2, score);
+      for (int t = 0; t < 7; ++t)
+        EXPECT_EQ(score[t], network_score_of(ctl.params(), N, o, 3, t, norm(targets[t].position - p), need, 0)) << mode << " " << t;
+    }
+  }
+}

@@ -124,10 +124,47 @@ constexpr int chunk = 16;
 // every target is known, as in the paper.)
 // The network's choice (decision.model mlp): every target's score, the
 // lowest kept (lowest index on ties), as scan_targets keeps Seq.
+// With one relu hidden layer and the step's prefixes, up to four blocks
+// of network_lanes targets at a time (network_block); the lowest score
+// kept without a branch, the lowest index on ties, as SeqChoice::offer
+// does. Otherwise target after target (network_score_of).
 inline SeqChoice network_scan(const BatchTerms& T, const Observation& o, int own) {
   SeqChoice c;
-  for (int t = 0; t < static_cast<int>(o.targets.size()); ++t)
-    c.offer(t, network_score_of(T.P, *T.network, o, own, t, norm(o.targets[t].position - o.position), T.network_need, T.corner_bound), own);
+  const NetworkPlan& N = *T.network;
+  const int nt = static_cast<int>(o.targets.size());
+  const std::size_t at = network_offset(nt, T.corner_bound);
+  if (!N.single_relu || o.step_values.size() < at + network_prefix_size(T.P, nt)) {
+    for (int t = 0; t < nt; ++t)
+      c.offer(t, network_score_of(T.P, N, o, own, t, norm(o.targets[t].position - o.position), T.network_need, T.corner_bound), own);
+    return c;
+  }
+  const std::size_t stride = network_stride(nt);
+  const double* rows = o.step_values.data() + at;
+  constexpr int most = 4 * network_lanes;
+  double r2[most], score[most];
+  for (int t0 = 0; t0 < nt; t0 += most) {
+    const int lanes = std::min(most, nt - t0);
+    switch ((lanes + network_lanes - 1) / network_lanes) {
+      case 1:
+        network_block<1>(T.P, N, rows, stride, t0, o.position, own, r2, score);
+        break;
+      case 2:
+        network_block<2>(T.P, N, rows, stride, t0, o.position, own, r2, score);
+        break;
+      case 3:
+        network_block<3>(T.P, N, rows, stride, t0, o.position, own, r2, score);
+        break;
+      default:
+        network_block<4>(T.P, N, rows, stride, t0, o.position, own, r2, score);
+        break;
+    }
+    if (own >= t0 && own < t0 + lanes) c.current_seq = score[own - t0];
+    for (int k = 0; k < lanes; ++k) {
+      const bool better = c.best < 0 || score[k] < c.best_seq;
+      c.best_seq = better ? score[k] : c.best_seq;
+      c.best = better ? t0 + k : c.best;
+    }
+  }
   return c;
 }
 

@@ -35,6 +35,24 @@ NetworkPlan plan_network(const AgentParams& P) {
   N.weights = net.weights.data();
   N.tanh = net.tanh;
   N.inv_distance = 1.0 / P.count_radius;
+  if (N.layers >= 2) {
+    const int ni = N.widths[0], h = N.widths[1];
+    auto weight = [&](int j, int factor) {
+      for (int i = 0; i < ni; ++i)
+        if (N.inputs[i] == factor) return N.weights[static_cast<std::size_t>(j) * ni + i];
+      return 0.0;
+    };
+    for (int j = 0; j < h; ++j) {
+      N.distance_w[j] = weight(j, nf_distance);
+      N.counted_w[j] = -0.125 * weight(j, nf_count);
+      N.own_w[j] = 0.125 * weight(j, nf_deficit) + weight(j, nf_own);
+    }
+    N.single_relu = N.layers == 2 && !N.tanh;
+    if (N.single_relu) {
+      for (int j = 0; j < h; ++j) N.out_w[j] = N.weights[static_cast<std::size_t>(ni) * h + h + j];
+      N.out_b = N.weights[static_cast<std::size_t>(ni) * h + 2 * h];
+    }
+  }
   return N;
 }
 

@@ -26,6 +26,19 @@ struct NetworkPlan {
   bool tanh = false;
   double inv_distance = 1.0;  // 1 / count_radius
   int distance_input = -1;    // where distance is among the inputs (-1: not one)
+  // With hidden layers, per first-layer neuron (set up to its width only:
+  // a plan is made once a batch): the weight of the distance (0 when it is
+  // not an input), what the agent counting itself at the target adds (the
+  // count one less: - w_count / 8) and what the target being its own adds
+  // (the deficit one more, own 1: w_deficit / 8 + w_own).
+  double distance_w[SeqNetwork::max_width];
+  double counted_w[SeqNetwork::max_width];
+  double own_w[SeqNetwork::max_width];
+  // One relu hidden layer (the trained shape): the output weights and bias,
+  // for network_block.
+  bool single_relu = false;
+  double out_w[SeqNetwork::max_width];
+  double out_b = 0.0;
 };
 
 NetworkPlan plan_network(const AgentParams& P);
@@ -72,20 +85,40 @@ inline double network_tail(const NetworkPlan& N, int l0, const double* w, double
   return in[0];
 }
 
-// With hidden layers, the first layer's sums over every input but the
-// distance depend on the target only: prepare_step computes them once a
-// step for each target, with the agent counted there and without, for an
-// agent that is not committed to it (network_prefix); its score is then
-// network_score_from (8 multiply-adds for 8 neurons instead of 5 x 8). The
-// own target is scored whole (network_score). Where they live in the step
-// values: after the run grid, (2 x target + counted) x width + neuron.
+// With hidden layers, a first-layer neuron's sum is the sum over the
+// target's factors as an agent elsewhere, not committed to it, sees them
+// (the prefix), plus what the agent's own facts add: counted (it counts
+// itself there: its own target with committed counts, within count_radius
+// with radius counts), own, and the distance. prepare_step computes the
+// prefixes once a step (network_prefix); a target's score is then
+// network_score_from (8 neurons: 8 x 4 multiply-adds instead of 8 x 5, the
+// layer's rest as network_tail). Every score of a network with hidden
+// layers is computed so (the agent's own target too), with one order of
+// sums. Where they live in the step values: after the run grid, rows of
+// `stride` values (the targets padded to network_lanes): the targets' x,
+// their y, then neuron j's prefixes in row 2 + j, so that consecutive
+// targets are consecutive (network_block).
+constexpr int network_lanes = 4;
+inline std::size_t network_stride(int targets) {
+  return static_cast<std::size_t>((targets + network_lanes - 1) / network_lanes * network_lanes);
+}
 inline std::size_t network_offset(int targets, int corner_bound) {
   return run_offset(targets, corner_bound) + target_index::run_size(targets, 2);
 }
 inline std::size_t network_prefix_size(const AgentParams& P, int targets) {
-  return P.model == DecisionModel::mlp && !P.network.hidden.empty() ? 2 * static_cast<std::size_t>(targets) * P.network.hidden[0] : 0;
+  return P.model == DecisionModel::mlp && !P.network.hidden.empty()
+             ? (2 + static_cast<std::size_t>(P.network.hidden[0])) * network_stride(targets)
+             : 0;
 }
-inline void network_prefix(const NetworkPlan& N, const NetworkInputs& raw, double* pre) {
+// Whether the agent counts itself at a target (own: it is its own; r2 its
+// squared distance, m^2).
+inline bool network_counted(const AgentParams& P, bool own, double r2) {
+  return P.count_mode == CountMode::committed ? own : r2 < P.count_radius * P.count_radius;
+}
+// The prefix of one target (raw: its factors with count, deficit and own
+// as an agent not committed to it and not counted sees them), written at
+// pre[j x stride].
+inline void network_prefix(const NetworkPlan& N, const NetworkInputs& raw, double* pre, std::size_t stride) {
   const int ni = N.widths[0], h = N.widths[1];
   const double* bias = N.weights + static_cast<std::size_t>(ni) * h;
   for (int j = 0; j < h; ++j) {
@@ -93,19 +126,57 @@ inline void network_prefix(const NetworkPlan& N, const NetworkInputs& raw, doubl
     double s = bias[j];
     for (int i = 0; i < ni; ++i)
       if (i != N.distance_input) s += row[i] * network_input(N, N.inputs[i], raw.v[N.inputs[i]]);
-    pre[j] = s;
+    pre[j * stride] = s;
   }
 }
-inline double network_score_from(const NetworkPlan& N, const double* pre, double distance) {
+// Neuron j's sum from its prefix: counted and own 0 or 1, x the
+// normalised distance.
+inline double network_first(const NetworkPlan& N, int j, double pre, double counted, double own, double x) {
+  return ((pre + counted * N.counted_w[j]) + own * N.own_w[j]) + N.distance_w[j] * x;
+}
+inline double network_score_from(const NetworkPlan& N, const double* pre, std::size_t stride, bool counted, bool own, double distance) {
   double a[SeqNetwork::max_width], b[SeqNetwork::max_width];
   const int ni = N.widths[0], h = N.widths[1];
   const double x = distance * N.inv_distance;
   for (int j = 0; j < h; ++j) {
-    double s = pre[j];
-    if (N.distance_input >= 0) s += N.weights[static_cast<std::size_t>(j) * ni + N.distance_input] * x;
+    const double s = network_first(N, j, pre[j * stride], counted ? 1.0 : 0.0, own ? 1.0 : 0.0, x);
     a[j] = N.tanh ? std::tanh(s) : std::max(s, 0.0);
   }
   return network_tail(N, 1, N.weights + static_cast<std::size_t>(ni) * h + h, a, b);
+}
+
+// Targets t0 to t0 + Blocks x network_lanes - 1 from the step's rows
+// (`rows`, each `stride` long) for an agent at p committed to target index
+// `own`, for a plan with single_relu: their squared distances r2 (m^2) and
+// scores, the sums of network_score_from in its order, one target per lane
+// (the blocks side by side, so that their sums do not wait on each other).
+template <int Blocks>
+inline void network_block(const AgentParams& P, const NetworkPlan& N, const double* rows, std::size_t stride, int t0, Vec2 p, int own,
+                          double* r2, double* score) {
+  constexpr int L = Blocks * network_lanes;
+  double x[L], counted[L], mine[L], acc[L];
+  const double* px = rows + t0;
+  const double* py = rows + stride + t0;
+  const bool committed = P.count_mode == CountMode::committed;
+  const double radius2 = P.count_radius * P.count_radius;
+  for (int k = 0; k < L; ++k) {
+    const double dx = px[k] - p.x, dy = py[k] - p.y;
+    r2[k] = dx * dx + dy * dy;
+    x[k] = std::sqrt(r2[k]) * N.inv_distance;
+    mine[k] = t0 + k == own ? 1.0 : 0.0;
+    counted[k] = committed ? mine[k] : r2[k] < radius2 ? 1.0 : 0.0;
+    acc[k] = N.out_b;
+  }
+  const double* pre = rows + 2 * stride + t0;
+  for (int j = 0; j < N.widths[1]; ++j) {
+    const double* q = pre + j * stride;
+    const double wc = N.counted_w[j], wm = N.own_w[j], wd = N.distance_w[j], wo = N.out_w[j];
+    for (int k = 0; k < L; ++k) {
+      const double s = ((q[k] + counted[k] * wc) + mine[k] * wm) + wd * x[k];
+      acc[k] += wo * (s < 0.0 ? 0.0 : s);
+    }
+  }
+  for (int k = 0; k < L; ++k) score[k] = acc[k];
 }
 
 // The score of one target: the normalised inputs through the layers. The
@@ -119,17 +190,17 @@ inline double network_score(const NetworkPlan& N, const NetworkInputs& raw) {
 }
 
 // The score of target t for the agent of `o` (own target index `own`), r
-// its distance (metres): whole for the own target or without hidden
-// layers; else from the step's prefix (the agent counted there when, by
-// radius, it is within the count radius).
+// its distance (metres): from the step's prefix with hidden layers, whole
+// without (or without the step's values).
 inline double network_score_of(const AgentParams& P, const NetworkPlan& N, const Observation& o, int own, int t, double r,
                                std::span<const int> need, int corner_bound) {
   const int nt = static_cast<int>(o.targets.size());
   const std::size_t at = network_offset(nt, corner_bound);
-  if (t == own || N.layers < 2 || o.step_values.size() < at + network_prefix_size(P, nt))
+  if (N.layers < 2 || o.step_values.size() < at + network_prefix_size(P, nt))
     return network_score(N, network_inputs(P, o, own, t, r, need_of(need, o.targets[t].id)));
-  const bool counted = P.count_mode == CountMode::radius && norm2(o.targets[t].position - o.position) < P.count_radius * P.count_radius;
-  return network_score_from(N, o.step_values.data() + at + (2 * static_cast<std::size_t>(t) + (counted ? 1 : 0)) * N.widths[1], r);
+  const std::size_t stride = network_stride(nt);
+  const bool counted = network_counted(P, t == own, norm2(o.targets[t].position - o.position));
+  return network_score_from(N, o.step_values.data() + at + 2 * stride + t, stride, counted, t == own, r);
 }
 
 }  // namespace entrap::agent_detail

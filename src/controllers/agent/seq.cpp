@@ -111,16 +111,20 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
     const NetworkPlan N = plan_network(params_);
     const std::span<const int> need = agent_share_needs(scene);
     double* pre = values.data() + network_offset(nt, corner_bound_);
-    for (int i = 0; i < nt; ++i)
-      for (int counted = 0; counted < 2; ++counted) {
-        const TargetView& t = targets[i];
-        NetworkInputs raw{};
-        raw.v[nf_count] = (params_.count_mode == CountMode::committed ? t.committed : t.nearby) - counted;
-        raw.v[nf_deficit] = need_of(need, t.id) - t.committed;
-        raw.v[nf_priority] = -t.priority;
-        raw.v[nf_own] = 0.0;
-        network_prefix(N, raw, pre + (2 * static_cast<std::size_t>(i) + counted) * N.widths[1]);
-      }
+    const std::size_t lanes = network_stride(nt);
+    // (The lanes past the last target: zeros, scored and never offered.)
+    std::fill(pre, pre + network_prefix_size(params_, nt), 0.0);
+    for (int i = 0; i < nt; ++i) {
+      const TargetView& t = targets[i];
+      pre[i] = t.position.x;
+      pre[lanes + i] = t.position.y;
+      NetworkInputs raw{};
+      raw.v[nf_count] = params_.count_mode == CountMode::committed ? t.committed : t.nearby;
+      raw.v[nf_deficit] = need_of(need, t.id) - t.committed;
+      raw.v[nf_priority] = -t.priority;
+      raw.v[nf_own] = 0.0;
+      network_prefix(N, raw, pre + 2 * lanes + i, lanes);
+    }
   }
 }
 
