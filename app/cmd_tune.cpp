@@ -57,6 +57,8 @@ struct TuneOptions : BatchOptions {
   std::int64_t holdout = 100, holdout_first_seed = 1001;
   std::string constraint_method = "weighted";
   double penalty_weight = 1000;
+  std::string start = "random";  // the first population: random, or one at the scenario's values
+  double sigma = 0.3;             // cmaes and xnes: the first step, a fraction of each key's range
 };
 
 struct Interrupted {};
@@ -90,7 +92,9 @@ Json options_json(const TuneOptions& o) {
           {"holdout", o.holdout},
           {"holdout_first_seed", o.holdout_first_seed},
           {"constraint_method", o.constraint_method},
-          {"penalty_weight", o.penalty_weight}};
+          {"penalty_weight", o.penalty_weight},
+          {"start", o.start},
+          {"sigma", o.sigma}};
 }
 
 TuneOptions options_from_json(const Json& j) {
@@ -121,6 +125,9 @@ TuneOptions options_from_json(const Json& j) {
   o.algorithm = j.at("algorithm").get<std::string>();
   o.constraint_method = j.at("constraint_method").get<std::string>();
   o.penalty_weight = j.at("penalty_weight").get<double>();
+  // (Folders from before --start have none.)
+  o.start = j.value("start", std::string("random"));
+  o.sigma = j.value("sigma", 0.3);
   return o;
 }
 
@@ -200,13 +207,13 @@ std::int64_t population_of(const TuneOptions& o, const std::string& algorithm) {
   return o.population;
 }
 
-pagmo::algorithm make_algorithm(const std::string& a, std::int64_t population, unsigned seed) {
+pagmo::algorithm make_algorithm(const std::string& a, std::int64_t population, double sigma, unsigned seed) {
   // One generation per evolve call, keeping the adapted state between calls
   // (memory), so the loop can count evaluations; tolerances that never stop
   // a noisy search early.
   const double tol = 1e-12;
-  if (a == "cmaes") return pagmo::algorithm{pagmo::cmaes(1, -1, -1, -1, -1, 0.3, tol, tol, true, true, seed)};
-  if (a == "xnes") return pagmo::algorithm{pagmo::xnes(1, -1, -1, -1, 0.3, tol, tol, true, true, seed)};
+  if (a == "cmaes") return pagmo::algorithm{pagmo::cmaes(1, -1, -1, -1, -1, sigma, tol, tol, true, true, seed)};
+  if (a == "xnes") return pagmo::algorithm{pagmo::xnes(1, -1, -1, -1, sigma, tol, tol, true, true, seed)};
   if (a == "pso") return pagmo::algorithm{pagmo::pso(1, 0.7298, 2.05, 2.05, 0.5, 5u, 2u, 4u, true, seed)};
   if (a == "sade") return pagmo::algorithm{pagmo::sade(1, 2u, 1u, tol, tol, true, seed)};
   if (a == "gaco")
@@ -480,6 +487,7 @@ std::string overlay_text(const std::vector<std::pair<std::string, std::string>>&
 struct TuneRun {
   TuneOptions o;
   TuneSpec spec;
+  std::vector<double> start;  // --start scenario: the first individual's coordinates
   std::string algorithm;
   std::int64_t population = 0;
   fs::path dir;
@@ -511,7 +519,10 @@ fs::path resumed_options(TuneOptions& o, const std::function<bool(const std::str
                           "--constraint-method",
                           "--penalty-weight",
                           "--scene",
-                          "--across"})
+                          "--across",
+                          "--param-vector",
+                          "--start",
+                          "--sigma"})
     if (given(opt))
       throw ScenarioError(
           std::string("--resume ") + o.resume, 0, 0, "",
@@ -532,6 +543,36 @@ fs::path resumed_options(TuneOptions& o, const std::function<bool(const std::str
     throw ScenarioError((dir / "tune.json").string(), 0, 0, "", std::string("unreadable: ") + e.what());
   }
   return dir;
+}
+
+// --start scenario: the optimiser's coordinates (0 to 1 between a key's
+// bounds) of the values the scenario
+// (with its overlays and sets) holds at the tuned keys, clamped into the
+// bounds; a list's items by their index.
+std::vector<double> start_coordinates(const TuneSpec& spec, const Json& resolved) {
+  std::vector<double> x;
+  for (const TuneParameter& p : spec.parameters) {
+    const Json* at = &resolved;
+    std::stringstream keys(p.key);
+    for (std::string k; std::getline(keys, k, '.') && at;) {
+      if (at->is_object())
+        at = at->contains(k) ? &(*at)[k] : nullptr;
+      else if (at->is_array() && !k.empty() && std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+               std::stoul(k) < at->size())
+        at = &(*at)[std::stoul(k)];
+      else
+        at = nullptr;
+    }
+    if (!at || !at->is_number())
+      throw ScenarioError("--start scenario", 0, 0, p.key, "the scenario holds no number here to start from (give one with --set or --overlay)");
+    const double v = at->get<double>();
+    if (p.log && !(v > 0.0))
+      throw ScenarioError("--start scenario", 0, 0, p.key, "is " + p.text(v) + "; a key searched on a log scale starts from a positive value");
+    // (The optimiser's coordinates: 0 at the low bound, 1 at the high one.)
+    const double c = p.log ? std::log(v) : v;
+    x.push_back(std::clamp((c - p.coordinate_lo()) / (p.coordinate_hi() - p.coordinate_lo()), 0.0, 1.0));
+  }
+  return x;
 }
 
 // The options' checks that need the spec: the algorithm, the population
@@ -591,8 +632,11 @@ std::optional<int> optimise(const TuneRun& t, const std::shared_ptr<Evaluator>& 
     prob = pagmo::problem{pagmo::unconstrain{udp, method, weights}};
   }
   try {
-    pagmo::population pop{prob, static_cast<pagmo::population::size_type>(population), static_cast<unsigned>(o.seed)};
-    pagmo::algorithm algo = make_algorithm(algorithm, population, static_cast<unsigned>(o.seed) + 1u);
+    // (--start scenario: the scenario's values, then the rest at random.)
+    const std::int64_t drawn = population - (t.start.empty() ? 0 : 1);
+    pagmo::population pop{prob, static_cast<pagmo::population::size_type>(drawn), static_cast<unsigned>(o.seed)};
+    if (!t.start.empty()) pop.push_back(t.start);
+    pagmo::algorithm algo = make_algorithm(algorithm, population, o.sigma, static_cast<unsigned>(o.seed) + 1u);
     for (;;) {
       const std::int64_t before = evaluator->count();
       pop = algo.evolve(pop);
@@ -835,6 +879,7 @@ int tune(TuneOptions o, const std::function<bool(const std::string&)>& given) {
   const LoadedScenario base = problem.scenario({});
   t.name = base.scene->name;
   t.controller = base.resolved["controller"]["name"].get<std::string>();
+  if (o.start == "scenario") t.start = start_coordinates(t.spec, base.resolved);
   if (!resume) open_folder(t, base);
 
   catch_interrupts();
@@ -914,6 +959,16 @@ std::function<int()> add_tune(CLI::App& app) {
                   "How an optimiser without constraint handling sees them: weighted (each objective plus weight x violation), kuri, death")
       ->capture_default_str();
   cmd->add_option("--penalty-weight", o->penalty_weight, "The weight of --constraint-method weighted")->capture_default_str();
+  cmd->add_option("--start", o->start,
+                  "The first population: random (default), or scenario: one individual at the values the scenario (with --overlay and "
+                  "--set) holds at the tuned keys, clamped into the bounds, the rest random")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"random", "scenario"}));
+  cmd->add_option("--sigma", o->sigma,
+                  "cmaes and xnes: the first step, as a fraction of each key's range (small with --start scenario: a search near the "
+                  "scenario's values)")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1.0));
   return [o, cmd] { return tune(*o, [cmd](const std::string& opt) { return cmd->count(opt) > 0; }); };
 }
 

@@ -355,3 +355,59 @@ TEST(Tune, ParamVectorTunesEveryItemOfAList) {
       << r.output;
   EXPECT_FALSE(fs::exists(dir / "none" / "evaluations.csv"));
 }
+
+TEST(Tune, StartScenarioBeginsAtTheScenariosValues) {
+  // --start scenario: the first population's last individual is the
+  // scenario's values (here the overlay's weights, one clamped into the
+  // bounds); with a small --sigma every later evaluation stays near the
+  // first population's best (where CMA-ES starts); resumed, the same
+  // result.
+  const fs::path dir = entrap::test::scratch("entrap-tune-", "start");
+  std::ofstream(dir / "shape.yaml") << "controller: {agent: {decision: {allocation: seq, model: mlp, mlp: {factors: [distance], "
+                                       "weights: [0.25, 3]}}}}\n";
+  const std::string args = " tune paper-two-targets --overlay " + (dir / "shape.yaml").string() +
+                           " --param-vector controller.agent.decision.mlp.weights=-1:1 --maximize "
+                           "'mean(mean_sector_occupancy)' --seeds 1 --steps 60 --budget 14 --population 6 "
+                           "--start scenario --sigma 0.01 --holdout 0 -q --out ";
+  entrap::test::CliResult r = entrap::test::shell(std::string(ENTRAP_BIN) + args + (dir / "t").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto ev = lines(read(dir / "t" / "evaluations.csv"));
+  ASSERT_GE(ev.size(), 8u);
+  // (evaluation, feasible, weight 0, weight 1, objective, u 0, u 1)
+  auto cells = [](const std::string& line) {
+    std::vector<double> v;
+    std::stringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) v.push_back(std::stod(c));
+    return v;
+  };
+  EXPECT_EQ(cells(ev[6])[2], 0.25) << ev[6];
+  EXPECT_EQ(cells(ev[6])[3], 1.0) << ev[6];  // 3, clamped to the bound
+  size_t best = 1;
+  for (size_t i = 2; i <= 6; ++i)
+    if (cells(ev[i])[4] > cells(ev[best])[4]) best = i;
+  for (size_t i = 7; i < ev.size(); ++i)
+    for (int k : {5, 6}) EXPECT_NEAR(cells(ev[i])[k], cells(ev[best])[k], 0.1) << ev[i];
+  fs::copy(dir / "t", dir / "cut");
+  {
+    std::ofstream e(dir / "cut" / "evaluations.csv", std::ios::binary | std::ios::trunc);
+    for (size_t i = 0; i <= 7; ++i) e << ev[i] << '\n';
+    const auto runs = lines(read(dir / "cut" / "runs.csv"));
+    std::ofstream rr(dir / "cut" / "runs.csv", std::ios::binary | std::ios::trunc);
+    for (size_t i = 0; i <= 7; ++i) rr << runs[i] << '\n';
+    for (const char* f : {"best.yaml", "result.json"}) fs::remove(dir / "cut" / f);
+  }
+  r = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "cut").string() + " -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"evaluations.csv", "best.yaml"}) EXPECT_EQ(read(dir / "t" / f), read(dir / "cut" / f)) << f;
+  // A log-scale key whose value is 0 (hysteresis): one line, exit 2, nothing written.
+  r = entrap::test::shell(std::string(ENTRAP_BIN) +
+                          " tune paper-two-targets --controller agent --param controller.agent.decision.hysteresis=0.1:5:log --start "
+                          "scenario --maximize 'mean(fraction_of_steps_all_targets_entrapped)' --seeds 1 --steps 20 --budget 6 "
+                          "--population 5 --out " +
+                          (dir / "none").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--start scenario"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("starts from a positive value"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "none" / "evaluations.csv"));
+}
