@@ -58,7 +58,7 @@ struct TuneOptions : BatchOptions {
   std::string constraint_method = "weighted";
   double penalty_weight = 1000;
   std::string start = "random";  // the first population: random, or one at the scenario's values
-  double sigma = 0.3;             // cmaes and xnes: the first step, a fraction of each key's range
+  double sigma = 0.3;            // cmaes and xnes: the first step, a fraction of each key's range
 };
 
 struct Interrupted {};
@@ -564,10 +564,12 @@ std::vector<double> start_coordinates(const TuneSpec& spec, const Json& resolved
         at = nullptr;
     }
     if (!at || !at->is_number())
-      throw ScenarioError("--start scenario", 0, 0, p.key, "the scenario holds no number here to start from (give one with --set or --overlay)");
+      throw ScenarioError("--start scenario", 0, 0, p.key,
+                          "the scenario holds no number here to start from (give one with --set or --overlay)");
     const double v = at->get<double>();
     if (p.log && !(v > 0.0))
-      throw ScenarioError("--start scenario", 0, 0, p.key, "is " + p.text(v) + "; a key searched on a log scale starts from a positive value");
+      throw ScenarioError("--start scenario", 0, 0, p.key,
+                          "is " + p.text(v) + "; a key searched on a log scale starts from a positive value");
     // (The optimiser's coordinates: 0 at the low bound, 1 at the high one.)
     const double c = p.log ? std::log(v) : v;
     x.push_back(std::clamp((c - p.coordinate_lo()) / (p.coordinate_hi() - p.coordinate_lo()), 0.0, 1.0));

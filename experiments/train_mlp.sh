@@ -5,23 +5,36 @@
 # scene with moving and with still targets, the 200-agent crowd), with the
 # Seq decision alone (allocation seq: the network must learn the
 # allocation), maximising the mean fraction of steps with every target
-# entrapped; held-out seeds 1001-1100 at the end.
+# entrapped; held-out seeds 1001-1100 at the end. CMA-ES starts at a
+# network that decides as the linear rule does (neuron 0 is
+# relu(0.2 distance + count + 1), the score that neuron less 1: (r + 20 N)
+# / 160, Eq. 10 with its defaults; every other weight 0), with a first step
+# of SIGMA of each weight's range -2..2: a search near the paper's rule.
 #
-#   experiments/train_mlp.sh [BUDGET [HIDDEN [SEEDS]]]    (after scripts/build.sh)
+#   experiments/train_mlp.sh [BUDGET [HIDDEN [SEEDS [SIGMA]]]]    (after scripts/build.sh)
 #
-# BUDGET evaluations (default 600), HIDDEN neurons (default 8), SEEDS per
-# scene and evaluation (default 10). Writes runs/train-mlp/ (the tune
-# folder) and scenarios/models/agent-mlp.yaml (the network, usable as
-# --overlay), and prints the wall time. ENTRAP=PATH runs another build.
+# BUDGET evaluations (default 480), HIDDEN neurons (default 8), SEEDS per
+# scene and evaluation (default 10), SIGMA (default 0.05). Writes
+# runs/train-mlp/ (the tune folder) and scenarios/models/agent-mlp.yaml
+# (the network, usable as --overlay), and prints the wall time.
+# ENTRAP=PATH runs another build; OUT=DIR and MODEL=FILE write elsewhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-budget=${1:-600} hidden=${2:-8} seeds=${3:-10}
-out=runs/train-mlp
-mkdir -p runs scenarios/models
-n=$(( 5 * hidden + hidden + hidden + 1 ))
+budget=${1:-480} hidden=${2:-8} seeds=${3:-10} sigma=${4:-0.05}
+out=${OUT:-runs/train-mlp} model=${MODEL:-scenarios/models/agent-mlp.yaml}
+mkdir -p "$(dirname "$out")" "$(dirname "$model")"
 shape=$(mktemp --suffix=.yaml)
 trap 'rm -f "$shape"' EXIT
-zeros=$(python3 -c "print(', '.join(['0'] * $n))")
+# (Layer after layer: the hidden rows (5 each), their biases, the output
+# row, its bias.)
+start=$(/usr/bin/python3 -c "
+h = $hidden
+w = [0.0] * (5 * h + h + h + 1)
+w[0], w[1] = 0.2, 1.0           # neuron 0: 0.2 distance + count
+w[5 * h] = 1.0                  # its bias
+w[5 * h + h] = 1.0              # the output: neuron 0
+w[-1] = -1.0                    # less 1
+print(', '.join(repr(x) for x in w))")
 cat > "$shape" <<YAML
 controller:
   agent:
@@ -32,26 +45,26 @@ controller:
         factors: [distance, count, deficit, priority, own]
         hidden: [$hidden]
         activation: relu
-        weights: [$zeros]
+        weights: [$start]
 YAML
 rm -rf "$out"
-start=$(date +%s)
+began=$(date +%s)
 "${ENTRAP:-build/entrap}" tune paper-two-targets --controller agent --overlay "$shape" \
   --scene scenarios/allocation/paper-still.yaml --scene bench/crowd-200-10.yaml --across mean \
   --param-vector controller.agent.decision.mlp.weights=-2:2 \
   --maximize 'mean(fraction_of_steps_all_targets_entrapped)' \
-  --seeds "$seeds" --budget "$budget" --holdout 100 --out "$out"
+  --start scenario --sigma "$sigma" --seeds "$seeds" --budget "$budget" --holdout 100 --out "$out"
 end=$(date +%s)
 # The model: the shape with the best weights, one overlay.
-/usr/bin/python3 - "$shape" "$out/best.yaml" scenarios/models/agent-mlp.yaml "$budget" "$hidden" "$seeds" $((end - start)) <<'PY'
+/usr/bin/python3 - "$shape" "$out/best.yaml" "$model" "$budget" "$hidden" "$seeds" "$sigma" $((end - began)) <<'PY'
 import json, re, sys
-shape, best, dest, budget, hidden, seeds, secs = sys.argv[1:]
+shape, best, dest, budget, hidden, seeds, sigma, secs = sys.argv[1:]
 # (best.yaml writes the list on one line: "weights: [w0, w1, ...]".)
 weights = json.loads(re.search(r"weights: (\[.*\])", open(best).read()).group(1))
 text = re.sub(r"weights: \[.*\]", "weights: " + json.dumps(weights), open(shape).read())
 with open(dest, "w") as f:
-    f.write(f"# The learned Seq decision (issue 41): experiments/train_mlp.sh {budget} {hidden} {seeds}\n"
+    f.write(f"# The learned Seq decision (issue 41): experiments/train_mlp.sh {budget} {hidden} {seeds} {sigma}\n"
             f"# ({secs} s on this 2-core machine). Use: entrap run|compare SCENARIO --overlay {dest}\n" + text)
 print(f"wrote {dest} ({len(weights)} weights)")
 PY
-echo "train_mlp.sh: wall $((end - start)) s"
+echo "train_mlp.sh: wall $((end - began)) s"

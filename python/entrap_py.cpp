@@ -571,6 +571,13 @@ PYBIND11_MODULE(_entrap, m) {
     for (const auto& e : controller_registry()) out.emplace_back(e.name, e.summary);
     return out;
   });
+  // (A scenario resolved with overlays: load_model reads a model file so.)
+  m.def(
+      "_resolved",
+      [](const std::string& scenario, const std::vector<std::string>& overlays) {
+        return to_python(load_scenario(scenario, {}, overlays).resolved);
+      },
+      py::arg("scenario"), py::arg("overlays"));
   m.def("builtin_scenarios", [] {
     std::vector<std::string> out;
     for (const auto& b : builtin_scenarios()) out.push_back(b.name);

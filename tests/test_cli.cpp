@@ -30,6 +30,33 @@ struct BadCase {
 
 }  // namespace
 
+TEST(Cli, ABadModelFileIsOneLineNamingItsFileLineAndKey) {
+  // A learned decision's model file given as --overlay (issue 41): wrong
+  // shape, non-finite weight, unknown factor; one line, exit 2, nothing
+  // written, for run, compare and validate.
+  const fs::path dir = scratch("model");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"controller:\n  agent:\n    decision:\n      model: mlp\n      mlp:\n        factors: [distance, count]\n        hidden: [2]\n"
+       "        weights: [1, 2, 3]\n",
+       "model.yaml:8:18: controller.agent.decision.mlp.weights: expected 9 weights for the layers 2 -> 2 -> 1"},
+      {"controller:\n  agent:\n    decision:\n      model: mlp\n      mlp:\n        factors: [distance]\n        weights: [1, .inf]\n",
+       "model.yaml:7:22: controller.agent.decision.mlp.weights[1]: must be a finite number"},
+      {"controller:\n  agent:\n    decision:\n      model: mlp\n      mlp:\n        factors: [distance, speed]\n        weights: [1, 0, 0]\n",
+       "model.yaml:6:29: controller.agent.decision.mlp.factors[1]: unknown value 'speed' (allowed: distance, count, deficit, priority, own)"},
+  };
+  for (const auto& [text, expected] : cases) {
+    std::ofstream(dir / "model.yaml") << text;
+    for (const std::string cmd : {"run paper-two-targets", "compare paper-two-targets --seeds 2", "validate paper-two-targets"}) {
+      const fs::path out = dir / "out";
+      const Result r = run_cli(cmd + " --overlay " + (dir / "model.yaml").string() + (cmd[0] == 'v' ? "" : " --out " + out.string()));
+      EXPECT_EQ(r.status, 2) << cmd << ": " << r.output;
+      EXPECT_NE(r.output.find(expected), std::string::npos) << cmd << ": " << r.output;
+      EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << cmd << ": " << r.output;
+      EXPECT_FALSE(fs::exists(out)) << cmd;
+    }
+  }
+}
+
 TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
   const fs::path dir = scratch("bad");
   const std::vector<BadCase> cases = {
@@ -95,6 +122,9 @@ TEST(Cli, BadInputOneLineExitTwoNothingWritten) {
        "controller.agent.decision.mlp.weights: expected 2 weights for the layers 1 -> 1"},
       {"mlp_factor", "controller: {agent: {decision: {model: mlp, mlp: {factors: [speed], weights: [1, 0]}}}}\n", "",
        "controller.agent.decision.mlp.factors[0]: unknown value 'speed'"},
+      // A model file as written by experiments/train_mlp.sh, the weights on their own line.
+      {"mlp_nan_line", "controller:\n  agent:\n    decision:\n      model: mlp\n      mlp:\n        factors: [distance]\n        weights: [1, .nan]\n",
+       "", "s.yaml:7:22: controller.agent.decision.mlp.weights[1]: must be a finite number, got .nan"},
       {"queue_type", "controller: {agent: {queue: 2}}\n", "", "controller.agent.queue:"},
       {"r_wall_negative", "controller: {agent: {obstacle: {r_wall: -1}}}\n", "", "controller.agent.obstacle.r_wall: must be >= 0, got -1"},
       // Failures and local information (issue 20).

@@ -44,8 +44,10 @@ except ImportError as e:
         "use the one that built it (scripts/build.sh builds for /usr/bin/python3), or install entrap with this "
         "Python's pip (pip install --no-build-isolation .)" % (sys.executable, sys.version.split()[0], e)) from None
 
-__all__ = ["Controller", "ScenarioError", "Simulation", "builtin_scenarios", "compare", "controllers", "load",
-           "register_controller", "run", "__version__"]
+from .models import SeqModel, load_model
+
+__all__ = ["Controller", "ScenarioError", "Simulation", "SeqModel", "builtin_scenarios", "compare", "controllers", "load",
+           "load_model", "register_controller", "run", "__version__"]
 
 
 def _frame(columns):

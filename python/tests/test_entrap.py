@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -264,3 +265,40 @@ def test_env_handles_non_finite_actions_and_refuses_to_step_past_its_end():
         env.step({})
     env.reset(seed=1)
     env.step({})  # a reset starts another
+
+
+def test_load_model_reads_the_network_the_simulator_runs(tmp_path):
+    # A network without hidden layers whose weights are Eq. 10's a x
+    # count_radius and b x 8 scores a r + b N (docs/reference/agent.md).
+    linear = tmp_path / "linear.yaml"
+    linear.write_text("controller:\n  agent:\n    decision:\n      model: mlp\n"
+                      "      mlp: {factors: [distance, count], weights: [32, 160, 0]}\n")
+    m = entrap.load_model(linear)
+    assert m.factors == ["distance", "count"] and m.hidden == [] and m.count_radius == 32.0
+    assert [w.shape for w, _ in m.layers] == [(1, 2)]
+    assert m.score(m.inputs(distance=40.0, count=3)) == pytest.approx(40.0 + 20 * 3)
+    # One hidden layer: the layers' shapes and a forward pass by hand.
+    w = [0.1 * k - 0.7 for k in range(3 * 2 + 2 + 2 + 1)]
+    hidden = tmp_path / "hidden.yaml"
+    hidden.write_text("controller:\n  agent:\n    decision:\n      model: mlp\n"
+                      "      mlp: {factors: [own, count], hidden: [2], weights: %s}\n" % json.dumps(w[:9]))
+    m = entrap.load_model(hidden)
+    assert [(a.shape, b.shape) for a, b in m.layers] == [((2, 2), (2,)), ((1, 2), (1,))]
+    x = m.inputs(count=4, own=1)
+    assert list(x) == [1.0, 0.5]
+    h = np.maximum(np.array(w[0:4]).reshape(2, 2) @ x + w[4:6], 0)
+    assert m.score(x) == pytest.approx(float(np.dot(w[6:8], h) + w[8]))
+    assert m.score(np.stack([x, x])).shape == (2,)
+    assert "2 -> 2 -> 1" in repr(m)
+    # The shipped model loads, and what is not a network is one clear error.
+    source = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+    shipped = entrap.load_model(os.path.join(source, "scenarios", "models", "agent-mlp.yaml"))
+    assert shipped.weights.size == sum(a.size + b.size for a, b in shipped.layers)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller:\n  agent:\n    decision:\n      model: mlp\n      mlp: {factors: [distance], weights: [1, .nan]}\n")
+    with pytest.raises(entrap.ScenarioError, match=r"bad.yaml:5:.*weights\[1\]"):
+        entrap.load_model(bad)
+    plain = tmp_path / "plain.yaml"
+    plain.write_text("controller: {agent: {v_f: 1.0}}\n")
+    with pytest.raises(ValueError, match="sets no learned decision"):
+        entrap.load_model(plain)
