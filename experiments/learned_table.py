@@ -37,13 +37,16 @@ ENTRAP = os.environ.get("ENTRAP", os.path.join(ROOT, "build", "entrap"))
 MODEL = os.environ.get("MODEL", os.path.join(ROOT, "scenarios", "models", "agent-mlp.yaml"))
 TUNED = os.path.join(ROOT, "scenarios", "models", "agent-linear-tuned.yaml")
 D = "controller.agent.decision."
-# (name, scenario, in training)
+# (name, scenario, in training[, --set ...])
 SCENES = [
     ("paper-moving", "paper-two-targets", True),
     ("paper-still", os.path.join(ROOT, "scenarios", "allocation", "paper-still.yaml"), True),
+    # (Made to break it: priorities, a factor training never varied.)
+    ("paper-still-priorities", os.path.join(ROOT, "scenarios", "allocation", "paper-still.yaml"), False, ["targets.priorities=[2, 0]"]),
     ("crowd-200-10", os.path.join(ROOT, "bench", "crowd-200-10.yaml"), True),
     ("maze-serpentine", "maze-serpentine", False),
     ("rooms-10", os.path.join(ROOT, "scenarios", "narrow", "rooms-10.yaml"), False),
+    ("serpentine-8", os.path.join(ROOT, "scenarios", "narrow", "serpentine-8.yaml"), False),
     ("three-distances", os.path.join(ROOT, "scenarios", "allocation", "serpentine-three.yaml"), False),
     ("epuck-arena", "epuck-arena", False),
     ("crowd-1000-50", os.path.join(ROOT, "scenarios", "allocation", "crowd-1000-50.yaml"), False),
@@ -76,8 +79,9 @@ def number(x):
     return "%.3g" % x if abs(x) < 10 else "%.0f" % x
 
 
-def compare(scene, scenario, variant, seeds, first):
+def compare(scene, scenario, variant, seeds, first, scene_sets):
     controller, sets, overlays = VARIANTS[variant]
+    sets = scene_sets + sets
     out = os.path.join(ROOT, "runs", "learned", scene, variant)
     args = [ENTRAP, "compare", scenario, "--controllers", controller, "--seeds", str(seeds), "--first-seed", str(first),
             "--no-replay", "-q", "--out", out]
@@ -113,12 +117,13 @@ def main():
         if not os.path.exists(p):
             sys.exit("learned_table.py: %s is missing: run experiments/train_mlp.sh and experiments/train_linear.sh" % p)
     started = time.time()
-    for scene, scenario, trained in SCENES:
+    for scene, scenario, trained, *scene_sets in SCENES:
+        scene_sets = scene_sets[0] if scene_sets else []
         if scene not in names:
             continue
         variants = [v for v in only if not (v == "grn" and scene in ("epuck-arena", "crowd-1000-50"))]
         t0 = time.time()
-        results = {v: compare(scene, scenario, v, seeds, first) for v in variants}
+        results = {v: compare(scene, scenario, v, seeds, first, scene_sets) for v in variants}
         print("\n### %s (%s; seeds %d to %d, %.0f s)\n" % (scene, "training family, held-out seeds" if trained else "kept out of training",
                                                          first, first + seeds - 1, time.time() - t0))
         print("| indicator | " + " | ".join(variants) + " |")

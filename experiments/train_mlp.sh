@@ -1,6 +1,7 @@
 #!/bin/bash
-# Trains the learned Seq decision (issue 41): a network of the five factors
-# (distance, count, deficit, priority, own), one hidden layer of HIDDEN relu
+# Trains the learned Seq decision (issue 41): a network of four factors
+# (distance, count, deficit, own; FACTORS='distance, count, ...' for
+# others), one hidden layer of HIDDEN relu
 # neurons, its weights tuned by CMA-ES across a training family (the open
 # scene with moving and with still targets, the 200-agent crowd), with the
 # Seq decision alone (allocation seq: the network must learn the
@@ -13,26 +14,34 @@
 #
 #   experiments/train_mlp.sh [BUDGET [HIDDEN [SEEDS [SIGMA]]]]    (after scripts/build.sh)
 #
-# BUDGET evaluations (default 480), HIDDEN neurons (default 8), SEEDS per
+# Not the priority: the training family's targets are all equal, so its
+# weights would be untrained and a scene with priorities would meet
+# whatever they drifted to (measured: docs/results/experiments.md, "A
+# learned decision"); like Eq. 10's default (w_priority 0) the network
+# ignores them. Train with it on a family that varies priorities.
+#
+# BUDGET evaluations (default 3000), HIDDEN neurons (default 8), SEEDS per
 # scene and evaluation (default 10), SIGMA (default 0.05). Writes
 # runs/train-mlp/ (the tune folder) and scenarios/models/agent-mlp.yaml
 # (the network, usable as --overlay), and prints the wall time.
 # ENTRAP=PATH runs another build; OUT=DIR and MODEL=FILE write elsewhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-budget=${1:-480} hidden=${2:-8} seeds=${3:-10} sigma=${4:-0.05}
+budget=${1:-3000} hidden=${2:-8} seeds=${3:-10} sigma=${4:-0.05}
+factors=${FACTORS:-distance, count, deficit, own}
+case "$factors" in distance,\ count*) ;; *) echo "train_mlp.sh: FACTORS must begin with 'distance, count' (the start is the linear rule)" >&2; exit 2 ;; esac
 out=${OUT:-runs/train-mlp} model=${MODEL:-scenarios/models/agent-mlp.yaml}
 mkdir -p "$(dirname "$out")" "$(dirname "$model")"
 shape=$(mktemp --suffix=.yaml)
 trap 'rm -f "$shape"' EXIT
-# (Layer after layer: the hidden rows (5 each), their biases, the output
-# row, its bias.)
+# (Layer after layer: the hidden rows (one weight per factor), their
+# biases, the output row, its bias; distance and count first.)
 start=$(/usr/bin/python3 -c "
-h = $hidden
-w = [0.0] * (5 * h + h + h + 1)
+h, f = $hidden, len('$factors'.split(','))
+w = [0.0] * (f * h + h + h + 1)
 w[0], w[1] = 0.2, 1.0           # neuron 0: 0.2 distance + count
-w[5 * h] = 1.0                  # its bias
-w[5 * h + h] = 1.0              # the output: neuron 0
+w[f * h] = 1.0                  # its bias
+w[f * h + h] = 1.0              # the output: neuron 0
 w[-1] = -1.0                    # less 1
 print(', '.join(repr(x) for x in w))")
 cat > "$shape" <<YAML
@@ -42,7 +51,7 @@ controller:
       allocation: seq
       model: mlp
       mlp:
-        factors: [distance, count, deficit, priority, own]
+        factors: [$factors]
         hidden: [$hidden]
         activation: relu
         weights: [$start]

@@ -6,8 +6,8 @@ and its network::
 
     import entrap
     m = entrap.load_model("scenarios/models/agent-mlp.yaml")
-    m.factors            # ['distance', 'count', 'deficit', 'priority', 'own']
-    m.layers[0][0].shape # (8, 5): the first layer's weights (outputs x inputs)
+    m.factors            # ['distance', 'count', 'deficit', 'own']
+    m.layers[0][0].shape # (8, 4): the first layer's weights (outputs x inputs)
     m.score(m.inputs(distance=40.0, count=3, deficit=1))   # one target's score
 
 The file is read by entrap itself (the same checks as ``entrap run
