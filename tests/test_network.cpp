@@ -25,6 +25,19 @@ const std::string model = "controller.agent.decision.model=mlp";
 // and b x 8 (count_radius 32 m, a power of two): a r + b N exactly.
 const std::string linear_net = "controller.agent.decision.mlp={factors: [distance, count], weights: [32, 160, 0]}";
 
+// What agent 1 at p, committed to target `own`, observes of `targets`
+// with the step's values.
+Observation observed(const Scene& scene, std::span<const TargetView> targets, std::span<const double> values, Vec2 p, int own) {
+  Observation o{};
+  o.id = 1;
+  o.position = p;
+  o.target = own;
+  o.targets = targets;
+  o.scene = &scene;
+  o.step_values = values;
+  return o;
+}
+
 }  // namespace
 
 TEST(SeqNetwork, TheLinearRuleAsANetworkGivesItsBytes) {
@@ -145,13 +158,7 @@ TEST(SeqNetwork, TheStepsPrefixScoresAsTheWholeNetwork) {
   std::vector<double> values(ctl.step_values_size(6));
   ctl.prepare_step(scene, targets, values);
   for (const Vec2 p : {Vec2{50, 110}, Vec2{120, 90}, Vec2{200, 140}}) {
-    Observation o{};
-    o.id = 1;
-    o.position = p;
-    o.target = 2;
-    o.targets = targets;
-    o.scene = &scene;
-    o.step_values = values;
+    const Observation o = observed(scene, targets, values, p, 2);
     for (int t = 0; t < 6; ++t) {
       const double r = norm(targets[t].position - p);
       const double whole = network_score(N, network_inputs(ctl.params(), o, 2, t, r, need[t]));
@@ -183,13 +190,7 @@ TEST(SeqNetwork, TheBatchsBlocksScoreAsTargetAfterTarget) {
     const double* rows = values.data() + network_offset(7, 0);
     // (At target 3, its own; 22 m from target 4; far from every target.)
     for (const Vec2 p : {Vec2{115, 127}, Vec2{150, 116}, Vec2{300, 20}}) {
-      Observation o{};
-      o.id = 1;
-      o.position = p;
-      o.target = 3;
-      o.targets = targets;
-      o.scene = &scene;
-      o.step_values = values;
+      const Observation o = observed(scene, targets, values, p, 3);
       double r2[8], score[8];
       network_block<2>(ctl.params(), N, rows, stride, 0, p, 3, r2, score);
       for (int t = 0; t < 7; ++t)

@@ -39,6 +39,20 @@ std::string small_tune(int seeds = 2, int budget = 48) {
          std::to_string(seeds) + " --budget " + std::to_string(budget);
 }
 
+// A tuning folder as an interrupted run leaves it: `from` copied to `to`
+// with the header and the first `evaluations` rows of evaluations.csv, the
+// header and the first `runs` rows of runs.csv, and no result files.
+void cut_tuning(const fs::path& from, const fs::path& to, size_t evaluations, size_t runs) {
+  fs::copy(from, to);
+  const auto ev = lines(read(to / "evaluations.csv"));
+  const auto rows = lines(read(to / "runs.csv"));
+  std::ofstream e(to / "evaluations.csv", std::ios::binary | std::ios::trunc);
+  for (size_t i = 0; i <= evaluations; ++i) e << ev[i] << '\n';
+  std::ofstream r(to / "runs.csv", std::ios::binary | std::ios::trunc);
+  for (size_t i = 0; i <= runs; ++i) r << rows[i] << '\n';
+  for (const char* f : {"best.yaml", "holdout.csv", "holdout-runs.csv", "result.json"}) fs::remove(to / f);
+}
+
 }  // namespace
 
 TEST(Tune, FindsTheKnownBetterRegionAndItsOverlayRuns) {
@@ -296,16 +310,7 @@ TEST(Tune, AcrossScenesSameBytesAtAnyThreadCountAndAfterResume) {
   }
   for (const auto& f : files) EXPECT_EQ(read(dir / "1" / f), read(dir / "2" / f)) << f;
   // Cut after 12 evaluations (each 3 seeds x 2 scenes = 6 runs), then resumed.
-  fs::copy(dir / "1", dir / "cut");
-  {
-    const auto ev = lines(read(dir / "cut" / "evaluations.csv"));
-    const auto runs = lines(read(dir / "cut" / "runs.csv"));
-    std::ofstream e(dir / "cut" / "evaluations.csv", std::ios::binary | std::ios::trunc);
-    for (size_t i = 0; i <= 12; ++i) e << ev[i] << '\n';
-    std::ofstream r(dir / "cut" / "runs.csv", std::ios::binary | std::ios::trunc);
-    for (size_t i = 0; i <= 12 * 6 + 2; ++i) r << runs[i] << '\n';
-    for (const char* f : {"best.yaml", "holdout.csv", "holdout-runs.csv", "result.json"}) fs::remove(dir / "cut" / f);
-  }
+  cut_tuning(dir / "1", dir / "cut", 12, 12 * 6 + 2);
   const entrap::test::CliResult resumed = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "cut").string() + " -q");
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   for (const auto& f : files) EXPECT_EQ(read(dir / "1" / f), read(dir / "cut" / f)) << f;
@@ -332,16 +337,7 @@ TEST(Tune, ParamVectorTunesEveryItemOfAList) {
                           " --overlay " + (dir / "t" / "best.yaml").string() + " --out " + (dir / "run").string());
   ASSERT_EQ(r.status, 0) << r.output;
   // Cut, then resumed: the same result.
-  fs::copy(dir / "t", dir / "cut");
-  {
-    const auto ev = lines(read(dir / "cut" / "evaluations.csv"));
-    std::ofstream e(dir / "cut" / "evaluations.csv", std::ios::binary | std::ios::trunc);
-    for (size_t i = 0; i <= 10; ++i) e << ev[i] << '\n';
-    const auto runs = lines(read(dir / "cut" / "runs.csv"));
-    std::ofstream rr(dir / "cut" / "runs.csv", std::ios::binary | std::ios::trunc);
-    for (size_t i = 0; i <= 10 * 2; ++i) rr << runs[i] << '\n';
-    for (const char* f : {"best.yaml", "holdout.csv", "holdout-runs.csv", "result.json"}) fs::remove(dir / "cut" / f);
-  }
+  cut_tuning(dir / "t", dir / "cut", 10, 10 * 2);
   r = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "cut").string() + " -q");
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* f : {"evaluations.csv", "best.yaml", "result.json"}) EXPECT_EQ(read(dir / "t" / f), read(dir / "cut" / f)) << f;
@@ -387,15 +383,7 @@ TEST(Tune, StartScenarioBeginsAtTheScenariosValues) {
     if (cells(ev[i])[4] > cells(ev[best])[4]) best = i;
   for (size_t i = 7; i < ev.size(); ++i)
     for (int k : {5, 6}) EXPECT_NEAR(cells(ev[i])[k], cells(ev[best])[k], 0.1) << ev[i];
-  fs::copy(dir / "t", dir / "cut");
-  {
-    std::ofstream e(dir / "cut" / "evaluations.csv", std::ios::binary | std::ios::trunc);
-    for (size_t i = 0; i <= 7; ++i) e << ev[i] << '\n';
-    const auto runs = lines(read(dir / "cut" / "runs.csv"));
-    std::ofstream rr(dir / "cut" / "runs.csv", std::ios::binary | std::ios::trunc);
-    for (size_t i = 0; i <= 7; ++i) rr << runs[i] << '\n';
-    for (const char* f : {"best.yaml", "result.json"}) fs::remove(dir / "cut" / f);
-  }
+  cut_tuning(dir / "t", dir / "cut", 7, 7);
   r = entrap::test::shell(std::string(ENTRAP_BIN) + " tune --resume " + (dir / "cut").string() + " -q");
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* f : {"evaluations.csv", "best.yaml"}) EXPECT_EQ(read(dir / "t" / f), read(dir / "cut" / f)) << f;
