@@ -131,6 +131,23 @@ TuneOptions options_from_json(const Json& j) {
   return o;
 }
 
+// The value a resolved scenario holds at a key path ("a.b.c"; a list's
+// items by their index, "weights.3"), or null.
+const Json* value_at(const Json& resolved, const std::string& key) {
+  const Json* at = &resolved;
+  std::stringstream keys(key);
+  for (std::string k; std::getline(keys, k, '.') && at;) {
+    if (at->is_object())
+      at = at->contains(k) ? &(*at)[k] : nullptr;
+    else if (at->is_array() && !k.empty() && std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+             std::stoul(k) < at->size())
+      at = &(*at)[std::stoul(k)];
+    else
+      at = nullptr;
+  }
+  return at;
+}
+
 // The spec from the options; every argument checked (ScenarioError).
 TuneSpec make_spec(const TuneOptions& o) {
   TuneSpec s;
@@ -152,9 +169,7 @@ TuneSpec make_spec(const TuneOptions& o) {
     std::vector<std::string> sets = s.sets;
     if (!s.controller.empty()) sets.push_back("controller.name=" + s.controller);
     const LoadedScenario l = load_scenario(o.scenario, sets, o.overlays);
-    const Json* at = &l.resolved;
-    std::stringstream keys(base.key);
-    for (std::string k; std::getline(keys, k, '.') && at;) at = at->is_object() && at->contains(k) ? &(*at)[k] : nullptr;
+    const Json* at = value_at(l.resolved, base.key);
     if (!at || !at->is_array() || at->empty() || !std::all_of(at->begin(), at->end(), [](const Json& x) { return x.is_number(); }))
       throw ScenarioError("--param-vector " + base.key, 0, 0, "",
                           "the scenario holds no list of numbers there; give the list (its length is the number of tuned values), "
@@ -546,23 +561,12 @@ fs::path resumed_options(TuneOptions& o, const std::function<bool(const std::str
 }
 
 // --start scenario: the optimiser's coordinates (0 to 1 between a key's
-// bounds) of the values the scenario
-// (with its overlays and sets) holds at the tuned keys, clamped into the
-// bounds; a list's items by their index.
+// bounds) of the values the scenario (with its overlays and sets) holds at
+// the tuned keys, clamped into the bounds.
 std::vector<double> start_coordinates(const TuneSpec& spec, const Json& resolved) {
   std::vector<double> x;
   for (const TuneParameter& p : spec.parameters) {
-    const Json* at = &resolved;
-    std::stringstream keys(p.key);
-    for (std::string k; std::getline(keys, k, '.') && at;) {
-      if (at->is_object())
-        at = at->contains(k) ? &(*at)[k] : nullptr;
-      else if (at->is_array() && !k.empty() && std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
-               std::stoul(k) < at->size())
-        at = &(*at)[std::stoul(k)];
-      else
-        at = nullptr;
-    }
+    const Json* at = value_at(resolved, p.key);
     if (!at || !at->is_number())
       throw ScenarioError("--start scenario", 0, 0, p.key,
                           "the scenario holds no number here to start from (give one with --set or --overlay)");

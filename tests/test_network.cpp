@@ -171,7 +171,8 @@ TEST(SeqNetwork, TheBatchsBlocksScoreAsTargetAfterTarget) {
   // One relu hidden layer: the batch scores network_lanes targets a lane
   // each (network_block), with the sums of network_score_of in its order:
   // the same doubles, for the agent's own target, one it counts itself at
-  // and the rest, with radius and committed counts.
+  // and the rest, with radius and committed counts; and the whole network's
+  // scores up to rounding.
   std::string w;
   for (int k = 0; k < 5 * 6 + 6 + 6 + 1; ++k) w += (k ? ", " : "") + std::to_string(((k * 31) % 23 - 11) / 6.0);
   for (const std::string mode : {"radius", "committed"}) {
@@ -193,8 +194,13 @@ TEST(SeqNetwork, TheBatchsBlocksScoreAsTargetAfterTarget) {
       const Observation o = observed(scene, targets, values, p, 3);
       double r2[8], score[8];
       network_block<2>(ctl.params(), N, rows, stride, 0, p, 3, r2, score);
-      for (int t = 0; t < 7; ++t)
-        EXPECT_EQ(score[t], network_score_of(ctl.params(), N, o, 3, t, norm(targets[t].position - p), need, 0)) << mode << " " << t;
+      for (int t = 0; t < 7; ++t) {
+        const double r = norm(targets[t].position - p);
+        EXPECT_EQ(score[t], network_score_of(ctl.params(), N, o, 3, t, r, need, 0)) << mode << " " << t;
+        // (And the whole network's score, computed apart, up to the order of the sums.)
+        const double whole = network_score(N, network_inputs(ctl.params(), o, 3, t, r, need[t]));
+        EXPECT_NEAR(score[t], whole, 1e-12 * (1 + std::abs(whole))) << mode << " " << t;
+      }
     }
   }
 }

@@ -119,12 +119,9 @@ struct BatchTerms {
 // Agents a batch takes through its stages together.
 constexpr int chunk = 16;
 
-// Eqs. 9, 10: the Seq decision of each agent of the chunk, as an index into
-// its targets' span (-1: none). (The own target's index is its id when
-// every target is known, as in the paper.)
 // The network's choice (decision.model mlp): every target's score, the
-// lowest kept (lowest index on ties), as scan_targets keeps Seq.
-// With one relu hidden layer and the step's prefixes, up to four blocks
+// lowest kept (lowest index on ties), as scan_targets keeps Seq. With one
+// relu hidden layer and the step's prefixes, up to four blocks
 // of network_lanes targets at a time (network_block); the lowest score
 // kept without a branch, the lowest index on ties, as SeqChoice::offer
 // does. Otherwise target after target (network_score_of).
@@ -168,6 +165,9 @@ inline SeqChoice network_scan(const BatchTerms& T, const Observation& o, int own
   return c;
 }
 
+// Eqs. 9, 10: the Seq decision of each agent of the chunk, as an index into
+// its targets' span (-1: none). (The own target's index is its id when
+// every target is known, as in the paper.)
 inline void decide_all(const BatchTerms& T, std::span<const int> need, const Observation* obs, int count, int* chosen) {
   const SeqWeights& W = T.W;
   for (int i = 0; i < count; ++i) {

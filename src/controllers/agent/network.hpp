@@ -43,23 +43,32 @@ struct NetworkPlan {
 
 NetworkPlan plan_network(const AgentParams& P);
 
-// The raw factor values of target t for the agent of `o` (own: its own
-// target's index), r the distance r_itn in metres, need the target's need
-// (0 when unknown).
+// Whether the agent counts itself at a target (own: it is its own; r2 its
+// squared distance, m^2): its own target with committed counts, within
+// count_radius with radius counts.
+inline bool network_counted(const AgentParams& P, bool own, double r2) {
+  return P.count_mode == CountMode::committed ? own : r2 < P.count_radius * P.count_radius;
+}
+
+// The raw factor values of target `tv` for an agent whose own target it is
+// or not (`own`), that counts itself there or not (`counted`), r the
+// distance r_itn in metres, need the target's need (0 when unknown).
 struct NetworkInputs {
   double v[network_factor_count];
 };
+inline NetworkInputs network_raw(const AgentParams& P, const TargetView& tv, bool own, bool counted, double r, int need) {
+  NetworkInputs in;
+  in.v[nf_distance] = r;
+  in.v[nf_count] = (P.count_mode == CountMode::committed ? tv.committed : tv.nearby) - (counted ? 1 : 0);
+  in.v[nf_deficit] = need - (tv.committed - (own ? 1 : 0));
+  in.v[nf_priority] = -tv.priority;
+  in.v[nf_own] = own ? 1.0 : 0.0;
+  return in;
+}
+// Target t's for the agent of `o` (own: its own target's index).
 inline NetworkInputs network_inputs(const AgentParams& P, const Observation& o, int own, int t, double r, int need) {
   const TargetView& tv = o.targets[t];
-  NetworkInputs in;
-  const bool self = P.count_mode == CountMode::committed ? own == t : norm2(tv.position - o.position) < P.count_radius * P.count_radius;
-  const double counted = (P.count_mode == CountMode::committed ? tv.committed : tv.nearby) - (self ? 1 : 0);
-  in.v[nf_distance] = r;
-  in.v[nf_count] = counted;
-  in.v[nf_deficit] = need - (tv.committed - (own == t ? 1 : 0));
-  in.v[nf_priority] = -tv.priority;
-  in.v[nf_own] = own == t ? 1.0 : 0.0;
-  return in;
+  return network_raw(P, tv, own == t, network_counted(P, own == t, norm2(tv.position - o.position)), r, need);
 }
 
 // The normalised value of input i (factor f, raw value v).
@@ -110,11 +119,6 @@ inline std::size_t network_prefix_size(const AgentParams& P, int targets) {
              ? (2 + static_cast<std::size_t>(P.network.hidden[0])) * network_stride(targets)
              : 0;
 }
-// Whether the agent counts itself at a target (own: it is its own; r2 its
-// squared distance, m^2).
-inline bool network_counted(const AgentParams& P, bool own, double r2) {
-  return P.count_mode == CountMode::committed ? own : r2 < P.count_radius * P.count_radius;
-}
 // The prefix of one target (raw: its factors with count, deficit and own
 // as an agent not committed to it and not counted sees them), written at
 // pre[j x stride].
@@ -157,22 +161,20 @@ inline void network_block(const AgentParams& P, const NetworkPlan& N, const doub
   double x[L], counted[L], mine[L], acc[L];
   const double* px = rows + t0;
   const double* py = rows + stride + t0;
-  const bool committed = P.count_mode == CountMode::committed;
-  const double radius2 = P.count_radius * P.count_radius;
   for (int k = 0; k < L; ++k) {
     const double dx = px[k] - p.x, dy = py[k] - p.y;
     r2[k] = dx * dx + dy * dy;
     x[k] = std::sqrt(r2[k]) * N.inv_distance;
     mine[k] = t0 + k == own ? 1.0 : 0.0;
-    counted[k] = committed ? mine[k] : r2[k] < radius2 ? 1.0 : 0.0;
+    counted[k] = network_counted(P, t0 + k == own, r2[k]) ? 1.0 : 0.0;
     acc[k] = N.out_b;
   }
   const double* pre = rows + 2 * stride + t0;
   for (int j = 0; j < N.widths[1]; ++j) {
     const double* q = pre + j * stride;
-    const double wc = N.counted_w[j], wm = N.own_w[j], wd = N.distance_w[j], wo = N.out_w[j];
+    const double wo = N.out_w[j];
     for (int k = 0; k < L; ++k) {
-      const double s = ((q[k] + counted[k] * wc) + mine[k] * wm) + wd * x[k];
+      const double s = network_first(N, j, q[k], counted[k], mine[k], x[k]);
       acc[k] += wo * (s < 0.0 ? 0.0 : s);
     }
   }

@@ -105,8 +105,8 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
   target_index::run_build(
       nt, params_.r_trep, [&](int i) { return targets[i].position; }, 2, [&](int j, int i) { return v[(2 + j) * stride + i]; },
       values.subspan(run_offset(nt, corner_bound_)));
-  // A network's first layer without the distance, per target, the agent
-  // counted there and not (network.hpp).
+  // A network's rows: the targets' positions and each first-layer neuron's
+  // prefix, the target as an agent elsewhere sees it (network.hpp).
   if (network_prefix_size(params_, nt) > 0 && values.size() >= step_values_size(nt)) {
     const NetworkPlan N = plan_network(params_);
     const std::span<const int> need = agent_share_needs(scene);
@@ -118,12 +118,7 @@ void AgentController::prepare_step(const Scene& scene, std::span<const TargetVie
       const TargetView& t = targets[i];
       pre[i] = t.position.x;
       pre[lanes + i] = t.position.y;
-      NetworkInputs raw{};
-      raw.v[nf_count] = params_.count_mode == CountMode::committed ? t.committed : t.nearby;
-      raw.v[nf_deficit] = need_of(need, t.id) - t.committed;
-      raw.v[nf_priority] = -t.priority;
-      raw.v[nf_own] = 0.0;
-      network_prefix(N, raw, pre + 2 * lanes + i, lanes);
+      network_prefix(N, network_raw(params_, t, false, false, 0.0, need_of(need, t.id)), pre + 2 * lanes + i, lanes);
     }
   }
 }
