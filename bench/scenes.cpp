@@ -55,6 +55,10 @@ const std::vector<BenchScene>& bench_scenes() {
       // bench/crowd-200-10.yaml with the Seq decision alone.
       {"crowd_linear", "crowd-200-10: 200 agents, 10 targets, the Seq decision alone (linear)", false},
       {"crowd_mlp", "crowd-200-10 with decision.model mlp: five factors, 8 relu neurons, deciding as crowd_linear", false},
+      // ... and at five times the targets and agents (where the linear rule
+      // searches the targets' grids and the network scores every target).
+      {"crowd50_linear", "scenarios/allocation/crowd-1000-50.yaml: 1000 agents, 50 targets, the Seq decision alone", false},
+      {"crowd50_mlp", "crowd-1000-50 with the network of crowd_mlp, deciding as crowd50_linear", false},
   };
   return scenes;
 }
@@ -74,8 +78,11 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
   if (name == "maze_direct") return load_scenario("maze-serpentine", with({"controller.agent.navigation=direct"}));
   if (name == "maze_geodesic") return load_scenario("maze-serpentine", with({"controller.agent.navigation=geodesic"}));
   const std::string crowd = ENTRAP_BENCH_DIR "/crowd-200-10.yaml";
-  if (name == "crowd_linear") return load_scenario(crowd, with({"controller.agent.decision.allocation=seq"}));
-  if (name == "crowd_mlp") {
+  const std::string crowd50 = ENTRAP_BENCH_DIR "/../scenarios/allocation/crowd-1000-50.yaml";
+  const bool at50 = name == "crowd50_linear" || name == "crowd50_mlp";
+  if (name == "crowd_linear" || name == "crowd50_linear")
+    return load_scenario(at50 ? crowd50 : crowd, with({"controller.agent.decision.allocation=seq"}));
+  if (name == "crowd_mlp" || name == "crowd50_mlp") {
     // A network that decides as the linear rule (a r + b N, a = 1, b = 20)
     // does, so that both runs move alike and the difference is the
     // decision's cost: neuron 0 is 1000 + a r + b N (32 x r / 32, 160 x
@@ -86,8 +93,8 @@ LoadedScenario make_bench_scene(const std::string& name, const std::vector<std::
     for (int k = 5; k < 40; ++k) w[k] = (k % 7 - 3) / 4.0;
     std::string list;
     for (const double v : w) list += (list.empty() ? "" : ", ") + std::to_string(v);
-    return load_scenario(crowd, with({"controller.agent.decision.allocation=seq", "controller.agent.decision.model=mlp",
-                                      "controller.agent.decision.mlp={hidden: [8], weights: [" + list + "]}"}));
+    return load_scenario(at50 ? crowd50 : crowd, with({"controller.agent.decision.allocation=seq", "controller.agent.decision.model=mlp",
+                                                       "controller.agent.decision.mlp={hidden: [8], weights: [" + list + "]}"}));
   }
   std::string allowed;
   for (const BenchScene& b : bench_scenes()) allowed.append(allowed.empty() ? "" : ", ").append(b.name);

@@ -46,6 +46,8 @@ SCENES = [
     ("crowd-200-10", os.path.join(ROOT, "bench", "crowd-200-10.yaml"), True),
     ("maze-serpentine", "maze-serpentine", False),
     ("rooms-10", os.path.join(ROOT, "scenarios", "narrow", "rooms-10.yaml"), False),
+    # (Made to break it: the rooms' doors narrowed further, 8 m.)
+    ("rooms-8", os.path.join(ROOT, "scenarios", "narrow", "rooms-8.yaml"), False),
     ("serpentine-8", os.path.join(ROOT, "scenarios", "narrow", "serpentine-8.yaml"), False),
     ("three-distances", os.path.join(ROOT, "scenarios", "allocation", "serpentine-three.yaml"), False),
     ("epuck-arena", "epuck-arena", False),
